@@ -1,0 +1,34 @@
+# jetshape C runtime: the hand-written firmware modules as one static library.
+#
+# Used two ways: added with add_subdirectory() by host_tests/ (and, later, by
+# firmware projects through firmware/cmake/), or configured on its own.
+cmake_minimum_required(VERSION 3.16)
+project(jetshape_runtime LANGUAGES C)
+
+# The flags of DESIGN.md "C conventions" live in one INTERFACE target so the
+# runtime, the host tests and generated sources are all held to the same bar.
+# Guarded because a parent project may add this directory more than once.
+if(NOT TARGET jetshape_warnings)
+  add_library(jetshape_warnings INTERFACE)
+  target_compile_options(jetshape_warnings INTERFACE
+    $<$<COMPILE_LANG_AND_ID:C,GNU,Clang,AppleClang>:
+      -std=c99 -Wall -Wextra -Wpedantic -Wconversion -Wshadow -Werror>)
+  add_library(jetshape::warnings ALIAS jetshape_warnings)
+endif()
+
+# Explicit source list: no globbing, so a stray file never slips into flight code.
+set(JETSHAPE_RUNTIME_SOURCES
+  jet_scheduler.c
+  # --- BEGIN table/crc sources (owned by the table-image work) ---
+  # jet_crc32.c and jet_table.c go here.
+  # --- END table/crc sources ---
+)
+list(TRANSFORM JETSHAPE_RUNTIME_SOURCES PREPEND "${CMAKE_CURRENT_SOURCE_DIR}/")
+
+add_library(jetshape_runtime STATIC ${JETSHAPE_RUNTIME_SOURCES})
+add_library(jetshape::runtime ALIAS jetshape_runtime)
+target_include_directories(jetshape_runtime PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}")
+# C_STANDARD makes CMake's own choice agree with the explicit -std=c99 above.
+set_target_properties(jetshape_runtime PROPERTIES
+  C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF)
+target_link_libraries(jetshape_runtime PRIVATE jetshape_warnings)

@@ -1,0 +1,227 @@
+"""Certify: Pontryagin's switching-function test of time-optimality.
+
+For a linear plant z' = A z + B u with rest start and target and 0 admissible,
+a costate lambda(t) = exp(-A^T t) lambda_0 whose switching function
+sigma(t) = B^T lambda(t) has, on every interval, the sign that makes the
+applied level minimise sigma . u (level at the upper bound where sigma < 0, at
+the lower bound where sigma > 0), and vanishes only at the switches, proves the
+schedule time-optimal (DESIGN.md "Certificate"; paper Eqs. 16-21).
+
+Robust schedules are certified on the plant augmented with the frequency
+sensitivities y^(k) = d^k y / dw^k of each constrained mode (k <= r_i); they
+obey, by differentiating the modal equation k times,
+
+    y^(k)'' = -(w^2 y^(k) + 2 k w y^(k-1) + k (k-1) y^(k-2))
+              - 2 zeta (w y^(k)' + k y^(k-1)')
+
+which is still linear, and the robustness constraints are their rest
+conditions at t_f. This check does not reuse the constraint equations the
+solver solved: it builds A, B from the plant, takes matrix exponentials, and
+finds lambda_0 from the switch instants alone.
+"""
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import numpy as np
+import scipy.linalg
+import scipy.optimize
+
+from .plant import Plant
+
+NULL_RTOL = 1e-8  # singular values below this fraction of the largest span the costate space
+INTERIOR = 0.1  # the margin is read on each interval less this fraction at each switching end
+SAMPLES_PER_PERIOD = 64
+MIN_SAMPLES = 4000
+MARGIN_TOL = 1e-9
+
+
+@dataclass(frozen=True)
+class Certificate:
+    certified: bool
+    margin: float  # min of sign-corrected sigma / max|sigma| away from the switches
+    min_slope: float  # min |sigma'(t_s)| t_f / max|sigma| over the switches
+    switch_residual: float  # max |sigma(t_s)| / max|sigma|
+    costate_dimension: int  # dimension of the costates that vanish at every switch
+    states: int  # order of the (augmented) plant the test ran on
+    reason: str
+
+    def as_dict(self) -> dict:
+        return asdict(self)
+
+
+def augmented_blocks(modes, orders) -> list[tuple[int | None, int]]:
+    """(mode, k) of each (position, velocity) pair of the augmented state; (None, 0) is rigid."""
+    return [(None, 0)] + [(i, k) for i in modes for k in range(orders[i] + 1)]
+
+
+def augmented_plant(plant: Plant, modes, orders) -> tuple[np.ndarray, np.ndarray]:
+    """(A, B) of the rigid mode, each constrained mode and its sensitivities."""
+    blocks = augmented_blocks(modes, orders)
+    n = 2 * len(blocks)
+    a = np.zeros((n, n))
+    b = np.zeros((n, plant.n_inputs))
+    a[0, 1] = 1.0
+    b[1] = plant.rigid_gain
+    index = {blk: 2 * j for j, blk in enumerate(blocks)}
+    for (mode, k), row in index.items():
+        if mode is None:
+            continue
+        w, z = plant.omega[mode], plant.zeta[mode]
+        a[row, row + 1] = 1.0
+        v = row + 1
+        a[v, row] -= w * w
+        a[v, v] -= 2 * z * w
+        if k >= 1:
+            prev = index[(mode, k - 1)]
+            a[v, prev] -= 2 * k * w
+            a[v, prev + 1] -= 2 * z * k
+        if k >= 2:
+            a[v, index[(mode, k - 2)]] -= k * (k - 1)
+        if k == 0:
+            b[v] = plant.flex_gain[mode]
+    return a, b
+
+
+def final_state(a, b, times, levels) -> np.ndarray:
+    """Exact z(t_f) of z' = A z + B u from rest under piecewise-constant u.
+
+    Van Loan's block exponential exp([[A, B], [0, 0]] h) holds both exp(A h)
+    and the input integral, so no quadrature is involved.
+    """
+    n, m = b.shape
+    z = np.zeros(n)
+    block = np.zeros((n + m, n + m))
+    block[:n, :n] = a
+    block[:n, n:] = b
+    for h, u in zip(np.diff(times), levels[:-1]):
+        e = scipy.linalg.expm(block * h)
+        z = e[:n, :n] @ z + e[:n, n:] @ u
+    return z
+
+
+def _rows(a, b, t):
+    """sigma(t) = R(t) lambda_0 with R(t) = (exp(-A t) B)^T, shape (n_inputs, n)."""
+    return (scipy.linalg.expm(-a * t) @ b).T
+
+
+def _grid_rows(a, b, grid):
+    step = grid[1] - grid[0]
+    e_step = scipy.linalg.expm(-a * step)
+    x = b.copy()
+    out = np.empty((grid.size, b.shape[1], b.shape[0]))
+    for k in range(grid.size):
+        out[k] = x.T
+        x = e_step @ x
+    return out
+
+
+def _wanted_sign(levels, bounds):
+    """+1 where sigma must be > 0 (level at lower bound), -1 where < 0, 0 if singular."""
+    lo = np.array([bd[0] for bd in bounds])
+    hi = np.array([bd[1] for bd in bounds])
+    return np.where(np.isclose(levels, hi), -1.0, np.where(np.isclose(levels, lo), 1.0, 0.0))
+
+
+def certify(plant: Plant, modes, orders, times, levels, bounds) -> Certificate:
+    """Switching-function certificate of the schedule (times, levels) with input bounds."""
+    times = np.asarray(times, dtype=float)
+    levels = np.asarray(levels, dtype=float).reshape(times.size, -1)
+    a, b = augmented_plant(plant, modes, orders)
+    tf = float(times[-1])
+    n = a.shape[0]
+    signs = _wanted_sign(levels[:-1], bounds)  # per interval, per input
+    if np.any(signs == 0):
+        return _fail(n, 0, "an input rests strictly inside its bounds (singular arc)")
+    # Each interior edge where input k changes level is a zero of sigma_k.
+    switches = []
+    for e in range(1, times.size - 1):
+        for k in np.flatnonzero(levels[e] != levels[e - 1]):
+            switches.append((times[e], int(k)))
+    zero_rows = np.array([_rows(a, b, t)[k] for t, k in switches]).reshape(-1, n)
+    basis = _null_space(zero_rows, n)
+    if basis.shape[1] == 0:
+        return _fail(n, 0, "no costate vanishes at every switch")
+    w_max = float(np.max(plant.omega[list(modes)], initial=0.0))
+    count = max(MIN_SAMPLES, int(np.ceil(tf * w_max / (2 * np.pi) * SAMPLES_PER_PERIOD)))
+    grid = np.linspace(0.0, tf, count + 1)
+    sig_basis = _grid_rows(a, b, grid) @ basis  # (grid, inputs, basis)
+    interval = np.clip(np.searchsorted(times, grid, side="right") - 1, 0, times.size - 2)
+    want = signs[interval]  # (grid, inputs)
+    interior = _interior_mask(grid, times, levels, interval)
+    coef = _best_costate(sig_basis, want, interior)
+    if coef is None:
+        return _fail(n, basis.shape[1], "no costate that vanishes at the switches has the required signs")
+    sigma = sig_basis @ coef
+    scale = float(np.max(np.abs(sigma)))
+    if scale == 0:
+        return _fail(n, basis.shape[1], "the switching function is identically zero")
+    lam0 = basis @ coef / scale
+    signed = want * sigma / scale
+    margin = float(np.min(signed[interior]))
+    switch_res = max((abs(float(_rows(a, b, t)[k] @ lam0)) for t, k in switches), default=0.0)
+    slopes = [abs(float((-(scipy.linalg.expm(-a * t) @ a @ b).T)[k] @ lam0)) * tf for t, k in switches]
+    min_slope = min(slopes, default=np.inf)
+    off_switch = np.ones_like(signed, dtype=bool)
+    for t, k in switches:
+        off_switch[np.isclose(grid, t, rtol=0, atol=1e-12 * tf), k] = False
+    wrong = np.any(signed[off_switch] <= 0)
+    ok = margin > MARGIN_TOL and not wrong and min_slope > MARGIN_TOL and switch_res < 1e-7
+    reason = "switching function has the sign of -u on every interval and vanishes only at the switches"
+    if not ok:
+        reason = _why_not(margin, wrong, min_slope, switch_res)
+    return Certificate(ok, margin, float(min_slope), switch_res, basis.shape[1], n, reason)
+
+
+def _fail(n, dim, reason):
+    return Certificate(False, float("-inf"), 0.0, float("inf"), dim, n, reason)
+
+
+def _why_not(margin, wrong, min_slope, switch_res):
+    if wrong or margin <= MARGIN_TOL:
+        return f"switching function has the wrong sign or an extra zero (margin {margin:.3g})"
+    if min_slope <= MARGIN_TOL:
+        return "switching function touches zero without crossing at a switch"
+    return f"switching function does not vanish at a switch (residual {switch_res:.3g})"
+
+
+def _null_space(rows, n):
+    if rows.size == 0:
+        return np.eye(n)
+    _, s, vt = np.linalg.svd(rows)
+    rank = int(np.sum(s > NULL_RTOL * s[0]))
+    return vt[rank:].T
+
+
+def _interior_mask(grid, times, levels, interval):
+    """Grid points away from each input's own switches by INTERIOR of the interval length."""
+    lo, hi = times[interval], times[interval + 1]
+    length = hi - lo
+    mask = np.ones((grid.size, levels.shape[1]), dtype=bool)
+    for k in range(levels.shape[1]):
+        starts_switch = np.r_[False, levels[1:-1, k] != levels[:-2, k]][interval]
+        ends_switch = (levels[interval + 1, k] != levels[interval, k]) & (interval + 1 < times.size - 1)
+        near_lo = starts_switch & (grid - lo < INTERIOR * length)
+        near_hi = ends_switch & (hi - grid < INTERIOR * length)
+        mask[:, k] = ~(near_lo | near_hi)
+    return mask
+
+
+def _best_costate(sig_basis, want, interior):
+    """Costate coefficients maximising the least sign-corrected sigma at interior points."""
+    d = sig_basis.shape[2]
+    if d == 1:
+        signed = (want[..., None] * sig_basis)[interior][:, 0]
+        return np.array([1.0 if np.median(signed) >= 0 else -1.0])
+    # Several costates fit the switch instants: pick the one with the widest margin (an LP).
+    rows = (want[..., None] * sig_basis)[interior]  # (m, d): want * sigma >= s
+    scale = np.max(np.abs(rows))
+    a_ub = np.column_stack([-rows / scale, np.ones(rows.shape[0])])
+    res = scipy.optimize.linprog(
+        c=np.r_[np.zeros(d), -1.0],
+        A_ub=a_ub,
+        b_ub=np.zeros(rows.shape[0]),
+        bounds=[(-1, 1)] * d + [(None, 1)],
+        method="highs",
+    )
+    return res.x[:d] if res.success and res.x[-1] > 0 else None

@@ -1,0 +1,239 @@
+"""Problem: the switch structure and its constraints, as CasADi expressions.
+
+Both cases write the input as edges: at time t_e the input levels change by
+du_e. For the rest-to-rest move every constraint is a moment of those edges
+(DESIGN.md "The mathematics"; paper Eqs. 9, 14, 31, 35, 45-56):
+
+    rigid velocity   sum_e (phi_0 . du_e) (t_f - t_e)          = 0
+    rigid position   sum_e (phi_0 . du_e) (t_f - t_e)^2 / 2    = target
+    mode i, order m  sum_e (phi_i . du_e) s_e^m exp(-j w_i s_e) = 0,  s_e = t_e - t_f/2
+
+(the order-m line is the m-th frequency derivative of the residual
+vibration). Residuals are made dimensionless: positions relative to the
+target, velocities times t_f / target, and the order-m sum with (w_i s_e)^m.
+
+Case 1 (one two-sided input) is symmetric about t_f/2, so the velocity,
+the imaginary part of even orders and the real part of odd orders vanish
+identically and the remaining system is square (Eq. 35). Case 2 (two
+one-sided inputs) keeps every real and imaginary part and minimises t_f.
+"""
+from __future__ import annotations
+
+import functools
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from .plant import Plant
+
+
+def _moment(times, coeffs, omega, center, order):
+    """Complex moment sum_e c_e (w s_e)^m exp(-j w s_e), as (real, imag)."""
+    re = 0
+    im = 0
+    for t, c in zip(times, coeffs):
+        ws = omega * (t - center)
+        weight = c * ws**order if order else c
+        re += weight * ca.cos(ws)
+        im -= weight * ca.sin(ws)
+    return re, im
+
+
+def _rigid(times, coeffs, tf):
+    vel = sum(c * (tf - t) for t, c in zip(times, coeffs))
+    pos = sum(c * (tf - t) ** 2 / 2 for t, c in zip(times, coeffs))
+    return vel, pos
+
+
+@dataclass(frozen=True)
+class ProblemBase:
+    plant: Plant
+    orders: tuple[int, ...]  # per flexible mode of the plant
+    modes: tuple[int, ...]  # flexible modes that are constrained (excited ones)
+
+    @property
+    def n_params(self) -> int:
+        return len(self.modes) + 1
+
+    def params(self, plant: Plant | None = None) -> np.ndarray:
+        """Parameter vector p = (w of each constrained mode, rigid target)."""
+        p = plant or self.plant
+        return np.concatenate([p.omega[list(self.modes)], [p.rigid_target]])
+
+    def _param_symbols(self):
+        p = ca.SX.sym("p", self.n_params)
+        return p, [p[k] for k in range(len(self.modes))], p[len(self.modes)]
+
+    def _mode_coeffs(self, mode, deltas):
+        gain = self.plant.flex_gain[mode]
+        scale = float(np.max(np.abs(gain)))
+        return [float(gain @ d) / scale for d in deltas]
+
+
+def constrained_modes(plant: Plant, orders) -> tuple[tuple[int, ...], tuple[int, ...]]:
+    """Flexible modes the inputs excite, and their robustness orders."""
+    excited = plant.excited()
+    modes = tuple(int(i) for i in np.flatnonzero(excited))
+    return modes, tuple(int(orders[i]) for i in modes)
+
+
+@dataclass(frozen=True)
+class Case1(ProblemBase):
+    """Symmetric bang-bang: unknowns tau_1 < ... < tau_N = t_f / 2."""
+
+    @property
+    def n_unknowns(self) -> int:
+        return 1 + len(self.modes) + sum(self.orders[i] for i in self.modes)
+
+    @property
+    def sign(self) -> float:
+        return float(np.sign(self.plant.rigid_gain[0] * self.plant.rigid_target))
+
+    def switch_times(self, tau):
+        """Full switch list t_0 = 0, t_1 .. t_{2N-1}, t_2N = t_f (works on numbers and SX)."""
+        n = len(tau) if not isinstance(tau, ca.SX) else tau.numel()
+        half = [tau[k] for k in range(n)]
+        tf = 2 * half[-1]
+        return [0] + half + [tf - half[k] for k in range(n - 2, -1, -1)] + [tf]
+
+    def pattern(self) -> list[float]:
+        """B = {1, -2, 2, ..., -2, 1} times the direction of the move."""
+        n = self.n_unknowns
+        return [self.sign * b for b in [1.0] + [2.0 * (-1) ** j for j in range(1, 2 * n)] + [1.0]]
+
+    def residual_expr(self, tau, p):
+        omegas, target = p[: len(self.modes)], p[len(self.modes)]
+        times = self.switch_times(tau)
+        pattern = self.pattern()
+        tf = times[-1]
+        phi0 = float(self.plant.rigid_gain[0])
+        _, pos = _rigid(times, [phi0 * b for b in pattern], tf)
+        out = [pos / target - 1]
+        for k, mode in enumerate(self.modes):
+            for m in range(self.orders[mode] + 1):
+                re, im = _moment(times, pattern, omegas[k], tf / 2, m)
+                out.append(re if m % 2 == 0 else im)
+        return ca.vertcat(*out)
+
+    @functools.cached_property
+    def functions(self):
+        """CasADi (residual, jacobian) of (tau, p)."""
+        tau = ca.SX.sym("tau", self.n_unknowns)
+        p = ca.SX.sym("p", self.n_params)
+        f = self.residual_expr(tau, p)
+        return (
+            ca.Function("residual", [tau, p], [f], ["tau", "p"], ["r"]),
+            ca.Function("jacobian", [tau, p], [ca.jacobian(f, tau)], ["tau", "p"], ["J"]),
+        )
+
+    def edges(self, tau) -> tuple[np.ndarray, np.ndarray]:
+        times = np.asarray(self.switch_times(np.asarray(tau, dtype=float)), dtype=float)
+        levels = np.cumsum(self.pattern())
+        levels[-1] = 0.0  # exactly off, not a rounding residue
+        return times, levels.reshape(-1, 1)
+
+
+@dataclass(frozen=True)
+class Case2(ProblemBase):
+    """One-sided pulse trains: u1 in [0, 1], u2 in [-1, 0], `pulses` pulses each.
+
+    Decision x = (a_1, w_1, ..., a_P, w_P, b_1, v_1, ..., b_P, v_P, t_f): jet 1
+    pulse k is on over [a_k, a_k + w_k), jet 2 pulse k over [b_k, b_k + v_k).
+    """
+
+    pulses: int = 1
+
+    @property
+    def n_unknowns(self) -> int:
+        return 4 * self.pulses + 1
+
+    def pulse_list(self, x):
+        """[(jet, start, width)] in decision order."""
+        p = self.pulses
+        return [(0, x[2 * k], x[2 * k + 1]) for k in range(p)] + [
+            (1, x[2 * p + 2 * k], x[2 * p + 2 * k + 1]) for k in range(p)
+        ]
+
+    def _edge_list(self, x):
+        """(times, du vectors) of every pulse edge."""
+        level = (1.0, -1.0)
+        times, deltas = [], []
+        for jet, start, width in self.pulse_list(x):
+            d = np.zeros(2)
+            d[jet] = level[jet]
+            times += [start, start + width]
+            deltas += [d, -d]
+        return times, deltas
+
+    def constraint_expr(self, x, p):
+        omegas, target = p[: len(self.modes)], p[len(self.modes)]
+        tf = x[4 * self.pulses]
+        times, deltas = self._edge_list(x)
+        rigid = [float(self.plant.rigid_gain @ d) for d in deltas]
+        vel, pos = _rigid(times, rigid, tf)
+        out = [vel * tf / target, pos / target - 1]
+        for k, mode in enumerate(self.modes):
+            coeffs = self._mode_coeffs(mode, deltas)
+            for m in range(self.orders[mode] + 1):
+                out += list(_moment(times, coeffs, omegas[k], tf / 2, m))
+        return ca.vertcat(*out)
+
+    def ordering_expr(self, x):
+        """Each >= 0 for an admissible schedule: first starts, then widths and gaps, then end gaps."""
+        tf = x[4 * self.pulses]
+        firsts, inner, ends = [], [], []
+        for jet in (0, 1):
+            pulses = [q for q in self.pulse_list(x) if q[0] == jet]
+            firsts.append(pulses[0][1])
+            for (_, a, w), (_, a_next, _) in zip(pulses, pulses[1:]):
+                inner += [w, a_next - (a + w)]
+            inner.append(pulses[-1][2])
+            ends.append(tf - (pulses[-1][1] + pulses[-1][2]))
+        return ca.vertcat(*firsts, *inner, *ends)
+
+    def lead_jet(self) -> int:
+        """The jet whose thrust points along the move: it fires first."""
+        push = self.plant.rigid_gain * np.array([1.0, -1.0]) * self.plant.rigid_target
+        return 0 if push[0] > 0 else 1
+
+    def lead_start_index(self) -> int:
+        return 2 * self.pulses * self.lead_jet()
+
+    def inner_slice(self) -> slice:
+        """The widths and gaps in ordering_expr: these must stay strictly positive."""
+        return slice(2, 2 + 2 * (2 * self.pulses - 1))
+
+    @functools.cached_property
+    def functions(self):
+        """CasADi (constraints, ordering, their Jacobians) of (x, p)."""
+        x = ca.SX.sym("x", self.n_unknowns)
+        p = ca.SX.sym("p", self.n_params)
+        g = self.constraint_expr(x, p)
+        h = self.ordering_expr(x)
+        return (
+            ca.Function("constraints", [x, p], [g]),
+            ca.Function("ordering", [x, p], [h]),
+            ca.Function("constraints_jac", [x, p], [ca.jacobian(g, x)]),
+            ca.Function("ordering_jac", [x, p], [ca.jacobian(h, x)]),
+        )
+
+    def edges(self, x) -> tuple[np.ndarray, np.ndarray]:
+        x = np.asarray(x, dtype=float)
+        times, deltas = self._edge_list(x)
+        times = np.asarray(times)
+        deltas = np.asarray(deltas)
+        tf = float(x[-1])
+        # The last pulse ends at t_f up to rounding: snap it so the end is one edge.
+        times = np.where(np.abs(times - tf) <= 1e-12 * tf, tf, times)
+        order = np.argsort(times, kind="stable")
+        t_sorted = times[order]
+        levels = np.cumsum(deltas[order], axis=0)
+        # Edges at the same instant (a jet closing as the other opens) merge into one.
+        keep = np.append(np.diff(t_sorted) > 0, True)
+        t_out, lv = t_sorted[keep], levels[keep]
+        if t_out[-1] < tf:
+            t_out = np.append(t_out, tf)
+            lv = np.vstack([lv, np.zeros(2)])
+        lv[np.abs(lv) < 0.5] = 0.0
+        return t_out, lv

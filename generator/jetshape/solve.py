@@ -1,0 +1,351 @@
+"""Solve: find the least-t_f valid root of a Problem, globally.
+
+A single local solve lands on whichever root is nearest its start, and the
+constraint systems have many roots (DESIGN.md). The search is bracketed:
+
+  lower bound  the rigid-body bang-bang time 2 sqrt(target / phi_0): no input
+               moves the rigid body faster;
+  upper bound  the rigid bang-bang convolved with r_i + 1 zero-vibration
+               shapers per mode, t_rigid + sum (r_i + 1) pi / w_i: an
+               admissible input meeting every constraint, so the optimum is
+               no slower.
+
+Seeds are drawn deterministically (numpy's PCG64 from the spec's seed) inside
+that bracket, each is refined locally, and every distinct valid root is kept
+and reported. Case 1 is square: damped Newton on all seeds at once. Case 2
+minimises t_f: IPOPT from each seed, then the active constraint set is
+polished with Newton.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import casadi as ca
+import numpy as np
+
+from . import certify, response
+from .plant import Plant
+from .problem import Case1, Case2, constrained_modes
+from .solution import Checks, Solution
+
+NEWTON_ITERATIONS = 80
+ROOT_TOL = 1e-13  # max-norm of the dimensionless residual that counts as a root
+GAP_RTOL = 1e-6  # switch times closer than this fraction of t_f are merged: not valid
+DISTINCT_RTOL = 1e-7
+
+
+@dataclass
+class Roots:
+    """Every distinct valid root found, sorted by t_f."""
+
+    x: list[np.ndarray]
+    tf: list[float]
+    seeds: int
+    converged: int  # seeds that converged to any root, valid or not
+    notes: list[str] = field(default_factory=list)
+
+
+def rigid_time(plant: Plant, input_index: int = 0) -> float:
+    return 2.0 * float(np.sqrt(abs(plant.rigid_target / plant.rigid_gain[input_index])))
+
+
+def time_bracket(plant: Plant, orders, modes) -> tuple[float, float]:
+    """(rigid bang-bang time, zero-vibration-shaped upper bound); see module docstring."""
+    gains = np.abs(plant.rigid_gain)
+    lower = 2.0 * float(np.sqrt(abs(plant.rigid_target) / np.sum(gains)))
+    upper = rigid_time(plant, int(np.argmax(gains))) + sum((orders[i] + 1) * np.pi / plant.omega[i] for i in modes)
+    return lower, upper
+
+
+def _distinct(xs, tfs):
+    order = np.argsort(tfs, kind="stable")
+    kept_x, kept_tf = [], []
+    for k in order:
+        x = xs[k]
+        if all(np.max(np.abs(x - y)) > DISTINCT_RTOL * max(1.0, tfs[k]) for y in kept_x):
+            kept_x.append(x)
+            kept_tf.append(float(tfs[k]))
+    return kept_x, kept_tf
+
+
+# ---------------------------------------------------------------- case 1
+
+
+def _case1_seeds(n: int, count: int, bracket, rng) -> np.ndarray:
+    lo, hi = bracket
+    half = rng.uniform(lo, hi, count) / 2
+    inner = np.sort(rng.uniform(0.0, 1.0, (count, n - 1)), axis=1) * half[:, None]
+    return np.column_stack([inner, half]).T  # (n, count)
+
+
+def newton_batch(residual, jacobian, x0: np.ndarray, p: np.ndarray, iterations: int = NEWTON_ITERATIONS):
+    """Damped Newton on every column of x0 at once; returns (x, max-norm residual)."""
+    count = x0.shape[1]
+    fmap = residual.map(count)
+    jmap = jacobian.map(count)
+    n = x0.shape[0]
+    x = x0.copy()
+    pp = np.repeat(p[:, None], count, axis=1)
+    f = np.array(fmap(x, pp))
+    norm = np.max(np.abs(f), axis=0)
+    for _ in range(iterations):
+        active = norm > ROOT_TOL * 1e-2
+        if not np.any(active):
+            break
+        jac = np.array(jmap(x, pp)).reshape(n, count, n).transpose(1, 0, 2)
+        step = np.zeros_like(x)
+        for k in np.flatnonzero(active & np.isfinite(norm)):
+            try:
+                step[:, k] = np.linalg.solve(jac[k], -f[:, k])
+            except np.linalg.LinAlgError:
+                norm[k] = np.inf
+        # Backtracking: halve the step until the residual decreases (up to 2^-10).
+        alpha = np.ones(count)
+        for _ in range(11):
+            trial = x + alpha * step
+            ft = np.array(fmap(trial, pp))
+            nt = np.max(np.abs(ft), axis=0)
+            better = (nt < norm) | ~active
+            if np.all(better) or np.all(alpha[~better] < 2**-10):
+                break
+            alpha = np.where(better, alpha, alpha / 2)
+        accept = active & (nt < norm)
+        x[:, accept] = trial[:, accept]
+        f[:, accept] = ft[:, accept]
+        norm[accept] = nt[accept]
+        stalled = active & ~accept
+        norm[stalled] = np.where(norm[stalled] <= ROOT_TOL, norm[stalled], np.inf)
+    return x, norm
+
+
+def _case1_valid(tau: np.ndarray) -> bool:
+    tf = 2 * tau[-1]
+    gaps = np.diff(np.concatenate([[0.0], tau]))
+    return bool(np.all(np.isfinite(tau)) and np.all(gaps > GAP_RTOL * tf))
+
+
+def solve_case1(problem: Case1, seeds: int, rng, p: np.ndarray | None = None) -> Roots:
+    residual, jacobian = problem.functions
+    p = problem.params() if p is None else p
+    bracket = time_bracket(problem.plant, problem.orders, problem.modes)
+    x0 = _case1_seeds(problem.n_unknowns, seeds, bracket, rng)
+    x, norm = newton_batch(residual, jacobian, x0, p)
+    ok = norm <= ROOT_TOL
+    valid = [k for k in np.flatnonzero(ok) if _case1_valid(x[:, k])]
+    xs, tfs = _distinct([x[:, k] for k in valid], [2 * x[-1, k] for k in valid])
+    return Roots(x=xs, tf=tfs, seeds=seeds, converged=int(np.sum(ok)))
+
+
+# ---------------------------------------------------------------- case 2
+
+
+def _case2_seeds(problem: Case2, count: int, bracket, rng) -> np.ndarray:
+    lo, hi = bracket
+    seeds = []
+    for _ in range(count):
+        tf = rng.uniform(lo, hi)
+        row = []
+        for _jet in (0, 1):
+            cuts = np.sort(rng.uniform(0.0, tf, 2 * problem.pulses))
+            for k in range(problem.pulses):
+                row += [cuts[2 * k], cuts[2 * k + 1] - cuts[2 * k]]
+        seeds.append(row + [tf])
+    return np.array(seeds).T
+
+
+def _case2_nlp(problem: Case2):
+    x = ca.SX.sym("x", problem.n_unknowns)
+    p = ca.SX.sym("p", problem.n_params)
+    g_eq = problem.constraint_expr(x, p)
+    g_in = problem.ordering_expr(x)
+    nlp = {"x": x, "p": p, "f": x[-1], "g": ca.vertcat(g_eq, g_in)}
+    opts = {
+        "ipopt.print_level": 0,
+        "print_time": False,
+        "ipopt.tol": 1e-12,
+        "ipopt.constr_viol_tol": 1e-13,
+        "ipopt.max_iter": 300,
+        "ipopt.sb": "yes",
+    }
+    solver = ca.nlpsol("case2", "ipopt", nlp, opts)
+    n_eq = g_eq.numel()
+    bounds = {
+        "lbg": np.zeros(n_eq + g_in.numel()),
+        "ubg": np.concatenate([np.zeros(n_eq), np.full(g_in.numel(), np.inf)]),
+        "lbx": np.zeros(problem.n_unknowns),
+        "ubx": np.full(problem.n_unknowns, np.inf),
+    }
+    # The constraints are invariant under a time shift once the rigid velocity
+    # vanishes; pinning the lead jet's first pulse to t = 0 removes that freedom.
+    bounds["ubx"][problem.lead_start_index()] = 0.0
+    return solver, bounds
+
+
+KKT_TOL = 1e-7
+
+
+def is_local_minimum(problem: Case2, x: np.ndarray, p: np.ndarray) -> bool:
+    """First-order (KKT) check of a case-2 point, independent of IPOPT's own verdict.
+
+    The equalities are rank-deficient at symmetric solutions (one of the
+    vibration equations follows from the others), which can make IPOPT stop on
+    a feasible but non-stationary point. Least squares tolerates the rank
+    deficiency: grad t_f must be a combination of the equality gradients and
+    of active ordering gradients with non-negative weights.
+    """
+    _, _, jac_eq, jac_in = problem.functions
+    ordering = np.array(problem.functions[1](x, p)).ravel()
+    active = ordering <= 1e-9 * x[-1]
+    rows = [np.array(jac_eq(x, p)), np.eye(problem.n_unknowns)[[problem.lead_start_index()]]]
+    n_free = sum(r.shape[0] for r in rows)
+    a = np.vstack(rows + [np.array(jac_in(x, p))[active]])
+    grad = np.zeros(problem.n_unknowns)
+    grad[-1] = 1.0
+    mu, *_ = np.linalg.lstsq(a.T, grad, rcond=1e-10)
+    stationary = np.linalg.norm(a.T @ mu - grad) <= KKT_TOL
+    return bool(stationary and np.all(mu[n_free:] >= -KKT_TOL))
+
+
+def polish_case2(problem: Case2, x: np.ndarray, p: np.ndarray, iterations: int = 8) -> np.ndarray:
+    """Minimum-norm Gauss-Newton on the equalities and active bounds.
+
+    IPOPT stops at ~1e-11 on the rank-deficient symmetric problems; these
+    steps bring the residual to rounding level while moving x as little as
+    possible (so t_f changes by the order of the residual removed).
+    """
+    g_fun, h_fun, jg_fun, jh_fun = problem.functions
+    active = np.array(h_fun(x, p)).ravel() <= 1e-9 * x[-1]
+    lead = np.eye(problem.n_unknowns)[[problem.lead_start_index()]]
+    for _ in range(iterations):
+        g = np.concatenate([np.array(g_fun(x, p)).ravel(), lead @ x, np.array(h_fun(x, p)).ravel()[active]])
+        if np.max(np.abs(g)) < 1e-15:
+            break
+        jac = np.vstack([np.array(jg_fun(x, p)), lead, np.array(jh_fun(x, p))[active]])
+        x = x - np.linalg.lstsq(jac, g, rcond=1e-12)[0]
+    x[problem.lead_start_index()] = 0.0  # exactly, not 1e-30
+    return x
+
+
+def solve_case2(problem: Case2, seeds: int, rng, p: np.ndarray | None = None) -> Roots:
+    solver, bounds = _case2_nlp(problem)
+    constraints, ordering, _, _ = problem.functions
+    p = problem.params() if p is None else p
+    bracket = time_bracket(problem.plant, problem.orders, problem.modes)
+    x0 = _case2_seeds(problem, seeds, bracket, rng)
+    xs, tfs = [], []
+    converged = 0
+    for k in range(seeds):
+        sol = solver(x0=x0[:, k], p=p, **bounds)
+        if not solver.stats()["success"]:
+            continue
+        x = np.array(sol["x"]).ravel()
+        if np.max(np.abs(np.array(constraints(x, p)))) > 1e-9:
+            continue
+        converged += 1
+        x = polish_case2(problem, x, p)
+        if not is_local_minimum(problem, x, p):
+            continue
+        if np.min(np.array(ordering(x, p)).ravel()[problem.inner_slice()]) > GAP_RTOL * x[-1]:
+            xs.append(x)
+            tfs.append(x[-1])
+    xs, tfs = _distinct(xs, tfs)
+    return Roots(x=xs, tf=tfs, seeds=seeds, converged=converged)
+
+
+def make_problem(plant: Plant, actuator: str, orders, pulses: int | None):
+    modes, _ = constrained_modes(plant, orders)
+    if actuator == "two-sided":
+        return Case1(plant=plant, orders=tuple(orders), modes=modes)
+    pulses = pulses or 1 + sum(orders[i] for i in modes)
+    return Case2(plant=plant, orders=tuple(orders), modes=modes, pulses=pulses)
+
+
+def find_roots(problem, seeds: int, seed: int) -> Roots:
+    rng = np.random.default_rng(seed)
+    if isinstance(problem, Case1):
+        return solve_case1(problem, seeds, rng)
+    return solve_case2(problem, seeds, rng)
+
+
+# ---------------------------------------------------------------- the pipeline stage
+
+
+class NoSolution(RuntimeError):
+    """No valid root was found, or a root failed an independent check (exit 4)."""
+
+
+SHIP_RESIDUAL = 1e-10  # constraint residual a shipped root may have
+SHIP_REST = 1e-9  # exact-simulation error at t_f a shipped root may have
+
+
+def bounds_of(actuator: str) -> list[tuple[float, float]]:
+    return [(-1.0, 1.0)] if actuator == "two-sided" else [(0.0, 1.0), (-1.0, 0.0)]
+
+
+def check_root(problem, x: np.ndarray) -> Checks:
+    """Checks of a root along paths independent of the solver's equations where possible."""
+    plant = problem.plant
+    p = problem.params()
+    residual = problem.functions[0](x, p)
+    times, levels = problem.edges(x)
+    target = abs(plant.rigid_target)
+    pos_err, vel = response.rigid_error(plant, times, levels)
+    vibration = response.residual_amplitude(plant, times, levels) / target
+    a, b = certify.augmented_plant(plant, problem.modes, problem.orders)
+    z = certify.final_state(a, b, times, levels)
+    rest = 0.0
+    for j, (mode, k) in enumerate(certify.augmented_blocks(problem.modes, problem.orders)):
+        if mode is not None:
+            w = plant.omega[mode]
+            rest = max(rest, abs(z[2 * j]) * w**k / target, abs(z[2 * j + 1]) * w ** (k - 1) / target)
+    return Checks(
+        constraint_residual=float(np.max(np.abs(np.array(residual)))),
+        position_error=float(pos_err / plant.rigid_target),
+        final_velocity=float(vel * times[-1] / plant.rigid_target),
+        vibration=tuple(float(v) for v in vibration),
+        sensitivity_rest=float(rest),
+    )
+
+
+def _shippable(checks: Checks) -> str | None:
+    if checks.constraint_residual > SHIP_RESIDUAL:
+        return f"constraint residual {checks.constraint_residual:.2e} > {SHIP_RESIDUAL:g}"
+    worst = max([abs(checks.position_error), abs(checks.final_velocity), checks.sensitivity_rest, *checks.vibration])
+    if worst > SHIP_REST:
+        return f"exact simulation does not end at rest on target (worst {worst:.2e} > {SHIP_REST:g})"
+    return None
+
+
+def solve(spec) -> Solution:
+    """Spec -> the least-t_f valid root, checked and certified."""
+    problem = make_problem(spec.plant, spec.actuator, spec.orders, spec.pulses_per_jet)
+    roots = find_roots(problem, spec.seeds, spec.seed)
+    if not roots.x:
+        raise NoSolution(
+            f"no valid root from {roots.seeds} seeds ({roots.converged} converged to invalid ones); "
+            "try more solver.seeds" + (" or another solver.pulses_per_jet" if isinstance(problem, Case2) else "")
+        )
+    x = roots.x[0]
+    checks = check_root(problem, x)
+    why = _shippable(checks)
+    if why:
+        raise NoSolution(f"the best root (t_f = {roots.tf[0]:.6f} s) failed an independent check: {why}")
+    times, levels = problem.edges(x)
+    cert = certify.certify(spec.plant, problem.modes, problem.orders, times, levels, bounds_of(spec.actuator))
+    pulses = tuple((j, float(a), float(w)) for j, a, w in problem.pulse_list(x)) if isinstance(problem, Case2) else ()
+    return Solution(
+        case=spec.case,
+        actuator=spec.actuator,
+        orders=tuple(spec.orders),
+        modes=problem.modes,
+        times=times,
+        levels=levels,
+        x=x,
+        pulses=pulses,
+        roots_tf=tuple(roots.tf),
+        seeds=roots.seeds,
+        converged=roots.converged,
+        checks=checks,
+        certificate=cert,
+        spec_sha256=spec.sha256,
+    )

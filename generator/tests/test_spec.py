@@ -1,0 +1,151 @@
+"""Bad specs: exit status 2, a message naming the key path and what is allowed, no output left."""
+import copy
+import re
+import tomllib
+
+import pytest
+
+from jetshape import cli
+from jetshape import spec as spec_mod
+from conftest import EXAMPLES, ROOT
+
+BASE = tomllib.loads((EXAMPLES / "paper_case1.toml").read_text())
+PAIR = tomllib.loads((EXAMPLES / "paper_case2.toml").read_text())
+MODAL = {
+    "plant": {"form": "modal", "rigid_gain": 0.5, "mode": [{"omega": 1.4142135623730951, "gain": 0.5}]},
+    "actuator": {"type": "two-sided"},
+    "maneuver": {"rigid_displacement": 1.0},
+}
+
+
+def edit(base, path, value):
+    doc = copy.deepcopy(base)
+    *parents, last = path
+    node = doc
+    for key in parents:
+        node = node.setdefault(key, {}) if isinstance(key, str) else node[key]
+    if value is DELETE:
+        del node[last]
+    else:
+        node[last] = value
+    return doc
+
+
+DELETE = object()
+
+# (document, key path the message must name, words that say what is allowed)
+BAD = [
+    (edit(BASE, ["plant", "form"], "beam"), "plant.form", "one of 'chain', 'matrices', 'modal'"),
+    (edit(BASE, ["plant", "masses"], [1.0, -1.0]), "plant.masses[1]", "> 0"),
+    (edit(BASE, ["plant", "masses"], [1.0, "heavy"]), "plant.masses[1]", "finite number"),
+    (edit(BASE, ["plant", "springs"], [1.0, 2.0]), "plant.springs", "len(masses) - 1 = 1"),
+    (edit(BASE, ["plant", "mass"], [1.0]), "plant.mass", "unknown key; allowed:"),
+    (edit(BASE, ["plants"], {}), "plants", "unknown section; allowed:"),
+    (edit(BASE, ["maneuver"], DELETE), "maneuver", "required"),
+    (edit(BASE, ["actuator", "type"], "three-sided"), "actuator.type", "'two-sided', 'one-sided-pair'"),
+    (edit(BASE, ["actuator", "body"], 3), "actuator.body", "1..2"),
+    (edit(BASE, ["actuator", "body"], DELETE), "actuator.body", "required"),
+    (edit(PAIR, ["actuator", "bodies"], [1]), "actuator.bodies", "must list 2 bodies"),
+    (edit(BASE, ["maneuver", "final_position"], [1.0, 2.0]), "maneuver.final_position", "rigid-body motion"),
+    (edit(BASE, ["maneuver", "final_position"], [1.0]), "maneuver.final_position", "one position per body (2"),
+    (edit(BASE, ["maneuver", "final_position"], [0.0, 0.0]), "maneuver", "zero rigid displacement"),
+    (edit(BASE, ["robustness", "order"], 5), "robustness.order", "<= 4"),
+    (edit(BASE, ["robustness", "order"], 1.5), "robustness.order", "integer"),
+    (edit(BASE, ["robustness", "order"], [1, 1]), "robustness.order", "one order per flexible mode (1"),
+    (edit(BASE, ["plant", "zeta"], [0.02]), "plant.zeta[0]", "must be 0"),
+    (edit(BASE, ["solver"], {"seeds": 0}), "solver.seeds", ">= 8"),
+    (edit(BASE, ["solver"], {"pulses_per_jet": 2}), "solver.pulses_per_jet", "only for a one-sided-pair"),
+    (
+        {"plant": {"form": "matrices", "M": [[1, 0], [0, 1]], "K": [[1, -1], [-2, 1]], "G": [[1], [0]]},
+         "actuator": {"type": "two-sided"}, "maneuver": {"final_position": [1, 1]}},
+        "plant.K", "symmetric",
+    ),
+    (
+        {"plant": {"form": "matrices", "M": [[1, 0], [0, 1]], "K": [[0, 0], [0, 0]], "G": [[1], [0]]},
+         "actuator": {"type": "two-sided"}, "maneuver": {"final_position": [1, 1]}},
+        "plant", "exactly one",
+    ),
+    (edit(MODAL, ["plant", "mode", 0, "gain"], [0.5, 0.5]), "plant.mode[0].gain", "1 gain(s)"),
+    (edit(MODAL, ["plant", "mode", 0, "omega"], -1.0), "plant.mode[0].omega", "> 0"),
+    (edit(MODAL, ["plant", "mode", 0, "zeta"], 0.1), "plant.mode[0].zeta", "must be 0"),
+    (edit(MODAL, ["maneuver"], {"final_position": [1.0]}), "maneuver.final_position", "not allowed"),
+]
+
+
+@pytest.mark.parametrize("doc, path, allowed", BAD, ids=[b[1] + ":" + b[2][:20] for b in BAD])
+def test_bad_spec_exits_2_names_key_and_leaves_nothing(tmp_path, capsys, doc, path, allowed):
+    spec_file = tmp_path / "bad.toml"
+    spec_file.write_text(_to_toml(doc))
+    out = tmp_path / "out.json"
+    assert cli.main(["solve", str(spec_file), "--json", "-o", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert f"spec error: {path}:" in err or f"spec error: {path} " in err, err
+    assert allowed in err, err
+    assert list(tmp_path.iterdir()) == [spec_file]
+
+
+def test_at_least_twelve_kinds():
+    assert len({b[1] for b in BAD}) >= 12
+
+
+def test_not_toml_and_missing_file(tmp_path, capsys):
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[plant\nform = 1")
+    assert cli.main(["solve", str(bad)]) == 2
+    assert "not valid TOML" in capsys.readouterr().err
+    assert cli.main(["solve", str(tmp_path / "missing.toml")]) == 2
+    assert "cannot read" in capsys.readouterr().err
+
+
+def test_every_schema_key_is_documented():
+    doc = (ROOT / "docs" / "spec.md").read_text()
+    for section, fields in spec_mod.SCHEMA.items():
+        heading = f"[[{section}]]" if section == "plant.mode" else f"[{section}]"
+        assert heading in doc, section
+        for key in fields:
+            assert re.search(rf"\| `{re.escape(key)}` \|", doc), f"{section}.{key} missing in docs/spec.md"
+
+
+def test_hash_ignores_formatting_not_content(tmp_path):
+    a = spec_mod.load(EXAMPLES / "paper_case1.toml")
+    text = (EXAMPLES / "paper_case1.toml").read_text()
+    reformatted = tmp_path / "b.toml"
+    reformatted.write_text("# another comment\n" + text.replace(" = ", "="))
+    assert spec_mod.load(reformatted).sha256 == a.sha256
+    moved = tmp_path / "c.toml"
+    moved.write_text(text.replace("final_position = [1.0, 1.0]", "final_position = [2.0, 2.0]"))
+    assert spec_mod.load(moved).sha256 != a.sha256
+
+
+def _to_toml(doc) -> str:
+    """Minimal TOML writer for the test documents (tables, arrays of tables, scalars, lists)."""
+    lines = []
+
+    def value(v):
+        if isinstance(v, str):
+            return '"' + v + '"'
+        if isinstance(v, bool):
+            return "true" if v else "false"
+        if isinstance(v, list):
+            return "[" + ", ".join(value(x) for x in v) + "]"
+        return repr(v)
+
+    def table(name, t):
+        scalars = {k: v for k, v in t.items() if not isinstance(v, dict) and not _is_table_array(v)}
+        lines.append(f"[{name}]")
+        lines.extend(f"{k} = {value(v)}" for k, v in scalars.items())
+        for k, v in t.items():
+            if isinstance(v, dict):
+                table(f"{name}.{k}", v)
+            elif _is_table_array(v):
+                for item in v:
+                    lines.append(f"[[{name}.{k}]]")
+                    lines.extend(f"{kk} = {value(vv)}" for kk, vv in item.items())
+
+    for name, t in doc.items():
+        table(name, t)
+    return "\n".join(lines) + "\n"
+
+
+def _is_table_array(v):
+    return isinstance(v, list) and v and all(isinstance(x, dict) for x in v)

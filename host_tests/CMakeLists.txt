@@ -1,0 +1,192 @@
+# jetshape host tests: the firmware runtime compiled for the workstation and
+# checked with Unity through CTest.
+#
+#   cmake -S host_tests -B build/host_tests
+#   cmake --build build/host_tests
+#   ctest --test-dir build/host_tests --output-on-failure
+#
+# Unity is resolved in the order of DESIGN.md "Unity" (first hit wins):
+#   1. an installed Unity:   find_package(unity CONFIG)  (skip it with
+#                            -DCMAKE_DISABLE_FIND_PACKAGE_unity=ON)
+#   2. a Unity source tree:  -DUNITY_SOURCE_DIR=/path/to/Unity
+#   3. the pinned release:   -DJETSHAPE_UNITY_DOWNLOAD=ON (SHA-256 checked)
+#   4. our compatible harness in unity_compat/ (see its README.md)
+# The configure step prints which one was chosen.
+cmake_minimum_required(VERSION 3.20)
+project(jetshape_host_tests LANGUAGES C)
+
+set(UNITY_SOURCE_DIR "" CACHE PATH
+  "A Unity source tree (the folder that holds src/unity.c)")
+option(JETSHAPE_UNITY_DOWNLOAD
+  "Download the pinned Unity release if no installed or given Unity is found" OFF)
+# The pinned release. The hash is that of GitHub's tag archive; it equals
+# `git archive --format=tar --prefix=Unity-2.6.0/ v2.6.0 | gzip -n | sha256sum`
+# on the upstream repository, so it can be re-derived without trusting a download.
+set(JETSHAPE_UNITY_VERSION "2.6.0")
+set(JETSHAPE_UNITY_SHA256 "aa4c9fb1ae5fc5242f914c65f3557e817e40cb37f04a31e5ff76d1ab89dbf674")
+set(JETSHAPE_UNITY_URL
+  "https://github.com/ThrowTheSwitch/Unity/archive/refs/tags/v${JETSHAPE_UNITY_VERSION}.tar.gz"
+  CACHE STRING "Where the pinned Unity release is downloaded from (a mirror may be given)")
+# Passed by the top-level Makefile; generated-table tests will run the
+# generator with it once `jetshape generate` exists.
+set(JETSHAPE_PYTHON "" CACHE FILEPATH "Python interpreter with jetshape installed")
+
+enable_testing()
+
+add_subdirectory("${CMAKE_CURRENT_SOURCE_DIR}/../firmware"
+                 "${CMAKE_CURRENT_BINARY_DIR}/firmware")
+
+# ---------------------------------------------------------------------------
+# Unity resolution. Each step either defines the target jetshape_unity_impl
+# and sets JETSHAPE_UNITY_CHOSEN, or leaves both unset for the next step.
+# ---------------------------------------------------------------------------
+
+# The tests use TEST_ASSERT_DOUBLE_WITHIN, which real Unity only provides when
+# both the library and the test are compiled with UNITY_INCLUDE_DOUBLE.
+set(JETSHAPE_UNITY_DEFINITIONS UNITY_INCLUDE_DOUBLE)
+
+# An installed Unity is only usable if it was built with double support;
+# otherwise the double assertions would fail to link, so look further.
+function(_jet_installed_unity_has_double out)
+  include(CheckCSourceCompiles)
+  set(CMAKE_REQUIRED_LIBRARIES unity::framework)
+  set(CMAKE_REQUIRED_DEFINITIONS -DUNITY_INCLUDE_DOUBLE)
+  set(CMAKE_REQUIRED_QUIET ON)
+  check_c_source_compiles([[
+#include "unity.h"
+void setUp(void) {}
+void tearDown(void) {}
+static void probe(void) { TEST_ASSERT_DOUBLE_WITHIN(1.0, 0.0, 0.0); }
+int main(void) { UNITY_BEGIN(); RUN_TEST(probe); return UNITY_END(); }
+]] JETSHAPE_INSTALLED_UNITY_HAS_DOUBLE)
+  set(${out} ${JETSHAPE_INSTALLED_UNITY_HAS_DOUBLE} PARENT_SCOPE)
+endfunction()
+
+# Unity from source is compiled here, with its own (not our -Werror) flags:
+# it is third-party code and its warnings are not ours to fix.
+function(_jet_unity_from_source dir)
+  add_library(jetshape_unity_impl STATIC "${dir}/src/unity.c")
+  target_include_directories(jetshape_unity_impl SYSTEM PUBLIC "${dir}/src")
+  target_compile_definitions(jetshape_unity_impl PUBLIC ${JETSHAPE_UNITY_DEFINITIONS})
+  set_target_properties(jetshape_unity_impl PROPERTIES C_STANDARD 99 C_EXTENSIONS OFF)
+endfunction()
+
+# 1. installed
+find_package(unity CONFIG QUIET)
+if(unity_FOUND AND TARGET unity::framework)
+  _jet_installed_unity_has_double(_jet_double_ok)
+  if(_jet_double_ok)
+    add_library(jetshape_unity_impl INTERFACE)
+    target_link_libraries(jetshape_unity_impl INTERFACE unity::framework)
+    target_compile_definitions(jetshape_unity_impl INTERFACE ${JETSHAPE_UNITY_DEFINITIONS})
+    set(JETSHAPE_UNITY_CHOSEN "installed Unity ${unity_VERSION} (${unity_DIR})")
+  else()
+    message(STATUS "jetshape: installed Unity at ${unity_DIR} lacks UNITY_INCLUDE_DOUBLE support; not used")
+  endif()
+endif()
+
+# 2. a given source tree: the user asked for it, so a wrong path is an error.
+if(NOT JETSHAPE_UNITY_CHOSEN AND UNITY_SOURCE_DIR)
+  if(NOT EXISTS "${UNITY_SOURCE_DIR}/src/unity.c")
+    message(FATAL_ERROR "UNITY_SOURCE_DIR=${UNITY_SOURCE_DIR} has no src/unity.c")
+  endif()
+  _jet_unity_from_source("${UNITY_SOURCE_DIR}")
+  set(JETSHAPE_UNITY_CHOSEN "Unity sources at ${UNITY_SOURCE_DIR}")
+endif()
+
+# 3. the pinned release. file(DOWNLOAD) with STATUS and our own hash check
+# (rather than FetchContent, whose failures are fatal) so that no network or
+# a wrong archive falls through to the harness with a warning.
+if(NOT JETSHAPE_UNITY_CHOSEN AND JETSHAPE_UNITY_DOWNLOAD)
+  set(_jet_dl_dir "${CMAKE_CURRENT_BINARY_DIR}/_unity")
+  set(_jet_tarball "${_jet_dl_dir}/Unity-${JETSHAPE_UNITY_VERSION}.tar.gz")
+  set(_jet_src "${_jet_dl_dir}/Unity-${JETSHAPE_UNITY_VERSION}")
+  set(_jet_ok FALSE)
+  if(EXISTS "${_jet_src}/src/unity.c")
+    set(_jet_ok TRUE)
+  else()
+    message(STATUS "jetshape: downloading Unity ${JETSHAPE_UNITY_VERSION} from ${JETSHAPE_UNITY_URL}")
+    file(DOWNLOAD "${JETSHAPE_UNITY_URL}" "${_jet_tarball}"
+         STATUS _jet_dl_status TIMEOUT 60 INACTIVITY_TIMEOUT 15)
+    list(GET _jet_dl_status 0 _jet_dl_code)
+    if(NOT _jet_dl_code EQUAL 0)
+      list(GET _jet_dl_status 1 _jet_dl_msg)
+      message(WARNING "jetshape: Unity download failed (${_jet_dl_msg}); falling back")
+    else()
+      file(SHA256 "${_jet_tarball}" _jet_hash)
+      if(NOT _jet_hash STREQUAL JETSHAPE_UNITY_SHA256)
+        message(WARNING "jetshape: Unity archive SHA-256 is ${_jet_hash}, "
+                        "expected ${JETSHAPE_UNITY_SHA256}; not used, falling back")
+      else()
+        file(ARCHIVE_EXTRACT INPUT "${_jet_tarball}" DESTINATION "${_jet_dl_dir}")
+        if(EXISTS "${_jet_src}/src/unity.c")
+          set(_jet_ok TRUE)
+        else()
+          message(WARNING "jetshape: Unity archive has no Unity-${JETSHAPE_UNITY_VERSION}/src/unity.c; falling back")
+        endif()
+      endif()
+    endif()
+    if(NOT _jet_ok)
+      file(REMOVE "${_jet_tarball}")
+    endif()
+  endif()
+  if(_jet_ok)
+    _jet_unity_from_source("${_jet_src}")
+    set(JETSHAPE_UNITY_CHOSEN "Unity ${JETSHAPE_UNITY_VERSION} downloaded, SHA-256 checked (${_jet_src})")
+  endif()
+endif()
+
+# 4. our harness: held to the project's own warning flags.
+if(NOT JETSHAPE_UNITY_CHOSEN)
+  add_library(jetshape_unity_impl STATIC
+    "${CMAKE_CURRENT_SOURCE_DIR}/unity_compat/unity.c")
+  target_include_directories(jetshape_unity_impl PUBLIC
+    "${CMAKE_CURRENT_SOURCE_DIR}/unity_compat")
+  target_compile_definitions(jetshape_unity_impl PUBLIC ${JETSHAPE_UNITY_DEFINITIONS})
+  set_target_properties(jetshape_unity_impl PROPERTIES C_STANDARD 99 C_EXTENSIONS OFF)
+  target_link_libraries(jetshape_unity_impl PRIVATE jetshape_warnings)
+  if(UNIX)
+    target_link_libraries(jetshape_unity_impl PRIVATE m)
+  endif()
+  set(JETSHAPE_UNITY_CHOSEN "jetshape's Unity-compatible harness (host_tests/unity_compat)")
+endif()
+
+message(STATUS "jetshape: Unity = ${JETSHAPE_UNITY_CHOSEN}")
+
+# ---------------------------------------------------------------------------
+# jet_add_unity_test(NAME <name> SOURCES <src>... [LABELS <label>...]
+#                    [LIBRARIES <target>...] [INCLUDE_DIRS <dir>...])
+#
+# One Unity test executable, linked with the chosen Unity and the runtime,
+# compiled with the project's warning flags and registered with CTest.
+# Unity's UNITY_END() returns the failure count, so a failing test exits
+# non-zero and CTest reports it.
+# ---------------------------------------------------------------------------
+function(jet_add_unity_test)
+  cmake_parse_arguments(PARSE_ARGV 0 T "" "NAME" "SOURCES;LABELS;LIBRARIES;INCLUDE_DIRS")
+  if(NOT T_NAME OR NOT T_SOURCES)
+    message(FATAL_ERROR "jet_add_unity_test: NAME and SOURCES are required")
+  endif()
+  add_executable(${T_NAME} ${T_SOURCES})
+  set_target_properties(${T_NAME} PROPERTIES C_STANDARD 99 C_EXTENSIONS OFF)
+  target_include_directories(${T_NAME} PRIVATE ${T_INCLUDE_DIRS})
+  target_link_libraries(${T_NAME} PRIVATE
+    ${T_LIBRARIES} jetshape_runtime jetshape_unity_impl jetshape_warnings)
+  if(UNIX)
+    # libm for tests that simulate the plant; harmless for the others.
+    target_link_libraries(${T_NAME} PRIVATE m)
+  endif()
+  add_test(NAME ${T_NAME} COMMAND ${T_NAME})
+  set_tests_properties(${T_NAME} PROPERTIES LABELS "unity;${T_LABELS}" TIMEOUT 120)
+endfunction()
+
+# ---------------------------------------------------------------------------
+# Tests
+# ---------------------------------------------------------------------------
+jet_add_unity_test(NAME test_scheduler
+  SOURCES test_scheduler.c
+  LABELS scheduler)
+
+# --- BEGIN table/crc tests (owned by the table-image work) ---
+# jet_add_unity_test(NAME test_table ... ) calls go here.
+# --- END table/crc tests ---
