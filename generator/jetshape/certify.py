@@ -18,6 +18,10 @@ which is still linear, and the robustness constraints are their rest
 conditions at t_f. This check does not reuse the constraint equations the
 solver solved: it builds A, B from the plant, takes matrix exponentials, and
 finds lambda_0 from the switch instants alone.
+
+The sign test proves the schedule fastest to wherever it ends, so the
+certificate also requires that end to be the target at rest (simulated exactly
+on the augmented plant).
 """
 from __future__ import annotations
 
@@ -34,6 +38,7 @@ INTERIOR = 0.1  # the margin is read on each interval less this fraction at each
 SAMPLES_PER_PERIOD = 64
 MIN_SAMPLES = 4000
 MARGIN_TOL = 1e-9
+ENDPOINT_TOL = 1e-9
 
 
 @dataclass(frozen=True)
@@ -42,6 +47,7 @@ class Certificate:
     margin: float  # min of sign-corrected sigma / max|sigma| away from the switches
     min_slope: float  # min |sigma'(t_s)| t_f / max|sigma| over the switches
     switch_residual: float  # max |sigma(t_s)| / max|sigma|
+    endpoint_error: float  # max scaled |z(t_f) - target| of the augmented plant (endpoint_deviation)
     costate_dimension: int  # dimension of the costates that vanish at every switch
     states: int  # order of the (augmented) plant the test ran on
     reason: str
@@ -98,6 +104,24 @@ def final_state(a, b, times, levels) -> np.ndarray:
         e = scipy.linalg.expm(block * h)
         z = e[:n, :n] @ z + e[:n, n:] @ u
     return z
+
+
+def endpoint_deviation(plant: Plant, modes, orders, times, levels) -> np.ndarray:
+    """Scaled |z(t_f) - target| per augmented state: the rigid pair first, then each mode's.
+
+    Positions are relative to the move, velocities times t_f; the k-th
+    frequency sensitivity is multiplied by w^k so every entry is dimensionless.
+    """
+    a, b = augmented_plant(plant, modes, orders)
+    z = final_state(a, b, np.asarray(times, dtype=float), np.asarray(levels, dtype=float).reshape(len(times), -1))
+    z[0] -= plant.rigid_target
+    tf = float(times[-1])
+    scale = np.empty_like(z)
+    for j, (mode, k) in enumerate(augmented_blocks(modes, orders)):
+        w = 1.0 / tf if mode is None else plant.omega[mode]
+        scale[2 * j] = w**k
+        scale[2 * j + 1] = w ** (k - 1)
+    return np.abs(z) * scale / abs(plant.rigid_target)
 
 
 def _rows(a, b, t):
@@ -166,18 +190,24 @@ def certify(plant: Plant, modes, orders, times, levels, bounds) -> Certificate:
     for t, k in switches:
         off_switch[np.isclose(grid, t, rtol=0, atol=1e-12 * tf), k] = False
     wrong = np.any(signed[off_switch] <= 0)
-    ok = margin > MARGIN_TOL and not wrong and min_slope > MARGIN_TOL and switch_res < 1e-7
-    reason = "switching function has the sign of -u on every interval and vanishes only at the switches"
+    endpoint = float(np.max(endpoint_deviation(plant, modes, orders, times, levels)))
+    ok = margin > MARGIN_TOL and not wrong and min_slope > MARGIN_TOL and switch_res < 1e-7 and endpoint < ENDPOINT_TOL
+    reason = (
+        "switching function has the sign of -u on every interval and vanishes only at the switches;"
+        " the schedule ends at the target at rest"
+    )
     if not ok:
-        reason = _why_not(margin, wrong, min_slope, switch_res)
-    return Certificate(ok, margin, float(min_slope), switch_res, basis.shape[1], n, reason)
+        reason = _why_not(margin, wrong, min_slope, switch_res, endpoint)
+    return Certificate(ok, margin, float(min_slope), switch_res, endpoint, basis.shape[1], n, reason)
 
 
 def _fail(n, dim, reason):
-    return Certificate(False, float("-inf"), 0.0, float("inf"), dim, n, reason)
+    return Certificate(False, float("-inf"), 0.0, float("inf"), float("inf"), dim, n, reason)
 
 
-def _why_not(margin, wrong, min_slope, switch_res):
+def _why_not(margin, wrong, min_slope, switch_res, endpoint):
+    if endpoint >= ENDPOINT_TOL:
+        return f"optimal only for where it ends: the schedule misses the target or leaves motion (deviation {endpoint:.3g})"
     if wrong or margin <= MARGIN_TOL:
         return f"switching function has the wrong sign or an extra zero (margin {margin:.3g})"
     if min_slope <= MARGIN_TOL:

@@ -291,19 +291,13 @@ def check_root(problem, x: np.ndarray) -> Checks:
     target = abs(plant.rigid_target)
     pos_err, vel = response.rigid_error(plant, times, levels)
     vibration = response.residual_amplitude(plant, times, levels) / target
-    a, b = certify.augmented_plant(plant, problem.modes, problem.orders)
-    z = certify.final_state(a, b, times, levels)
-    rest = 0.0
-    for j, (mode, k) in enumerate(certify.augmented_blocks(problem.modes, problem.orders)):
-        if mode is not None:
-            w = plant.omega[mode]
-            rest = max(rest, abs(z[2 * j]) * w**k / target, abs(z[2 * j + 1]) * w ** (k - 1) / target)
+    deviation = certify.endpoint_deviation(plant, problem.modes, problem.orders, times, levels)
     return Checks(
         constraint_residual=float(np.max(np.abs(np.array(residual)))),
         position_error=float(pos_err / plant.rigid_target),
         final_velocity=float(vel * times[-1] / plant.rigid_target),
         vibration=tuple(float(v) for v in vibration),
-        sensitivity_rest=float(rest),
+        sensitivity_rest=float(np.max(deviation[2:], initial=0.0)),
     )
 
 
