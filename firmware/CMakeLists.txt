@@ -20,7 +20,8 @@ endif()
 set(JETSHAPE_RUNTIME_SOURCES
   jet_scheduler.c
   # --- BEGIN table/crc sources (owned by the table-image work) ---
-  # jet_crc32.c and jet_table.c go here.
+  jet_crc32.c
+  jet_table.c
   # --- END table/crc sources ---
 )
 list(TRANSFORM JETSHAPE_RUNTIME_SOURCES PREPEND "${CMAKE_CURRENT_SOURCE_DIR}/")

@@ -1,0 +1,344 @@
+"""Shared table-image test vectors: ``python -m jetshape.vectors OUTDIR``.
+
+Writes into OUTDIR:
+
+* ``<name>.bin``       -- one image per vector: the valid ones and one per
+                          kind of fault, each built by :mod:`jetshape.table`;
+* ``index.txt``        -- one line per vector: name, expected status,
+                          version floor, file, description (``#`` comments);
+* ``limits.json``      -- the on-board limits every vector is checked against
+                          (usable with ``jetshape inspect --limits``);
+* ``jet_table_vectors.h`` -- the same vectors as C data (bytes, expected
+                          status enum and name, floor, and for the images the
+                          C encoder can produce, the table content), included
+                          by ``host_tests/test_table.c`` and ``fuzz/fuzz_table.c``.
+
+Every vector's expected status is what :func:`jetshape.table.validate`
+returns for it; :func:`build_vectors` asserts that, so Python and C are held
+to one list. The output is deterministic (no timestamps).
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+from . import table as T
+
+# The limits the vectors are checked against: a 4-jet configuration, jets
+# 0/1 and 2/3 opposing, single jets and two same-sense couples allowed.
+LIMITS = T.OnboardLimits(
+    spacecraft_id=42,
+    table_id=7,
+    thruster_config_id=3,
+    tick_rate_hz=1000,
+    max_edges=16,
+    jet_count=4,
+    allowed_masks=(0x1, 0x2, 0x4, 0x8, 0x5, 0xA),
+    forbidden_pairs=((0, 1), (2, 3)),
+    min_on_ticks=5,
+    min_off_ticks=5,
+    max_duration_ticks=60000,
+)
+BASE_VERSION = 4  # the table the C tests make active before checking the others
+FLOOR = BASE_VERSION  # the version floor most vectors are checked against
+
+VALID_EDGES = ((0, 0x5), (40, 0x1), (100, 0x0), (110, 0xA), (150, 0x2), (310, 0x0),
+               (320, 0x5), (360, 0x1), (420, 0x0))
+
+
+def _table(version: int = BASE_VERSION + 1, edges=VALID_EDGES, **kw) -> T.TableImage:
+    base = dict(spacecraft_id=LIMITS.spacecraft_id, table_id=LIMITS.table_id, version=version,
+                thruster_config_id=LIMITS.thruster_config_id, tick_rate_hz=LIMITS.tick_rate_hz,
+                edges=edges)
+    base.update(kw)
+    return T.TableImage(**base)
+
+
+def _recrc(data: bytes) -> bytes:
+    """Replace the trailer with the CRC of everything before it."""
+    return data[:-4] + T.crc32(data[:-4]).to_bytes(4, "big")
+
+
+def _flip(data: bytes, byte: int, bit: int = 0) -> bytes:
+    b = bytearray(data)
+    b[byte] ^= 1 << bit
+    return bytes(b)
+
+
+@dataclass(frozen=True)
+class Vector:
+    name: str
+    status: str
+    data: bytes
+    description: str
+    floor: int = FLOOR
+    table: T.TableImage | None = None  # set when the C encoder produces exactly `data`
+
+
+def build_vectors() -> list[Vector]:
+    valid = _table()
+    valid_bytes = T.encode(valid)
+    v: list[Vector] = []
+
+    def add(name, status, data, description, floor=FLOOR, table=None):
+        v.append(Vector(name, status, bytes(data), description, floor, table))
+
+    def canon(name, status, tbl, description, floor=FLOOR):
+        add(name, status, T.encode(tbl), description, floor, tbl)
+
+    def fault(name, status, tbl, description, floor=FLOOR):
+        # header fields overridden: not something the C encoder writes
+        add(name, status, T.encode(tbl), description, floor)
+
+    canon("base_v4", "OK", _table(version=BASE_VERSION), "the table made active first (version 4)", 0)
+    canon("valid", "OK", valid, "a valid two-axis bang-bang table, version 5")
+    canon("valid_single_edge", "OK", _table(edges=((0, 0),)), "one edge, all jets closed")
+    canon("valid_max_edges", "OK",
+          _table(edges=tuple((10 * i, 0x1 if i % 2 == 0 else 0) for i in range(16))),
+          "exactly max_edges (16) edges")
+    canon("valid_min_pulse", "OK", _table(edges=((0, 0x1), (5, 0), (10, 0x1), (15, 0))),
+          "pulses and gaps of exactly the minimum on/off time")
+
+    # format rules 1-8
+    add("empty", "E_TOO_SHORT", b"", "zero bytes")
+    add("header_only", "E_TOO_SHORT", valid_bytes[:T.HEADER_LEN], "a header without CRC")
+    add("short_of_minimum", "E_TOO_SHORT", valid_bytes[:T.MIN_IMAGE_LEN - 1], "51 bytes")
+    add("one_byte_short", "E_IMAGE_LENGTH", valid_bytes[:-1], "the valid image less its last byte")
+    add("one_byte_long", "E_IMAGE_LENGTH", valid_bytes + b"\x00", "the valid image plus a zero byte")
+    fault("bad_magic", "E_MAGIC", replace(valid, magic=0x4A455454), "magic 'JETT'")
+    fault("magic_byte_swapped", "E_MAGIC", replace(valid, magic=0x5354454A),
+          "magic written little-endian")
+    fault("format_major_2", "E_FORMAT_VERSION", replace(valid, format_major=2),
+          "unsupported major version 2")
+    fault("format_major_0", "E_FORMAT_VERSION", replace(valid, format_major=0), "major version 0")
+    fault("format_minor_1", "E_FORMAT_VERSION", replace(valid, format_minor=1),
+          "minor version newer than the reader")
+    fault("header_len_52", "E_HEADER_LENGTH", replace(valid, header_len=52), "header length 52")
+    fault("header_len_0", "E_HEADER_LENGTH", replace(valid, header_len=0), "header length 0")
+    fault("image_len_field_long", "E_IMAGE_LENGTH",
+          replace(valid, image_len=len(valid_bytes) + 8), "image length field 8 too large")
+    fault("image_len_field_short", "E_IMAGE_LENGTH",
+          replace(valid, image_len=len(valid_bytes) - 8), "image length field 8 too small")
+    fault("edge_count_ffffffff", "E_EDGE_COUNT", replace(valid, edge_count=0xFFFFFFFF),
+          "edge count 0xFFFFFFFF with 9 records (must not read past the image)")
+    fault("edge_count_ffffffff_no_records", "E_EDGE_COUNT",
+          replace(valid, edges=(), duration_ticks=0, edge_count=0xFFFFFFFF),
+          "edge count 0xFFFFFFFF in a 52-byte image")
+    fault("edge_count_plus_one", "E_EDGE_COUNT",
+          replace(valid, edge_count=len(VALID_EDGES) + 1), "edge count one more than the records")
+    fault("edge_count_minus_one", "E_EDGE_COUNT",
+          replace(valid, edge_count=len(VALID_EDGES) - 1), "edge count one less than the records")
+    padded = valid_bytes[:-4] + b"\x00\x00\x00\x00" + valid_bytes[-4:]
+    padded = padded[:T.OFF_IMAGE_LEN] + len(padded).to_bytes(4, "big") + padded[T.OFF_IMAGE_LEN + 4:]
+    add("partial_record", "E_EDGE_COUNT", _recrc(padded),
+        "4 stray bytes after the records, lengths and CRC consistent")
+    add("crc_flipped", "E_CRC", _flip(valid_bytes, len(valid_bytes) - 1), "CRC trailer bit 0 flipped")
+    add("record_corrupted", "E_CRC", _flip(valid_bytes, T.HEADER_LEN + 7, 3),
+        "a mask bit flipped, CRC not updated")
+    add("crc_zero", "E_CRC", valid_bytes[:-4] + b"\x00\x00\x00\x00", "CRC trailer zero")
+    fault("flags_nonzero", "E_RESERVED", replace(valid, flags=0x0001), "flags 0x0001")
+    fault("reserved_nonzero", "E_RESERVED", replace(valid, reserved=0x80000000),
+          "reserved 0x80000000")
+
+    # identity and version rules 9-13
+    canon("wrong_spacecraft", "E_SPACECRAFT", replace(valid, spacecraft_id=43), "spacecraft 43")
+    canon("wrong_table_id", "E_TABLE_ID", replace(valid, table_id=8), "table id 8")
+    canon("wrong_thruster_config", "E_THRUSTER_CONFIG", replace(valid, thruster_config_id=4),
+          "thruster configuration 4")
+    canon("wrong_tick_rate", "E_TICK_RATE", replace(valid, tick_rate_hz=100), "100 Hz")
+    canon("version_equal", "E_VERSION_REPLAY", _table(version=BASE_VERSION),
+          "replay of the active version")
+    canon("version_older", "E_VERSION_REPLAY", _table(version=BASE_VERSION - 1), "older version")
+    canon("version_zero", "E_VERSION_REPLAY", _table(version=0), "version 0, no table active", 0)
+
+    # content rules 14-19
+    canon("no_edges", "E_NO_EDGES", _table(edges=()), "zero edges")
+    canon("too_many_edges", "E_TOO_MANY_EDGES",
+          _table(edges=tuple((10 * i, 0x1 if i % 2 == 0 else 0) for i in range(18))),
+          "18 edges, at most 16")
+    canon("duration_over_max", "E_DURATION", _table(edges=((0, 0x1), (100, 0), (60001, 0))),
+          "duration 60001 ticks, at most 60000")
+    canon("tick_equal", "E_TICK_ORDER", _table(edges=((0, 0x1), (100, 0), (100, 0x2), (200, 0))),
+          "two edges at tick 100")
+    canon("tick_decreasing", "E_TICK_ORDER",
+          _table(edges=((0, 0x1), (100, 0), (90, 0x2), (200, 0))), "tick 90 after tick 100")
+    canon("jet_index_4", "E_JET_INDEX", _table(edges=((0, 0x10), (100, 0))),
+          "jet 4 of a 4-jet configuration")
+    canon("jet_index_31", "E_JET_INDEX", _table(edges=((0, 0x1), (100, 0x80000000), (200, 0))),
+          "jet 31")
+    canon("opposing_jets", "E_OPPOSING_JETS", _table(edges=((0, 0x1), (100, 0x3), (200, 0))),
+          "jets 0 and 1 (opposing) open together")
+    canon("opposing_jets_23", "E_OPPOSING_JETS", _table(edges=((0, 0xC), (100, 0))),
+          "jets 2 and 3 (opposing) open together")
+    canon("mask_not_allowed", "E_MASK", _table(edges=((0, 0x9), (100, 0))),
+          "jets 0 and 3: not opposing, not an allowed mask")
+    canon("pulse_too_short", "E_MIN_ON", _table(edges=((0, 0x1), (4, 0), (100, 0x2), (200, 0))),
+          "a 4-tick pulse, minimum 5")
+    canon("pulse_too_short_at_end", "E_MIN_ON",
+          _table(edges=((0, 0x1), (100, 0x5), (104, 0))), "jet 2 on for 4 ticks at the end")
+    canon("gap_too_short", "E_MIN_OFF", _table(edges=((0, 0x1), (100, 0), (104, 0x1), (200, 0))),
+          "jet 0 off for 4 ticks, minimum 5")
+    canon("jet_on_at_end", "E_JETS_ON_AT_END", _table(edges=((0, 0x1), (100, 0), (110, 0x2))),
+          "the last edge opens jet 1")
+    canon("duration_too_long", "E_DURATION_MISMATCH", replace(valid, duration_ticks=421),
+          "duration field 421, last edge at 420")
+    canon("duration_too_short", "E_DURATION_MISMATCH", replace(valid, duration_ticks=419),
+          "duration field 419, last edge at 420")
+
+    for vec in v:
+        got = T.validate(vec.data, LIMITS, vec.floor)
+        assert got == vec.status, f"vector {vec.name}: validate() gives {got}, listed {vec.status}"
+        assert len({x.name for x in v}) == len(v)
+    return v
+
+
+# --------------------------------------------------------------------------
+# Writers
+# --------------------------------------------------------------------------
+
+_BANNER = "generated by `python -m jetshape.vectors`; do not edit"
+
+
+def _c_bytes(data: bytes, indent: str = "    ") -> str:
+    if not data:
+        return indent + "0x00 /* placeholder: this vector is empty (len 0) */"
+    lines = []
+    for i in range(0, len(data), 12):
+        lines.append(indent + ", ".join(f"0x{b:02X}" for b in data[i:i + 12]) + ",")
+    return "\n".join(lines)
+
+
+def _c_u32(x: int) -> str:
+    return f"0x{x:08X}u"
+
+
+def render_c_header(vectors: list[Vector]) -> str:
+    L = LIMITS
+    out = [
+        f"/* jet_table_vectors.h - {_BANNER}. */",
+        "#ifndef JET_TABLE_VECTORS_H",
+        "#define JET_TABLE_VECTORS_H",
+        "",
+        "#include <stdint.h>",
+        '#include "jet_edge.h"',
+        '#include "jet_table.h"',
+        "",
+        f"#define JET_VECTOR_COUNT {len(vectors)}u",
+        f"#define JET_VECTOR_BASE_VERSION {BASE_VERSION}u",
+        "",
+        "typedef struct {",
+        "    const char *name;",
+        "    const char *status_name;   /* jet_table_status_name() of the expected status */",
+        "    jet_table_status_t status; /* what jet_table_validate() must return */",
+        "    uint32_t floor;            /* version floor passed to the validator */",
+        "    const uint8_t *bytes;",
+        "    uint32_t len;",
+        "    int has_table;             /* 1: jet_table_encode(info, edges) gives exactly bytes */",
+        "    jet_table_info_t info;",
+        "    const jet_edge_t *edges;",
+        "    uint32_t edge_count;",
+        "    const char *description;",
+        "} jet_vector_t;",
+        "",
+        "/* jetshape.table's status names, in enum order: the C enum must match. */",
+        f"#define JET_VECTOR_STATUS_NAME_COUNT {len(T.VALIDATION_STATUSES) + len(T.STORE_STATUSES)}u",
+        "static const char *const jet_vector_status_names[JET_VECTOR_STATUS_NAME_COUNT] = {",
+        *[f'    "{n}",' for n in (*T.VALIDATION_STATUSES, *T.STORE_STATUSES)],
+        "};",
+        "",
+        "/* The on-board limits every vector is checked against. */",
+        "static const jet_table_limits_t jet_vector_limits = {",
+        f"    {_c_u32(L.spacecraft_id)}, /* spacecraft_id */",
+        f"    {_c_u32(L.table_id)}, /* table_id */",
+        f"    {_c_u32(L.thruster_config_id)}, /* thruster_config_id */",
+        f"    {_c_u32(L.tick_rate_hz)}, /* tick_rate_hz */",
+        f"    {L.max_edges}u, /* max_edges */",
+        f"    {L.jet_count}u, /* jet_count */",
+        "    { " + ", ".join(_c_u32(m) for m in L.allowed_masks) + " }, /* allowed_mask */",
+        f"    {len(L.allowed_masks)}u, /* allowed_mask_count */",
+        "    { " + ", ".join(f"{{ {a}u, {b}u }}" for a, b in L.forbidden_pairs) + " }, /* forbidden_pair */",
+        f"    {len(L.forbidden_pairs)}u, /* forbidden_pair_count */",
+        f"    {L.min_on_ticks}u, /* min_on_ticks */",
+        f"    {L.min_off_ticks}u, /* min_off_ticks */",
+        f"    {L.max_duration_ticks}u /* max_duration_ticks */",
+        "};",
+        "",
+    ]
+    for i, vec in enumerate(vectors):
+        out.append(f"/* {vec.name}: {vec.description} -> {vec.status} */")
+        out.append(f"static const uint8_t jet_vector_{i}_bytes[] = {{")
+        out.append(_c_bytes(vec.data))
+        out.append("};")
+        if vec.table is not None and vec.table.edges:
+            out.append(f"static const jet_edge_t jet_vector_{i}_edges[] = {{")
+            for t, m in vec.table.edges:
+                out.append(f"    {{ {_c_u32(t)}, {_c_u32(m)} }},")
+            out.append("};")
+        out.append("")
+    out.append("static const jet_vector_t jet_vectors[JET_VECTOR_COUNT] = {")
+    for i, vec in enumerate(vectors):
+        t = vec.table
+        if t is not None:
+            info = (f"{{ {_c_u32(t.spacecraft_id)}, {_c_u32(t.table_id)}, {_c_u32(t.version)}, "
+                    f"{_c_u32(t.thruster_config_id)}, {_c_u32(t.tick_rate_hz)}, "
+                    f"{_c_u32(t.duration_ticks)} }}")
+            edges = f"jet_vector_{i}_edges" if t.edges else "(const jet_edge_t *)0"
+            n = len(t.edges)
+        else:
+            info, edges, n = "{ 0u, 0u, 0u, 0u, 0u, 0u }", "(const jet_edge_t *)0", 0
+        desc = vec.description.replace("\\", "\\\\").replace('"', '\\"')
+        out.append(f'    {{ "{vec.name}", "{vec.status}", JET_TABLE_{vec.status}, {vec.floor}u,')
+        out.append(f"      jet_vector_{i}_bytes, {len(vec.data)}u, {1 if t is not None else 0}, {info},")
+        out.append(f'      {edges}, {n}u, "{desc}" }},')
+    out.append("};")
+    out.append("")
+    out.append("#endif /* JET_TABLE_VECTORS_H */")
+    return "\n".join(out) + "\n"
+
+
+def render_index(vectors: list[Vector]) -> str:
+    lines = [f"# jetshape table-image test vectors; {_BANNER}.",
+             "# Checked against limits.json. Columns (tab-separated):",
+             "# name\texpected_status\tversion_floor\tfile\tdescription"]
+    for vec in vectors:
+        lines.append(f"{vec.name}\t{vec.status}\t{vec.floor}\t{vec.name}.bin\t{vec.description}")
+    return "\n".join(lines) + "\n"
+
+
+def _write_if_changed(path: Path, data: bytes) -> None:
+    # Leave unchanged files alone so build systems do not rebuild for nothing.
+    if path.exists() and path.read_bytes() == data:
+        return
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_bytes(data)
+    tmp.replace(path)
+
+
+def write_vectors(outdir: str | Path) -> list[Vector]:
+    outdir = Path(outdir)
+    outdir.mkdir(parents=True, exist_ok=True)
+    vectors = build_vectors()
+    for vec in vectors:
+        _write_if_changed(outdir / f"{vec.name}.bin", vec.data)
+    _write_if_changed(outdir / "index.txt", render_index(vectors).encode())
+    _write_if_changed(outdir / "limits.json",
+                      (json.dumps(LIMITS.to_dict(), indent=2) + "\n").encode())
+    _write_if_changed(outdir / "jet_table_vectors.h", render_c_header(vectors).encode())
+    return vectors
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else argv
+    if len(argv) != 1 or argv[0].startswith("-"):
+        print("usage: python -m jetshape.vectors OUTDIR", file=sys.stderr)
+        return 2
+    vectors = write_vectors(argv[0])
+    print(f"wrote {len(vectors)} table-image vectors to {argv[0]}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

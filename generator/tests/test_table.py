@@ -1,0 +1,564 @@
+"""Table image format v1: encoder, decoder, on-board rules, vectors, tools.
+
+The C half (firmware/jet_table.c) is compiled here with the host C compiler
+when one is available, so that the two implementations are held to the same
+bytes and the same statuses on thousands of images (the C Unity tests in
+host_tests/test_table.c check the other direction on the shared vectors).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import random
+import shutil
+import subprocess
+import tracemalloc
+import zlib
+from dataclasses import replace
+from pathlib import Path
+
+import pytest
+
+from jetshape import table as T
+from jetshape import vectors as V
+
+ROOT = Path(__file__).resolve().parents[2]
+FIRMWARE = ROOT / "firmware"
+HOST_TESTS = ROOT / "host_tests"
+
+VECTORS = V.build_vectors()
+BY_NAME = {v.name: v for v in VECTORS}
+VALID = BY_NAME["valid"]
+OK_VECTORS = [v for v in VECTORS if v.status == "OK"]
+
+
+def table(**kw) -> T.TableImage:
+    return V._table(**kw)
+
+
+# --------------------------------------------------------------------------
+# CRC and layout
+# --------------------------------------------------------------------------
+
+
+def test_crc32_check_value():
+    assert T.crc32(b"123456789") == 0xCBF43926
+    assert T.crc32(b"") == 0
+    assert T.crc32(b"\x00") == 0xD202EF8D == zlib.crc32(b"\x00")
+
+
+def test_encode_layout_byte_by_byte():
+    img = T.TableImage(spacecraft_id=0x01020304, table_id=0x05060708, version=0x090A0B0C,
+                       thruster_config_id=0x0D0E0F10, tick_rate_hz=0x11121314,
+                       edges=((0x21222324, 0x25262728), (0x31323334, 0)),
+                       duration_ticks=0x41424344)
+    data = T.encode(img)
+    assert len(data) == 48 + 2 * 8 + 4
+    expected_header = bytes.fromhex(
+        "4A455453"  # magic "JETS"
+        "0001" "0000"  # format 1.0
+        "0030" "0000"  # header length 48, flags 0
+        "00000044"  # image length 68
+        "01020304" "05060708" "090A0B0C" "0D0E0F10" "11121314"
+        "41424344"  # duration
+        "00000002"  # edge count
+        "00000000"  # reserved
+    )
+    assert data[:48] == expected_header
+    assert data[:4] == b"JETS"
+    assert data[48:64] == bytes.fromhex("2122232425262728" "3132333400000000")
+    assert data[64:] == zlib.crc32(data[:64]).to_bytes(4, "big")
+
+
+def test_duration_defaults_to_last_tick():
+    assert table(edges=((0, 1), (77, 0))).duration_ticks == 77
+    assert table(edges=()).duration_ticks == 0
+
+
+@pytest.mark.parametrize("field,value", [
+    ("spacecraft_id", -1), ("table_id", 2**32), ("version", 1.5), ("tick_rate_hz", True),
+    ("format_minor", 2**16), ("flags", -1),
+])
+def test_encode_refuses_out_of_range_fields(field, value):
+    with pytest.raises(ValueError, match=field):
+        T.encode(replace(VALID.table, **{field: value}))
+
+
+def test_encode_refuses_out_of_range_edge():
+    with pytest.raises(ValueError, match=r"edges\[1\].mask"):
+        T.encode(table(edges=((0, 1), (10, 2**32))))
+
+
+# --------------------------------------------------------------------------
+# Round trip
+# --------------------------------------------------------------------------
+
+
+def test_round_trip_vectors():
+    for v in VECTORS:
+        if v.table is not None and T._format_status(v.data)[0] == "OK":
+            assert T.decode(v.data) == v.table, v.name
+            assert T.encode(T.decode(v.data)) == v.data, v.name
+
+
+def test_round_trip_random_tables():
+    rng = random.Random(1234)
+    for _ in range(300):
+        n = rng.randrange(0, 40)
+        ticks = sorted(rng.sample(range(0, 2**32), n))
+        edges = tuple((t, rng.randrange(0, 2**32)) for t in ticks)
+        img = T.TableImage(spacecraft_id=rng.randrange(2**32), table_id=rng.randrange(2**32),
+                           version=rng.randrange(2**32), thruster_config_id=rng.randrange(2**32),
+                           tick_rate_hz=rng.randrange(2**32), edges=edges,
+                           duration_ticks=rng.randrange(2**32))
+        data = T.encode(img)
+        assert len(data) == 52 + 8 * n
+        back = T.decode(data)
+        assert back == img
+        assert T.encode(back) == data
+
+
+# --------------------------------------------------------------------------
+# Every fault kind
+# --------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("vec", VECTORS, ids=[v.name for v in VECTORS])
+def test_vector_has_its_status(vec):
+    assert T.validate(vec.data, V.LIMITS, vec.floor) == vec.status
+    status, reason = T.validation_result(vec.data, V.LIMITS, vec.floor)
+    assert status == vec.status and reason
+
+
+FORMAT_STATUSES = ["E_TOO_SHORT", "E_MAGIC", "E_FORMAT_VERSION", "E_HEADER_LENGTH",
+                   "E_IMAGE_LENGTH", "E_EDGE_COUNT", "E_CRC", "E_RESERVED"]
+
+
+@pytest.mark.parametrize("vec", [v for v in VECTORS if v.status in FORMAT_STATUSES],
+                         ids=lambda v: v.name)
+def test_decode_raises_naming_the_format_rule(vec):
+    with pytest.raises(T.TableImageError) as e:
+        T.decode(vec.data)
+    assert e.value.status == vec.status
+    assert str(e.value).startswith(vec.status + ":")
+
+
+@pytest.mark.parametrize("vec", OK_VECTORS, ids=lambda v: v.name)
+def test_valid_vectors_decode(vec):
+    assert T.decode(vec.data).version == vec.table.version
+
+
+def test_vectors_cover_every_validator_status():
+    covered = {v.status for v in VECTORS}
+    for status in T.VALIDATION_STATUSES:
+        if status not in ("E_NULL", "E_LIMITS"):  # C-only / limits: tested separately
+            assert status in covered, status
+
+
+def test_issue_fault_list_is_covered():
+    # the "Done when" list of issue 4, name -> status
+    wanted = {
+        "empty": "E_TOO_SHORT", "one_byte_short": "E_IMAGE_LENGTH",
+        "one_byte_long": "E_IMAGE_LENGTH", "bad_magic": "E_MAGIC",
+        "format_major_2": "E_FORMAT_VERSION", "wrong_spacecraft": "E_SPACECRAFT",
+        "wrong_table_id": "E_TABLE_ID", "wrong_thruster_config": "E_THRUSTER_CONFIG",
+        "version_equal": "E_VERSION_REPLAY", "version_older": "E_VERSION_REPLAY",
+        "edge_count_ffffffff": "E_EDGE_COUNT", "jet_index_4": "E_JET_INDEX",
+        "mask_not_allowed": "E_MASK", "tick_equal": "E_TICK_ORDER",
+        "opposing_jets": "E_OPPOSING_JETS", "pulse_too_short": "E_MIN_ON",
+        "jet_on_at_end": "E_JETS_ON_AT_END", "reserved_nonzero": "E_RESERVED",
+    }
+    for name, status in wanted.items():
+        assert BY_NAME[name].status == status
+        assert T.validate(BY_NAME[name].data, V.LIMITS, BY_NAME[name].floor) == status
+
+
+def test_rules_apply_in_documented_order():
+    lim = V.LIMITS
+    # broken twice: the earlier rule wins
+    both = replace(VALID.table, spacecraft_id=99, edges=((0, 0x3), (10, 0)))
+    assert T.validate(T.encode(both), lim, 4) == "E_SPACECRAFT"
+    both = replace(VALID.table, reserved=1, crc=0)
+    assert T.validate(T.encode(both), lim, 4) == "E_CRC"
+    both = replace(VALID.table, magic=0, format_major=9)
+    assert T.validate(T.encode(both), lim, 4) == "E_MAGIC"
+    both = replace(VALID.table, version=1, tick_rate_hz=1)
+    assert T.validate(T.encode(both), lim, 4) == "E_TICK_RATE"
+    both = table(version=1, edges=())
+    assert T.validate(T.encode(both), lim, 4) == "E_VERSION_REPLAY"
+    # within one edge: order, jet index, opposing pair, allowed set, min on, min off
+    assert T.validate(T.encode(table(edges=((5, 1), (5, 0x13), (9, 0)))), lim, 4) == "E_TICK_ORDER"
+    assert T.validate(T.encode(table(edges=((0, 0x13), (9, 0)))), lim, 4) == "E_JET_INDEX"
+    assert T.validate(T.encode(table(edges=((0, 0xB), (9, 0)))), lim, 4) == "E_OPPOSING_JETS"
+    # jet 0 off after 2 ticks (min on) and jet 2 back on after 1 tick (min off): on first
+    e = ((0, 0x4), (10, 0), (11, 0x1), (13, 0x4), (30, 0))
+    assert T.validate(T.encode(table(edges=e)), lim, 4) == "E_MIN_ON"
+    # an earlier edge's fault wins over a later edge's
+    e = ((0, 0x1), (3, 0), (10, 0x3), (20, 0))
+    assert T.validate(T.encode(table(edges=e)), lim, 4) == "E_MIN_ON"
+    # jets on at the end wins over a wrong duration
+    e = ((0, 0x1), (10, 0x2))
+    assert T.validate(T.encode(table(edges=e, duration_ticks=11)), lim, 4) == "E_JETS_ON_AT_END"
+
+
+def test_min_on_and_off_are_per_jet_and_inclusive():
+    lim = V.LIMITS
+    ok = ((0, 0x1), (5, 0), (10, 0x1), (15, 0))  # exactly 5 on, 5 off
+    assert T.validate(T.encode(table(edges=ok)), lim, 4) == "OK"
+    # jet 0 off, jet 2 on right away: a different jet, no off-time needed
+    assert T.validate(T.encode(table(edges=((0, 0x1), (5, 0x4), (10, 0)))), lim, 4) == "OK"
+    # jet 0 stays on across a mask change (0x5 -> 0x1): its pulse is 0..10
+    assert T.validate(T.encode(table(edges=((0, 0x5), (7, 0x1), (10, 0)))), lim, 4) == "OK"
+    # the first pulse of a jet needs no off-time before it
+    assert T.validate(T.encode(table(edges=((1, 0x1), (6, 0)))), lim, 4) == "OK"
+
+
+def test_version_floor():
+    assert T.validate(VALID.data, V.LIMITS, 0) == "OK"
+    assert T.validate(VALID.data, V.LIMITS, 4) == "OK"
+    assert T.validate(VALID.data, V.LIMITS, 5) == "E_VERSION_REPLAY"
+    assert T.validate(VALID.data, V.LIMITS, 2**32 - 1) == "E_VERSION_REPLAY"
+
+
+BAD_LIMITS = {
+    "max_edges_0": dict(max_edges=0),
+    "max_edges_over_capacity": dict(max_edges=T.CAP_MAX_EDGES + 1),
+    "jet_count_0": dict(jet_count=0),
+    "jet_count_33": dict(jet_count=33),
+    "mask_outside_jets": dict(allowed_masks=(0x10,)),
+    "pair_outside_jets": dict(forbidden_pairs=((0, 4),)),
+    "pair_same_jet": dict(forbidden_pairs=((2, 2),)),
+    "duration_2_31": dict(max_duration_ticks=2**31),
+    "tick_rate_0": dict(tick_rate_hz=0),
+    "too_many_masks": dict(allowed_masks=tuple(range(1, T.CAP_MAX_MASKS + 2))),
+    "too_many_pairs": dict(jet_count=32, forbidden_pairs=tuple((0, j) for j in range(1, 18))),
+    "negative_id": dict(spacecraft_id=-1),
+}
+
+
+@pytest.mark.parametrize("name", BAD_LIMITS)
+def test_invalid_limits(name):
+    lim = replace(V.LIMITS, **BAD_LIMITS[name])
+    assert lim.problems()
+    assert T.validate(VALID.data, lim, 0) == "E_LIMITS"
+    assert T.validate(b"", lim, 0) == "E_LIMITS"  # rule 0 comes first
+
+
+def test_limits_round_trip_dict():
+    assert T.OnboardLimits.from_dict(V.LIMITS.to_dict()) == V.LIMITS
+    with pytest.raises(ValueError, match="unknown"):
+        T.OnboardLimits.from_dict({**V.LIMITS.to_dict(), "jets": 3})
+
+
+# --------------------------------------------------------------------------
+# Robustness: every bit flip, every truncation, huge edge counts
+# --------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("vec", OK_VECTORS, ids=lambda v: v.name)
+def test_every_single_bit_flip_is_rejected(vec):
+    flips = 0
+    for byte in range(len(vec.data)):
+        for bit in range(8):
+            flipped = bytearray(vec.data)
+            flipped[byte] ^= 1 << bit
+            assert T.validate(bytes(flipped), V.LIMITS, vec.floor) != "OK", (byte, bit)
+            with pytest.raises(T.TableImageError):
+                T.decode(bytes(flipped))
+            flips += 1
+    assert flips == 8 * len(vec.data)
+
+
+@pytest.mark.parametrize("vec", OK_VECTORS, ids=lambda v: v.name)
+def test_every_truncation_is_rejected(vec):
+    for n in range(len(vec.data)):
+        status = T.validate(vec.data[:n], V.LIMITS, vec.floor)
+        assert status in ("E_TOO_SHORT", "E_IMAGE_LENGTH"), (n, status)
+        with pytest.raises(T.TableImageError):
+            T.decode(vec.data[:n])
+    # and every extension
+    for extra in (b"\x00", b"\x00" * 4, b"\x00" * 8, VALID.data[-4:]):
+        assert T.validate(vec.data + extra, V.LIMITS, vec.floor) == "E_IMAGE_LENGTH"
+
+
+@pytest.mark.parametrize("records", [0, 1, 9, 100])
+def test_huge_edge_count_is_rejected_without_reading_or_allocating(records):
+    img = table(edges=tuple((i * 10, 0) for i in range(records)), edge_count=0xFFFFFFFF)
+    data = T.encode(img)
+    assert len(data) == 52 + 8 * records
+    tracemalloc.start()
+    try:
+        status = T.validate(data, V.LIMITS, 4)
+        with pytest.raises(T.TableImageError) as e:
+            T.decode(data)
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert status == "E_EDGE_COUNT" and e.value.status == "E_EDGE_COUNT"
+    assert peak < 256 * 1024  # nothing sized by the edge count was built
+
+
+def test_huge_lengths_in_header():
+    # image length field at its maximum: the length rule catches it first
+    data = T.encode(replace(VALID.table, image_len=0xFFFFFFFF, edge_count=0xFFFFFFFF))
+    assert T.validate(data, V.LIMITS, 4) == "E_IMAGE_LENGTH"
+
+
+# --------------------------------------------------------------------------
+# Vectors on disk
+# --------------------------------------------------------------------------
+
+
+def test_vectors_written_and_deterministic(tmp_path):
+    assert V.main([str(tmp_path / "a")]) == 0
+    assert V.main([str(tmp_path / "b")]) == 0
+    a = sorted(p.name for p in (tmp_path / "a").iterdir())
+    assert a == sorted(p.name for p in (tmp_path / "b").iterdir())
+    for name in a:
+        assert (tmp_path / "a" / name).read_bytes() == (tmp_path / "b" / name).read_bytes(), name
+    lines = [l for l in (tmp_path / "a" / "index.txt").read_text().splitlines()
+             if l and not l.startswith("#")]
+    assert len(lines) == len(VECTORS)
+    limits = T.load_limits(tmp_path / "a" / "limits.json")
+    assert limits == V.LIMITS
+    for line in lines:
+        name, status, floor, file, _desc = line.split("\t")
+        data = (tmp_path / "a" / file).read_bytes()
+        assert data == BY_NAME[name].data
+        assert T.validate(data, limits, int(floor)) == status
+    header = (tmp_path / "a" / "jet_table_vectors.h").read_text()
+    for v in VECTORS:
+        assert f'"{v.name}", "{v.status}", JET_TABLE_{v.status},' in header
+
+
+def test_vectors_usage_error(capsys):
+    assert V.main([]) == 2
+    assert "usage" in capsys.readouterr().err
+
+
+# --------------------------------------------------------------------------
+# write_image (uplink) and inspect_main
+# --------------------------------------------------------------------------
+
+IDS = dict(spacecraft_id=42, table_id=7, version=5, thruster_config_id=3, tick_rate_hz=1000)
+
+
+def test_write_image(tmp_path):
+    path = tmp_path / "table.bin"
+    data = T.write_image(path, V.VALID_EDGES, **IDS)
+    assert path.read_bytes() == data == VALID.data
+    assert [p.name for p in tmp_path.iterdir()] == ["table.bin"]  # no temp file left
+
+
+def test_write_image_with_limits_refuses_bad_table_and_keeps_old_file(tmp_path):
+    path = tmp_path / "table.bin"
+    path.write_bytes(b"old")
+    with pytest.raises(T.TableImageError) as e:
+        T.write_image(path, ((0, 0x3), (10, 0)), **IDS, limits=V.LIMITS, active_version=4)
+    assert e.value.status == "E_OPPOSING_JETS"
+    assert path.read_bytes() == b"old"
+    assert T.write_image(path, V.VALID_EDGES, **IDS, limits=V.LIMITS, active_version=4) == VALID.data
+
+
+def test_write_image_is_atomic_when_replace_fails(tmp_path, monkeypatch):
+    path = tmp_path / "table.bin"
+    path.write_bytes(b"old")
+
+    def boom(src, dst):
+        raise OSError("disk full")
+
+    monkeypatch.setattr(T.os, "replace", boom)
+    with pytest.raises(OSError):
+        T.write_image(path, V.VALID_EDGES, **IDS)
+    assert path.read_bytes() == b"old"
+    assert [p.name for p in tmp_path.iterdir()] == ["table.bin"]
+
+
+@pytest.fixture
+def vecdir(tmp_path):
+    V.write_vectors(tmp_path)
+    return tmp_path
+
+
+def test_inspect_valid(vecdir, capsys):
+    rc = T.inspect_main([str(vecdir / "valid.bin"), "--limits", str(vecdir / "limits.json"),
+                         "--active-version", "4"])
+    out = capsys.readouterr().out
+    assert rc == 0
+    assert "status             OK" in out
+    assert "version            5" in out
+    assert "0x0000000a  1,3" in out  # edge 3 opens jets 1 and 3
+
+
+@pytest.mark.parametrize("vec", [v for v in VECTORS if v.status != "OK"], ids=lambda v: v.name)
+def test_inspect_invalid_exits_3_with_reason(vec, vecdir, capsys):
+    rc = T.inspect_main([str(vecdir / f"{vec.name}.bin"), "--limits",
+                         str(vecdir / "limits.json"), "--active-version", str(vec.floor), "--json"])
+    doc = json.loads(capsys.readouterr().out)
+    assert rc == 3
+    assert doc["valid"] is False and doc["status"] == vec.status and doc["reason"]
+
+
+def test_inspect_json_valid(vecdir, capsys):
+    rc = T.inspect_main([str(vecdir / "valid.bin"), "--limits", str(vecdir / "limits.json"),
+                         "--json"])
+    doc = json.loads(capsys.readouterr().out)
+    assert rc == 0 and doc["status"] == "OK" and doc["checked"] == "all"
+    assert doc["table"]["edges"] == [{"tick": t, "mask": m} for t, m in V.VALID_EDGES]
+    assert doc["crc32"] == f"{T.crc32(VALID.data[:-4]):#010x}"
+
+
+def test_inspect_without_limits_checks_format_only(vecdir, capsys):
+    assert T.inspect_main([str(vecdir / "wrong_spacecraft.bin"), "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["checked"] == "format"
+    assert T.inspect_main([str(vecdir / "crc_flipped.bin")]) == 3
+    assert "E_CRC" in capsys.readouterr().out
+
+
+def test_inspect_toml_limits(vecdir, tmp_path, capsys):
+    lim = V.LIMITS
+    toml = tmp_path / "limits.toml"
+    toml.write_text(
+        "[onboard_limits]\n"
+        + "".join(f"{k} = {json.dumps(v)}\n" for k, v in lim.to_dict().items()))
+    assert T.inspect_main([str(vecdir / "opposing_jets.bin"), "--limits", str(toml),
+                           "--active-version", "4"]) == 3
+    assert "E_OPPOSING_JETS" in capsys.readouterr().out
+
+
+def test_inspect_usage_errors(vecdir, tmp_path, capsys):
+    assert T.inspect_main([]) == 2
+    assert T.inspect_main([str(tmp_path / "missing.bin")]) == 2
+    bad = tmp_path / "bad.json"
+    bad.write_text('{"spacecraft_id": 1}')
+    assert T.inspect_main([str(vecdir / "valid.bin"), "--limits", str(bad)]) == 2
+    assert T.inspect_main([str(vecdir / "valid.bin"), "--bogus"]) == 2
+    capsys.readouterr()
+
+
+# --------------------------------------------------------------------------
+# Python <-> C: same bytes, same statuses
+# --------------------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def c_tool(tmp_path_factory):
+    cc = os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc") or shutil.which("clang")
+    if not cc:
+        pytest.skip("no C compiler on this machine")
+    d = tmp_path_factory.mktemp("ctool")
+    V.write_vectors(d)
+    exe = d / "test_table_tool"
+    cmd = [cc, "-std=c99", "-Wall", "-Wextra", "-Wpedantic", "-Wconversion", "-Wshadow", "-Werror",
+           "-O1", f"-I{FIRMWARE}", f"-I{d}", str(HOST_TESTS / "test_table_tool.c"),
+           str(FIRMWARE / "jet_table.c"), str(FIRMWARE / "jet_crc32.c"),
+           str(FIRMWARE / "jet_scheduler.c"), "-o", str(exe)]
+    subprocess.run(cmd, check=True, capture_output=True, text=True)
+    return exe
+
+
+def _c_encode(tool, out, img: T.TableImage) -> bytes:
+    args = [str(tool), "encode", str(out), str(img.spacecraft_id), str(img.table_id),
+            str(img.version), str(img.thruster_config_id), str(img.tick_rate_hz),
+            str(img.duration_ticks)] + [f"{t}:{m}" for t, m in img.edges]
+    subprocess.run(args, check=True)
+    return out.read_bytes()
+
+
+def test_c_encoder_is_byte_identical(c_tool, tmp_path):
+    rng = random.Random(99)
+    cases = [v.table for v in VECTORS if v.table is not None]
+    for _ in range(60):
+        n = rng.randrange(0, 30)
+        ticks = sorted(rng.sample(range(2**32), n))
+        cases.append(T.TableImage(
+            spacecraft_id=rng.randrange(2**32), table_id=rng.randrange(2**32),
+            version=rng.randrange(2**32), thruster_config_id=rng.randrange(2**32),
+            tick_rate_hz=rng.randrange(2**32), edges=tuple((t, rng.randrange(2**32)) for t in ticks),
+            duration_ticks=rng.randrange(2**32)))
+    for i, img in enumerate(cases):
+        c_bytes = _c_encode(c_tool, tmp_path / f"c{i}.bin", img)
+        assert c_bytes == T.encode(img), i
+        assert T.decode(c_bytes) == img
+
+
+def _random_table(rng: random.Random) -> bytes:
+    """A CRC-correct image that breaks any of rules 9-19, or none."""
+    masks = [0, 0, 0x1, 0x2, 0x4, 0x8, 0x5, 0xA, 0x3, 0xC, 0x9, 0x10, 0x80000000]
+    n = rng.choice([0, 1, 2, 3, 5, 8, 16, 17])
+    tick, edges = rng.randrange(0, 3), []
+    for i in range(n):
+        edges.append((tick, rng.choice(masks)))
+        tick += rng.choice([0, 1, 3, 4, 5, 6, 20]) if rng.random() < 0.1 else rng.choice([4, 5, 6, 30])
+    if edges and rng.random() < 0.8:
+        edges[-1] = (edges[-1][0], 0)
+    if rng.random() < 0.03:
+        edges = [(60001 + t, m) for t, m in edges]
+    img = table(edges=tuple(edges),
+                version=rng.choice([3, 4, 5, 6, 2**32 - 1]),
+                spacecraft_id=rng.choice([42] * 20 + [43]),
+                table_id=rng.choice([7] * 20 + [8]),
+                thruster_config_id=rng.choice([3] * 20 + [2]),
+                tick_rate_hz=rng.choice([1000] * 20 + [999]))
+    if rng.random() < 0.1:
+        img = replace(img, duration_ticks=img.duration_ticks + rng.choice([-1, 1]) if img.duration_ticks else 1)
+    return T.encode(img)
+
+
+def _mutate(rng: random.Random, data: bytes) -> bytes:
+    b = bytearray(data)
+    kind = rng.randrange(6)
+    if kind == 0 and b:  # random bit flips
+        for _ in range(rng.randrange(1, 4)):
+            i = rng.randrange(len(b))
+            b[i] ^= 1 << rng.randrange(8)
+    elif kind == 1:  # truncate or extend
+        b = b[:rng.randrange(len(b) + 1)] if rng.random() < 0.5 else b + bytes(rng.randrange(1, 9))
+    elif kind == 2 and len(b) >= 52:  # header field set, CRC fixed
+        off = rng.choice([4, 6, 8, 10, 12, 40, 44])
+        width = 2 if off in (4, 6, 8, 10) else 4
+        b[off:off + width] = rng.choice([0, 1, 2, 0xFF, 0xFFFFFFFF]).to_bytes(8, "big")[-width:]
+        b = bytearray(V._recrc(bytes(b)))
+    elif kind == 3 and len(b) > 56:  # record byte set, CRC fixed
+        i = rng.randrange(48, len(b) - 4)
+        b[i] = rng.randrange(256)
+        b = bytearray(V._recrc(bytes(b)))
+    elif kind == 4:
+        b = bytearray(rng.randbytes(rng.randrange(0, 80)))
+    return bytes(b)
+
+
+def test_c_and_python_validators_agree(c_tool, tmp_path):
+    rng = random.Random(2024)
+    images = [v.data for v in VECTORS]
+    for _ in range(1500):
+        images.append(_random_table(rng))
+    for _ in range(1500):
+        images.append(_mutate(rng, rng.choice(images[:len(VECTORS)] + images[-50:])))
+    files = []
+    for i, data in enumerate(images):
+        p = tmp_path / f"{i}.bin"
+        p.write_bytes(data)
+        files.append(p)
+    seen = set()
+    for floor in (0, 4):
+        out = subprocess.run([str(c_tool), "validate", str(floor), *map(str, files)],
+                             check=True, capture_output=True, text=True).stdout.split()
+        assert len(out) == len(images)
+        py = [T.validate(d, V.LIMITS, floor) for d in images]
+        mismatches = [(i, c, p) for i, (c, p) in enumerate(zip(out, py)) if c != p]
+        assert not mismatches, mismatches[:10]
+        seen |= set(py)
+    # the random images reach every rule
+    assert set(T.VALIDATION_STATUSES) - {"E_NULL", "E_LIMITS"} <= seen, \
+        set(T.VALIDATION_STATUSES) - seen
+
+
+def test_documented_example_bytes():
+    doc = (ROOT / "docs" / "table-format.md").read_text()
+    img = T.encode(T.TableImage(spacecraft_id=42, table_id=7, version=5, thruster_config_id=3,
+                                tick_rate_hz=1000, edges=((0, 0x1), (100, 0x0))))
+    block = doc.split("### Example", 1)[1].split("```")[1]
+    hexdigits = "".join(line.split("  ")[0].replace(" ", "") for line in block.strip().splitlines())
+    assert bytes.fromhex(hexdigits) == img

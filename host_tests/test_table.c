@@ -1,0 +1,658 @@
+/*
+ * test_table.c - the table module (firmware/jet_table.c, jet_crc32.c)
+ * against the shared vectors written by `python -m jetshape.vectors`
+ * (jet_table_vectors.h, generated into the build tree).
+ *
+ * Every vector is checked twice: by jet_table_validate() alone and through
+ * a store with a table already active, where a rejected image must leave
+ * the active table, the previous table and the scheduler exactly as they
+ * were. The vectors' byte arrays are exactly as long as the images, so an
+ * out-of-bounds read (edge count 0xFFFFFFFF...) is caught by AddressSanitizer
+ * in the sanitizer build.
+ */
+#include <stdio.h>
+#include <string.h>
+
+#include "unity.h"
+#include "jet_crc32.h"
+#include "jet_scheduler.h"
+#include "jet_table.h"
+#include "jet_table_vectors.h"
+
+static jet_table_store_t store;
+static jet_scheduler_t sched;
+static uint8_t buf[JET_TABLE_IMAGE_MAX + 16u];
+
+/* Compare statuses; a failure names both, e.g. "expected E_CRC, got OK: valid". */
+static char status_text[160];
+
+static const char *status_msg(jet_table_status_t expected, jet_table_status_t actual,
+                              const char *what)
+{
+    (void)snprintf(status_text, sizeof status_text, "expected %s, got %s: %s",
+                   jet_table_status_name(expected), jet_table_status_name(actual), what);
+    return status_text;
+}
+
+#define ASSERT_STATUS_MSG(expected, actual, what)                                  \
+    do {                                                                           \
+        const jet_table_status_t exp_st_ = (expected);                             \
+        const jet_table_status_t act_st_ = (actual);                               \
+        TEST_ASSERT_EQUAL_INT_MESSAGE((int)exp_st_, (int)act_st_,                  \
+                                      status_msg(exp_st_, act_st_, what));         \
+    } while (0)
+#define ASSERT_STATUS(expected, actual) ASSERT_STATUS_MSG(expected, actual, #actual)
+#define ASSERT_SAME_PTR(expected, actual, what) \
+    TEST_ASSERT_TRUE_MESSAGE((const void *)(expected) == (const void *)(actual), what)
+#define ASSERT_SAME_STRING(expected, actual, what) \
+    TEST_ASSERT_TRUE_MESSAGE(strcmp((expected), (actual)) == 0, what)
+
+static const jet_vector_t *vector(const char *name)
+{
+    uint32_t i;
+    for (i = 0u; i < JET_VECTOR_COUNT; ++i) {
+        if (strcmp(jet_vectors[i].name, name) == 0) {
+            return &jet_vectors[i];
+        }
+    }
+    TEST_FAIL_MESSAGE(name);
+    return NULL;
+}
+
+/* A deep copy of what must not change when an operation fails. */
+typedef struct {
+    uint32_t active_version;
+    uint32_t previous_version;
+    uint32_t floor;
+    jet_edges_t active_edges;
+    jet_edge_t edge[JET_TABLE_MAX_EDGES];
+    jet_table_header_t header;
+    jet_scheduler_t sched;
+} snapshot_t;
+
+static snapshot_t snap;
+
+static void take_snapshot(void)
+{
+    const jet_table_header_t *h = jet_table_active_header(&store);
+    memset(&snap, 0, sizeof snap);
+    snap.active_version = jet_table_active_version(&store);
+    snap.previous_version = jet_table_previous_version(&store);
+    snap.floor = jet_table_version_floor(&store);
+    snap.active_edges = jet_table_active_edges(&store);
+    if (snap.active_edges.count > 0u) {
+        memcpy(snap.edge, snap.active_edges.edge, snap.active_edges.count * sizeof(jet_edge_t));
+    }
+    if (h != NULL) {
+        snap.header = *h;
+    }
+    snap.sched = sched;
+}
+
+static void assert_unchanged(const char *msg)
+{
+    jet_edges_t e = jet_table_active_edges(&store);
+    const jet_table_header_t *h = jet_table_active_header(&store);
+
+    TEST_ASSERT_EQUAL_UINT32_MESSAGE(snap.active_version, jet_table_active_version(&store), msg);
+    TEST_ASSERT_EQUAL_UINT32_MESSAGE(snap.previous_version, jet_table_previous_version(&store), msg);
+    TEST_ASSERT_EQUAL_UINT32_MESSAGE(snap.floor, jet_table_version_floor(&store), msg);
+    ASSERT_SAME_PTR(snap.active_edges.edge, e.edge, msg);
+    TEST_ASSERT_EQUAL_UINT32_MESSAGE(snap.active_edges.count, e.count, msg);
+    if (e.count > 0u) {
+        TEST_ASSERT_EQUAL_MEMORY_MESSAGE(snap.edge, e.edge, e.count * sizeof(jet_edge_t), msg);
+    }
+    if (h != NULL) {
+        TEST_ASSERT_EQUAL_MEMORY_MESSAGE(&snap.header, h, sizeof *h, msg);
+    }
+    TEST_ASSERT_EQUAL_MEMORY_MESSAGE(&snap.sched, &sched, sizeof sched, msg);
+    ASSERT_STATUS_MSG(snap.active_version != 0u ? JET_TABLE_OK : JET_TABLE_E_NOT_STAGED,
+                      jet_table_check_active(&store), msg);
+}
+
+static void stage_ok(const char *name)
+{
+    const jet_vector_t *v = vector(name);
+    ASSERT_STATUS_MSG(JET_TABLE_OK, jet_table_stage(&store, v->bytes, v->len), name);
+}
+
+/* Store with base_v4 active (and the scheduler loaded with it). */
+static void activate_base(void)
+{
+    stage_ok("base_v4");
+    ASSERT_STATUS(JET_TABLE_OK, jet_table_activate(&store, &sched));
+    TEST_ASSERT_EQUAL_UINT32(JET_VECTOR_BASE_VERSION, jet_table_active_version(&store));
+}
+
+void setUp(void)
+{
+    TEST_ASSERT_EQUAL_INT(JET_SCHED_OK, jet_scheduler_init(&sched));
+    ASSERT_STATUS(JET_TABLE_OK, jet_table_store_init(&store, &jet_vector_limits));
+}
+
+void tearDown(void)
+{
+}
+
+/* ---- CRC ---------------------------------------------------------------- */
+
+static void test_crc32_check_value(void)
+{
+    const uint8_t check[9] = { '1', '2', '3', '4', '5', '6', '7', '8', '9' };
+    const uint8_t zero = 0u;
+    TEST_ASSERT_EQUAL_HEX32(JET_CRC32_CHECK, jet_crc32(check, sizeof check));
+    TEST_ASSERT_EQUAL_HEX32(0xCBF43926u, jet_crc32(check, sizeof check));
+    TEST_ASSERT_EQUAL_HEX32(0x00000000u, jet_crc32(check, 0u));
+    TEST_ASSERT_EQUAL_HEX32(0xD202EF8Du, jet_crc32(&zero, 1u)); /* zlib.crc32(b"\0") */
+}
+
+static void test_crc32_incremental_equals_one_shot(void)
+{
+    const jet_vector_t *v = vector("valid");
+    uint32_t split;
+    for (split = 0u; split <= v->len; ++split) {
+        uint32_t c = jet_crc32_init();
+        c = jet_crc32_update(c, v->bytes, split);
+        c = jet_crc32_update(c, v->bytes + split, v->len - split);
+        TEST_ASSERT_EQUAL_HEX32(jet_crc32(v->bytes, v->len), jet_crc32_final(c));
+    }
+}
+
+static void test_crc32_trailer_of_valid_image(void)
+{
+    const jet_vector_t *v = vector("valid");
+    const uint8_t *t = v->bytes + v->len - 4u;
+    uint32_t trailer = ((uint32_t)t[0] << 24) | ((uint32_t)t[1] << 16) | ((uint32_t)t[2] << 8) | t[3];
+    TEST_ASSERT_EQUAL_HEX32(trailer, jet_crc32(v->bytes, v->len - 4u));
+}
+
+/* ---- status names ------------------------------------------------------ */
+
+static void test_status_names_match_python(void)
+{
+    uint32_t i;
+    TEST_ASSERT_EQUAL_UINT32(JET_VECTOR_STATUS_NAME_COUNT, (uint32_t)JET_TABLE_STATUS_COUNT);
+    for (i = 0u; i < JET_VECTOR_STATUS_NAME_COUNT; ++i) {
+        ASSERT_SAME_STRING(jet_vector_status_names[i], jet_table_status_name((jet_table_status_t)i),
+                           jet_vector_status_names[i]);
+    }
+    ASSERT_SAME_STRING("E_UNKNOWN", jet_table_status_name(JET_TABLE_STATUS_COUNT), "out of range");
+}
+
+/* ---- the shared vectors ------------------------------------------------ */
+
+static void test_vectors_validate_to_their_status(void)
+{
+    uint32_t i;
+    for (i = 0u; i < JET_VECTOR_COUNT; ++i) {
+        const jet_vector_t *v = &jet_vectors[i];
+        jet_table_status_t st = jet_table_validate(v->bytes, v->len, &jet_vector_limits, v->floor);
+        ASSERT_SAME_STRING(v->status_name, jet_table_status_name(v->status), v->name);
+        ASSERT_STATUS_MSG(v->status, st, v->name);
+    }
+}
+
+static void test_vectors_cover_every_validator_status(void)
+{
+    /* every rule has a vector, except E_NULL and E_LIMITS (tested below) */
+    int seen[JET_TABLE_STATUS_COUNT];
+    uint32_t i;
+    memset(seen, 0, sizeof seen);
+    for (i = 0u; i < JET_VECTOR_COUNT; ++i) {
+        seen[jet_vectors[i].status] = 1;
+    }
+    for (i = (uint32_t)JET_TABLE_E_TOO_SHORT; i <= (uint32_t)JET_TABLE_E_DURATION_MISMATCH; ++i) {
+        TEST_ASSERT_TRUE_MESSAGE(seen[i], jet_table_status_name((jet_table_status_t)i));
+    }
+    TEST_ASSERT_TRUE(seen[JET_TABLE_OK]);
+}
+
+static void test_vectors_through_store_leave_active_unchanged(void)
+{
+    uint32_t i;
+    for (i = 0u; i < JET_VECTOR_COUNT; ++i) {
+        const jet_vector_t *v = &jet_vectors[i];
+        jet_table_status_t st;
+        setUp();
+        if (v->floor == JET_VECTOR_BASE_VERSION) {
+            activate_base();
+        } else {
+            TEST_ASSERT_EQUAL_UINT32_MESSAGE(0u, v->floor, v->name);
+        }
+        take_snapshot();
+        st = jet_table_stage(&store, v->bytes, v->len);
+        ASSERT_STATUS_MSG(v->status, st, v->name);
+        if (st != JET_TABLE_OK) {
+            assert_unchanged(v->name);
+            TEST_ASSERT_EQUAL_UINT32_MESSAGE(0u, jet_table_staged_version(&store), v->name);
+            ASSERT_STATUS_MSG(JET_TABLE_E_NOT_STAGED, jet_table_activate(&store, &sched), v->name);
+            assert_unchanged(v->name);
+        } else {
+            const jet_table_header_t *h;
+            ASSERT_STATUS_MSG(JET_TABLE_OK, jet_table_activate(&store, &sched), v->name);
+            h = jet_table_active_header(&store);
+            TEST_ASSERT_NOT_NULL(h);
+            TEST_ASSERT_EQUAL_UINT32_MESSAGE(h->version, jet_table_version_floor(&store), v->name);
+            TEST_ASSERT_EQUAL_UINT32_MESSAGE(snap.active_version, jet_table_previous_version(&store),
+                                             v->name);
+        }
+    }
+}
+
+static void test_c_encoder_matches_python_bytes(void)
+{
+    uint32_t i;
+    uint32_t compared = 0u;
+    for (i = 0u; i < JET_VECTOR_COUNT; ++i) {
+        const jet_vector_t *v = &jet_vectors[i];
+        jet_edges_t e;
+        size_t n = 0u;
+        if (!v->has_table) {
+            continue;
+        }
+        e.edge = v->edges;
+        e.count = v->edge_count;
+        memset(buf, 0xA5, sizeof buf);
+        ASSERT_STATUS_MSG(JET_TABLE_OK, jet_table_encode(&v->info, e, buf, sizeof buf, &n), v->name);
+        TEST_ASSERT_EQUAL_UINT32_MESSAGE(v->len, (uint32_t)n, v->name);
+        TEST_ASSERT_EQUAL_MEMORY_MESSAGE(v->bytes, buf, v->len, v->name);
+        TEST_ASSERT_EQUAL_HEX8_MESSAGE(0xA5u, buf[n], v->name); /* nothing written past the end */
+        ++compared;
+    }
+    TEST_ASSERT_TRUE(compared >= 20u);
+}
+
+static void test_read_header_of_valid_image(void)
+{
+    const jet_vector_t *v = vector("valid");
+    jet_table_header_t h;
+    ASSERT_STATUS(JET_TABLE_OK, jet_table_read_header(v->bytes, v->len, &h));
+    TEST_ASSERT_EQUAL_HEX32(JET_TABLE_MAGIC, h.magic);
+    TEST_ASSERT_EQUAL_UINT32(v->info.spacecraft_id, h.spacecraft_id);
+    TEST_ASSERT_EQUAL_UINT32(v->info.table_id, h.table_id);
+    TEST_ASSERT_EQUAL_UINT32(v->info.version, h.version);
+    TEST_ASSERT_EQUAL_UINT32(v->info.thruster_config_id, h.thruster_config_id);
+    TEST_ASSERT_EQUAL_UINT32(v->info.tick_rate_hz, h.tick_rate_hz);
+    TEST_ASSERT_EQUAL_UINT32(v->info.duration_ticks, h.duration_ticks);
+    TEST_ASSERT_EQUAL_UINT32(v->edge_count, h.edge_count);
+    TEST_ASSERT_EQUAL_UINT32(v->len, h.image_len);
+    ASSERT_STATUS(JET_TABLE_E_EDGE_COUNT,
+                  jet_table_read_header(vector("edge_count_ffffffff")->bytes,
+                                        vector("edge_count_ffffffff")->len, &h));
+}
+
+/* ---- robustness: every bit flip, every truncation ---------------------- */
+
+static void test_every_single_bit_flip_is_rejected(void)
+{
+    const jet_vector_t *v = vector("valid");
+    uint32_t byte;
+    uint32_t flips = 0u;
+    activate_base();
+    take_snapshot();
+    for (byte = 0u; byte < v->len; ++byte) {
+        unsigned bit;
+        for (bit = 0u; bit < 8u; ++bit) {
+            jet_table_status_t st;
+            memcpy(buf, v->bytes, v->len);
+            buf[byte] = (uint8_t)(buf[byte] ^ (1u << bit));
+            st = jet_table_validate(buf, v->len, &jet_vector_limits, JET_VECTOR_BASE_VERSION);
+            TEST_ASSERT_TRUE_MESSAGE(st != JET_TABLE_OK, "a bit flip was accepted by validate");
+            st = jet_table_stage(&store, buf, v->len);
+            TEST_ASSERT_TRUE_MESSAGE(st != JET_TABLE_OK, "a bit flip was accepted by stage");
+            ++flips;
+        }
+    }
+    assert_unchanged("after every bit flip");
+    TEST_ASSERT_EQUAL_UINT32(v->len * 8u, flips);
+    /* the unflipped image is still accepted: the rejections were the flips' doing */
+    stage_ok("valid");
+}
+
+static void test_every_truncation_is_rejected(void)
+{
+    const jet_vector_t *v = vector("valid");
+    uint32_t n;
+    activate_base();
+    take_snapshot();
+    for (n = 0u; n < v->len; ++n) {
+        /* the bytes after n are zero here and the real ones in v->bytes */
+        memset(buf, 0, sizeof buf);
+        memcpy(buf, v->bytes, n);
+        TEST_ASSERT_TRUE(jet_table_validate(buf, n, &jet_vector_limits, 0u) != JET_TABLE_OK);
+        TEST_ASSERT_TRUE(jet_table_stage(&store, v->bytes, n) != JET_TABLE_OK);
+    }
+    assert_unchanged("after every truncation");
+}
+
+static void test_huge_edge_count_is_bounded_by_length(void)
+{
+    /* edge count 0xFFFFFFFF, image length and CRC consistent with 9 records */
+    const jet_vector_t *v = vector("edge_count_ffffffff");
+    const jet_vector_t *w = vector("edge_count_ffffffff_no_records");
+    activate_base();
+    take_snapshot();
+    ASSERT_STATUS(JET_TABLE_E_EDGE_COUNT, jet_table_stage(&store, v->bytes, v->len));
+    ASSERT_STATUS(JET_TABLE_E_EDGE_COUNT, jet_table_stage(&store, w->bytes, w->len));
+    TEST_ASSERT_EQUAL_UINT32(JET_TABLE_MIN_IMAGE_LEN, w->len);
+    assert_unchanged("edge count 0xFFFFFFFF");
+}
+
+/* ---- limits ------------------------------------------------------------ */
+
+static void test_invalid_limits_are_refused(void)
+{
+    const jet_vector_t *v = vector("valid");
+    jet_table_limits_t bad;
+    uint32_t k;
+    for (k = 0u; k < 11u; ++k) {
+        bad = jet_vector_limits;
+        switch (k) {
+        case 0u: bad.max_edges = 0u; break;
+        case 1u: bad.max_edges = JET_TABLE_MAX_EDGES + 1u; break;
+        case 2u: bad.jet_count = 0u; break;
+        case 3u: bad.jet_count = 33u; break;
+        case 4u: bad.allowed_mask[0] = 0x10u; break;
+        case 5u: bad.forbidden_pair[0].b = 4u; break;
+        case 6u: bad.forbidden_pair[0].b = bad.forbidden_pair[0].a; break;
+        case 7u: bad.max_duration_ticks = 0x80000000u; break;
+        case 8u: bad.tick_rate_hz = 0u; break;
+        case 9u: bad.allowed_mask_count = JET_TABLE_MAX_MASKS + 1u; break;
+        default: bad.forbidden_pair_count = JET_TABLE_MAX_PAIRS + 1u; break;
+        }
+        ASSERT_STATUS(JET_TABLE_E_LIMITS, jet_table_check_limits(&bad));
+        ASSERT_STATUS(JET_TABLE_E_LIMITS, jet_table_validate(v->bytes, v->len, &bad, 0u));
+        ASSERT_STATUS(JET_TABLE_E_LIMITS, jet_table_store_init(&store, &bad));
+    }
+    ASSERT_STATUS(JET_TABLE_OK, jet_table_check_limits(&jet_vector_limits));
+}
+
+static void test_null_arguments(void)
+{
+    const jet_vector_t *v = vector("valid");
+    jet_table_header_t h;
+    size_t n;
+    jet_edges_t e;
+    e.edge = v->edges;
+    e.count = v->edge_count;
+    ASSERT_STATUS(JET_TABLE_E_NULL, jet_table_validate(NULL, 0u, &jet_vector_limits, 0u));
+    ASSERT_STATUS(JET_TABLE_E_NULL, jet_table_validate(v->bytes, v->len, NULL, 0u));
+    ASSERT_STATUS(JET_TABLE_E_NULL, jet_table_read_header(NULL, v->len, &h));
+    ASSERT_STATUS(JET_TABLE_E_NULL, jet_table_store_init(NULL, &jet_vector_limits));
+    ASSERT_STATUS(JET_TABLE_E_NULL, jet_table_stage(&store, NULL, 0u));
+    ASSERT_STATUS(JET_TABLE_E_NULL, jet_table_activate(&store, NULL));
+    ASSERT_STATUS(JET_TABLE_E_NULL, jet_table_activate(NULL, &sched));
+    ASSERT_STATUS(JET_TABLE_E_NULL, jet_table_revert(&store, NULL));
+    ASSERT_STATUS(JET_TABLE_E_NULL, jet_table_encode(NULL, e, buf, sizeof buf, &n));
+    ASSERT_STATUS(JET_TABLE_E_NULL, jet_table_encode(&v->info, e, NULL, sizeof buf, &n));
+    e.edge = NULL;
+    ASSERT_STATUS(JET_TABLE_E_NULL, jet_table_encode(&v->info, e, buf, sizeof buf, &n));
+}
+
+static void test_encode_refuses_a_small_buffer(void)
+{
+    const jet_vector_t *v = vector("valid");
+    jet_edges_t e;
+    size_t n = 0u;
+    e.edge = v->edges;
+    e.count = v->edge_count;
+    memset(buf, 0x5A, sizeof buf);
+    ASSERT_STATUS(JET_TABLE_E_BUFFER, jet_table_encode(&v->info, e, buf, v->len - 1u, &n));
+    ASSERT_STATUS(JET_TABLE_E_BUFFER, jet_table_encode(&v->info, e, buf, 3u, &n));
+    TEST_ASSERT_EQUAL_HEX8(0x5Au, buf[0]); /* nothing written */
+    ASSERT_STATUS(JET_TABLE_OK, jet_table_encode(&v->info, e, buf, v->len, &n));
+    TEST_ASSERT_EQUAL_UINT32(v->len, (uint32_t)n);
+    TEST_ASSERT_EQUAL_MEMORY(v->bytes, buf, v->len);
+}
+
+/* ---- activation -------------------------------------------------------- */
+
+static void test_activate_without_validation_is_refused(void)
+{
+    take_snapshot();
+    ASSERT_STATUS(JET_TABLE_E_NOT_STAGED, jet_table_activate(&store, &sched));
+    ASSERT_STATUS(JET_TABLE_E_NOT_STAGED, jet_table_activate_abort(&store, &sched));
+    assert_unchanged("empty store");
+    activate_base();
+    take_snapshot();
+    /* a rejected image is not staged */
+    ASSERT_STATUS(JET_TABLE_E_CRC, jet_table_stage(&store, vector("crc_flipped")->bytes,
+                                                   vector("crc_flipped")->len));
+    ASSERT_STATUS(JET_TABLE_E_NOT_STAGED, jet_table_activate(&store, &sched));
+    /* the same table cannot be activated twice */
+    ASSERT_STATUS(JET_TABLE_E_NOT_STAGED, jet_table_activate(&store, &sched));
+    assert_unchanged("not staged");
+}
+
+static void test_activated_table_is_what_the_scheduler_plays(void)
+{
+    const jet_vector_t *v = vector("valid");
+    uint32_t i;
+    const uint32_t t0 = 0xFFFFFF00u; /* across the counter wrap */
+    activate_base();
+    stage_ok("valid");
+    TEST_ASSERT_EQUAL_UINT32(5u, jet_table_staged_version(&store));
+    ASSERT_STATUS(JET_TABLE_OK, jet_table_activate(&store, &sched));
+    TEST_ASSERT_EQUAL_UINT32(5u, jet_table_active_version(&store));
+    TEST_ASSERT_EQUAL_UINT32(4u, jet_table_previous_version(&store));
+    TEST_ASSERT_EQUAL_UINT32(0u, jet_table_staged_version(&store));
+    TEST_ASSERT_EQUAL_UINT32(5u, jet_table_version_floor(&store));
+    TEST_ASSERT_EQUAL_INT(JET_SCHED_IDLE, jet_scheduler_state(&sched));
+    TEST_ASSERT_EQUAL_INT(JET_SCHED_OK, jet_scheduler_start(&sched, t0));
+    for (i = 0u; i + 1u < v->edge_count; ++i) {
+        TEST_ASSERT_EQUAL_HEX32(v->edges[i].mask, jet_scheduler_tick(&sched, t0 + v->edges[i].tick));
+    }
+    TEST_ASSERT_EQUAL_HEX32(0u, jet_scheduler_tick(&sched, t0 + v->info.duration_ticks));
+    TEST_ASSERT_EQUAL_INT(JET_SCHED_DONE, jet_scheduler_state(&sched));
+}
+
+static void test_activate_during_a_run_is_refused(void)
+{
+    uint32_t mask;
+    activate_base();
+    TEST_ASSERT_EQUAL_INT(JET_SCHED_OK, jet_scheduler_start(&sched, 1000u));
+    mask = jet_scheduler_tick(&sched, 1000u);
+    TEST_ASSERT_EQUAL_HEX32(0x5u, mask);
+    stage_ok("valid");
+    take_snapshot();
+    ASSERT_STATUS(JET_TABLE_E_BUSY, jet_table_activate(&store, &sched));
+    assert_unchanged("activate while running");
+    TEST_ASSERT_EQUAL_INT(JET_SCHED_RUNNING, jet_scheduler_state(&sched));
+    TEST_ASSERT_EQUAL_HEX32(0x5u, jet_scheduler_tick(&sched, 1001u));
+    ASSERT_STATUS(JET_TABLE_E_NO_PREVIOUS, jet_table_revert(&store, &sched));
+    assert_unchanged("revert without previous while running");
+    /* still staged: once the maneuver is done the activation goes through */
+    TEST_ASSERT_EQUAL_UINT32(5u, jet_table_staged_version(&store));
+    TEST_ASSERT_EQUAL_HEX32(0u, jet_scheduler_tick(&sched, 1000u + 420u));
+    TEST_ASSERT_EQUAL_INT(JET_SCHED_DONE, jet_scheduler_state(&sched));
+    ASSERT_STATUS(JET_TABLE_OK, jet_table_activate(&store, &sched));
+    TEST_ASSERT_EQUAL_UINT32(5u, jet_table_active_version(&store));
+}
+
+static void test_abort_and_replace_during_a_run(void)
+{
+    activate_base();
+    TEST_ASSERT_EQUAL_INT(JET_SCHED_OK, jet_scheduler_start(&sched, 0u));
+    TEST_ASSERT_EQUAL_HEX32(0x5u, jet_scheduler_tick(&sched, 10u));
+    stage_ok("valid");
+    ASSERT_STATUS(JET_TABLE_OK, jet_table_activate_abort(&store, &sched));
+    TEST_ASSERT_EQUAL_UINT32(5u, jet_table_active_version(&store));
+    TEST_ASSERT_EQUAL_INT(JET_SCHED_IDLE, jet_scheduler_state(&sched));
+    TEST_ASSERT_EQUAL_HEX32(0u, jet_scheduler_mask(&sched));
+    ASSERT_SAME_PTR(jet_table_active_edges(&store).edge, sched.edges.edge, "scheduler plays the active table");
+}
+
+static void test_abort_and_replace_with_corrupt_staged_keeps_running(void)
+{
+    activate_base();
+    stage_ok("valid");
+    TEST_ASSERT_EQUAL_INT(JET_SCHED_OK, jet_scheduler_start(&sched, 0u));
+    TEST_ASSERT_EQUAL_HEX32(0x5u, jet_scheduler_tick(&sched, 10u));
+    store.slot[store.staged].edge[3].mask ^= 0x1u; /* a RAM upset in the staged copy */
+    take_snapshot();
+    ASSERT_STATUS(JET_TABLE_E_CORRUPT, jet_table_activate_abort(&store, &sched));
+    assert_unchanged("corrupt staged, abort-and-replace");
+    TEST_ASSERT_EQUAL_INT(JET_SCHED_RUNNING, jet_scheduler_state(&sched));
+    TEST_ASSERT_EQUAL_UINT32(0u, jet_table_staged_version(&store)); /* dropped */
+}
+
+static void test_activate_after_staged_copy_corrupted(void)
+{
+    uint32_t what;
+    for (what = 0u; what < 4u; ++what) {
+        jet_table_slot_t *sl;
+        setUp();
+        activate_base();
+        stage_ok("valid");
+        sl = &store.slot[store.staged];
+        switch (what) {
+        case 0u: sl->edge[0].tick ^= 0x80u; break;
+        case 1u: sl->edge[8].mask ^= 0x2u; break;
+        case 2u: sl->header.version += 1u; break;
+        default: sl->header.duration_ticks ^= 1u; break;
+        }
+        take_snapshot();
+        ASSERT_STATUS(JET_TABLE_E_CORRUPT, jet_table_activate(&store, &sched));
+        assert_unchanged("corrupt staged");
+        ASSERT_STATUS(JET_TABLE_E_NOT_STAGED, jet_table_activate(&store, &sched));
+    }
+}
+
+static void test_version_replay_at_activation(void)
+{
+    activate_base();
+    stage_ok("valid");
+    store.version_floor = 5u; /* as if v5 had been activated meanwhile */
+    take_snapshot();
+    ASSERT_STATUS(JET_TABLE_E_VERSION_REPLAY, jet_table_activate(&store, &sched));
+    assert_unchanged("replay at activation");
+}
+
+static void test_restaging_replaces_the_staged_table(void)
+{
+    activate_base();
+    stage_ok("valid_single_edge");
+    stage_ok("valid_min_pulse");
+    TEST_ASSERT_EQUAL_UINT32(5u, jet_table_staged_version(&store));
+    /* a failing stage leaves the staged table alone */
+    ASSERT_STATUS(JET_TABLE_E_MIN_ON, jet_table_stage(&store, vector("pulse_too_short")->bytes,
+                                                      vector("pulse_too_short")->len));
+    ASSERT_STATUS(JET_TABLE_OK, jet_table_activate(&store, &sched));
+    TEST_ASSERT_EQUAL_UINT32(4u, jet_table_active_edges(&store).count); /* valid_min_pulse */
+    jet_table_discard_staged(&store);
+    ASSERT_STATUS(JET_TABLE_E_NOT_STAGED, jet_table_activate(&store, &sched));
+}
+
+/* ---- revert ------------------------------------------------------------ */
+
+static void test_revert_to_previous_and_back(void)
+{
+    jet_edges_t base_edges;
+    take_snapshot();
+    ASSERT_STATUS(JET_TABLE_E_NO_PREVIOUS, jet_table_revert(&store, &sched));
+    activate_base();
+    base_edges = jet_table_active_edges(&store);
+    take_snapshot();
+    ASSERT_STATUS(JET_TABLE_E_NO_PREVIOUS, jet_table_revert(&store, &sched));
+    assert_unchanged("no previous");
+    stage_ok("valid");
+    ASSERT_STATUS(JET_TABLE_OK, jet_table_activate(&store, &sched));
+    /* not during a run */
+    TEST_ASSERT_EQUAL_INT(JET_SCHED_OK, jet_scheduler_start(&sched, 0u));
+    take_snapshot();
+    ASSERT_STATUS(JET_TABLE_E_BUSY, jet_table_revert(&store, &sched));
+    assert_unchanged("revert while running");
+    jet_scheduler_abort(&sched);
+    ASSERT_STATUS(JET_TABLE_OK, jet_table_revert(&store, &sched));
+    TEST_ASSERT_EQUAL_UINT32(4u, jet_table_active_version(&store));
+    TEST_ASSERT_EQUAL_UINT32(5u, jet_table_previous_version(&store));
+    ASSERT_SAME_PTR(base_edges.edge, jet_table_active_edges(&store).edge, "active is v4 again");
+    ASSERT_SAME_PTR(base_edges.edge, sched.edges.edge, "scheduler plays v4 again");
+    /* the floor does not go down: v5 cannot be re-uplinked over the reverted v4 */
+    TEST_ASSERT_EQUAL_UINT32(5u, jet_table_version_floor(&store));
+    ASSERT_STATUS(JET_TABLE_E_VERSION_REPLAY,
+                  jet_table_stage(&store, vector("valid")->bytes, vector("valid")->len));
+    ASSERT_STATUS(JET_TABLE_OK, jet_table_revert(&store, &sched));
+    TEST_ASSERT_EQUAL_UINT32(5u, jet_table_active_version(&store));
+    TEST_ASSERT_EQUAL_UINT32(4u, jet_table_previous_version(&store));
+}
+
+static void test_staging_keeps_the_previous_table(void)
+{
+    uint8_t img[JET_TABLE_IMAGE_MAX];
+    size_t n = 0u;
+    const jet_vector_t *v = vector("valid");
+    jet_table_info_t info = v->info;
+    jet_edges_t e;
+    activate_base();
+    stage_ok("valid");
+    ASSERT_STATUS(JET_TABLE_OK, jet_table_activate(&store, &sched));
+    info.version = 6u;
+    e.edge = v->edges;
+    e.count = v->edge_count;
+    ASSERT_STATUS(JET_TABLE_OK, jet_table_encode(&info, e, img, sizeof img, &n));
+    ASSERT_STATUS(JET_TABLE_OK, jet_table_stage(&store, img, n));
+    TEST_ASSERT_EQUAL_UINT32(4u, jet_table_previous_version(&store));
+    TEST_ASSERT_EQUAL_UINT32(6u, jet_table_staged_version(&store));
+    ASSERT_STATUS(JET_TABLE_OK, jet_table_revert(&store, &sched));
+    TEST_ASSERT_EQUAL_UINT32(4u, jet_table_active_version(&store));
+    TEST_ASSERT_EQUAL_UINT32(6u, jet_table_staged_version(&store));
+    ASSERT_STATUS(JET_TABLE_OK, jet_table_activate(&store, &sched));
+    TEST_ASSERT_EQUAL_UINT32(6u, jet_table_active_version(&store));
+    TEST_ASSERT_EQUAL_UINT32(4u, jet_table_previous_version(&store));
+}
+
+static void test_revert_with_corrupt_previous_is_refused(void)
+{
+    activate_base();
+    stage_ok("valid");
+    ASSERT_STATUS(JET_TABLE_OK, jet_table_activate(&store, &sched));
+    store.slot[store.previous].edge[1].tick += 1u;
+    take_snapshot();
+    ASSERT_STATUS(JET_TABLE_E_CORRUPT, jet_table_revert(&store, &sched));
+    snap.previous_version = 0u; /* the corrupt previous table is dropped */
+    assert_unchanged("corrupt previous");
+    ASSERT_STATUS(JET_TABLE_E_NO_PREVIOUS, jet_table_revert(&store, &sched));
+}
+
+static void test_check_active_detects_corruption(void)
+{
+    ASSERT_STATUS(JET_TABLE_E_NOT_STAGED, jet_table_check_active(&store));
+    activate_base();
+    ASSERT_STATUS(JET_TABLE_OK, jet_table_check_active(&store));
+    store.slot[store.active].edge[2].mask ^= 0x8u;
+    ASSERT_STATUS(JET_TABLE_E_CORRUPT, jet_table_check_active(&store));
+}
+
+int main(void)
+{
+    UNITY_BEGIN();
+    RUN_TEST(test_crc32_check_value);
+    RUN_TEST(test_crc32_incremental_equals_one_shot);
+    RUN_TEST(test_crc32_trailer_of_valid_image);
+    RUN_TEST(test_status_names_match_python);
+    RUN_TEST(test_vectors_validate_to_their_status);
+    RUN_TEST(test_vectors_cover_every_validator_status);
+    RUN_TEST(test_vectors_through_store_leave_active_unchanged);
+    RUN_TEST(test_c_encoder_matches_python_bytes);
+    RUN_TEST(test_read_header_of_valid_image);
+    RUN_TEST(test_every_single_bit_flip_is_rejected);
+    RUN_TEST(test_every_truncation_is_rejected);
+    RUN_TEST(test_huge_edge_count_is_bounded_by_length);
+    RUN_TEST(test_invalid_limits_are_refused);
+    RUN_TEST(test_null_arguments);
+    RUN_TEST(test_encode_refuses_a_small_buffer);
+    RUN_TEST(test_activate_without_validation_is_refused);
+    RUN_TEST(test_activated_table_is_what_the_scheduler_plays);
+    RUN_TEST(test_activate_during_a_run_is_refused);
+    RUN_TEST(test_abort_and_replace_during_a_run);
+    RUN_TEST(test_abort_and_replace_with_corrupt_staged_keeps_running);
+    RUN_TEST(test_activate_after_staged_copy_corrupted);
+    RUN_TEST(test_version_replay_at_activation);
+    RUN_TEST(test_restaging_replaces_the_staged_table);
+    RUN_TEST(test_revert_to_previous_and_back);
+    RUN_TEST(test_staging_keeps_the_previous_table);
+    RUN_TEST(test_revert_with_corrupt_previous_is_refused);
+    RUN_TEST(test_check_active_detects_corruption);
+    return UNITY_END();
+}

@@ -1,0 +1,110 @@
+/*
+ * test_table_tool.c - the C table module driven from the command line, so
+ * that generator/tests/test_table.py can hold Python and C to the same bytes
+ * and the same statuses (it compiles this file itself with the host cc).
+ *
+ *   test_table_tool encode OUT SC TABLE VERSION CONFIG RATE DURATION [TICK:MASK]...
+ *       jet_table_encode() the table and write the image to OUT.
+ *   test_table_tool validate FLOOR FILE...
+ *       print, one line per FILE, jet_table_status_name() of
+ *       jet_table_validate(FILE's bytes, jet_vector_limits, FLOOR).
+ *
+ * Needs jet_table_vectors.h (python -m jetshape.vectors DIR) on the include
+ * path for the limits. Exit code 0, or 2 on a usage or I/O error.
+ */
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "jet_table.h"
+#include "jet_table_vectors.h"
+
+#define TOOL_MAX_FILE (JET_TABLE_IMAGE_MAX * 4u)
+
+static uint8_t image[TOOL_MAX_FILE];
+static jet_edge_t edges[JET_TABLE_MAX_EDGES];
+
+static int parse_u32(const char *s, uint32_t *out)
+{
+    char *end = NULL;
+    unsigned long v = strtoul(s, &end, 0);
+    if (end == s || *end != '\0' || v > 0xFFFFFFFFul) {
+        return 0;
+    }
+    *out = (uint32_t)v;
+    return 1;
+}
+
+static int do_encode(int argc, char **argv)
+{
+    jet_table_info_t info;
+    jet_edges_t e;
+    size_t n = 0u;
+    uint32_t count = 0u;
+    int i;
+    FILE *f;
+
+    if (argc < 9 || !parse_u32(argv[3], &info.spacecraft_id) || !parse_u32(argv[4], &info.table_id) ||
+        !parse_u32(argv[5], &info.version) || !parse_u32(argv[6], &info.thruster_config_id) ||
+        !parse_u32(argv[7], &info.tick_rate_hz) || !parse_u32(argv[8], &info.duration_ticks)) {
+        return 2;
+    }
+    for (i = 9; i < argc; ++i) {
+        char tick[32];
+        const char *colon = strchr(argv[i], ':');
+        size_t len = colon ? (size_t)(colon - argv[i]) : 0u;
+        if (count >= JET_TABLE_MAX_EDGES || colon == NULL || len == 0u || len >= sizeof tick) {
+            return 2;
+        }
+        memcpy(tick, argv[i], len);
+        tick[len] = '\0';
+        if (!parse_u32(tick, &edges[count].tick) || !parse_u32(colon + 1, &edges[count].mask)) {
+            return 2;
+        }
+        ++count;
+    }
+    e.edge = edges;
+    e.count = count;
+    if (jet_table_encode(&info, e, image, sizeof image, &n) != JET_TABLE_OK) {
+        return 2;
+    }
+    f = fopen(argv[2], "wb");
+    if (f == NULL || fwrite(image, 1u, n, f) != n) {
+        return 2;
+    }
+    return fclose(f) == 0 ? 0 : 2;
+}
+
+static int do_validate(int argc, char **argv)
+{
+    uint32_t floor;
+    int i;
+
+    if (argc < 3 || !parse_u32(argv[2], &floor)) {
+        return 2;
+    }
+    for (i = 3; i < argc; ++i) {
+        size_t n;
+        FILE *f = fopen(argv[i], "rb");
+        if (f == NULL) {
+            return 2;
+        }
+        n = fread(image, 1u, sizeof image, f);
+        (void)fclose(f);
+        printf("%s\n", jet_table_status_name(jet_table_validate(image, n, &jet_vector_limits, floor)));
+    }
+    return 0;
+}
+
+int main(int argc, char **argv)
+{
+    if (argc >= 2 && strcmp(argv[1], "encode") == 0) {
+        return do_encode(argc, argv);
+    }
+    if (argc >= 2 && strcmp(argv[1], "validate") == 0) {
+        return do_validate(argc, argv);
+    }
+    fprintf(stderr, "usage: test_table_tool encode OUT SC TABLE VERSION CONFIG RATE DURATION "
+                    "[TICK:MASK]... | validate FLOOR FILE...\n");
+    return 2;
+}
