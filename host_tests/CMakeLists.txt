@@ -188,5 +188,35 @@ jet_add_unity_test(NAME test_scheduler
   LABELS scheduler)
 
 # --- BEGIN table/crc tests (owned by the table-image work) ---
-# jet_add_unity_test(NAME test_table ... ) calls go here.
+# The shared table-image vectors are written by the Python encoder at build
+# time (python -m jetshape.vectors) and compiled into the test as C data, so
+# the C validator is checked on images made by Python (docs/table-format.md).
+if(JETSHAPE_PYTHON)
+  set(_jet_vec_python "${JETSHAPE_PYTHON}")
+else()
+  find_package(Python3 3.11 COMPONENTS Interpreter REQUIRED)
+  set(_jet_vec_python "${Python3_EXECUTABLE}")
+endif()
+set(JETSHAPE_TABLE_VECTORS_DIR "${CMAKE_CURRENT_BINARY_DIR}/table_vectors")
+set(_jet_generator "${CMAKE_CURRENT_SOURCE_DIR}/../generator")
+add_custom_command(
+  OUTPUT "${JETSHAPE_TABLE_VECTORS_DIR}/jet_table_vectors.h"
+  COMMAND "${CMAKE_COMMAND}" -E env "PYTHONPATH=${_jet_generator}"
+          "${_jet_vec_python}" -m jetshape.vectors "${JETSHAPE_TABLE_VECTORS_DIR}"
+  DEPENDS "${_jet_generator}/jetshape/table.py" "${_jet_generator}/jetshape/vectors.py"
+  COMMENT "jetshape: writing table-image test vectors"
+  VERBATIM)
+jet_add_unity_test(NAME test_table
+  SOURCES test_table.c "${JETSHAPE_TABLE_VECTORS_DIR}/jet_table_vectors.h"
+  INCLUDE_DIRS "${JETSHAPE_TABLE_VECTORS_DIR}"
+  LABELS table)
+# The command-line driver generator/tests/test_table.py uses (it compiles its
+# own copy); built here too so it is held to the project's warning flags.
+add_executable(test_table_tool test_table_tool.c "${JETSHAPE_TABLE_VECTORS_DIR}/jet_table_vectors.h")
+set_target_properties(test_table_tool PROPERTIES C_STANDARD 99 C_EXTENSIONS OFF)
+target_include_directories(test_table_tool PRIVATE "${JETSHAPE_TABLE_VECTORS_DIR}")
+target_link_libraries(test_table_tool PRIVATE jetshape_runtime jetshape_warnings)
 # --- END table/crc tests ---
+
+# Generated-table tests (issue 3, generator side): host_tests/generated/.
+add_subdirectory(generated)

@@ -10,6 +10,7 @@ from __future__ import annotations
 import hashlib
 import json
 import math
+import re
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
@@ -20,6 +21,15 @@ from .plant import Plant, PlantError, from_chain, from_matrices, from_modal
 
 MAX_ORDER = 4  # robustness order per mode; beyond this the switch count explodes
 MAX_BODIES = 64
+MAX_TICK_RATE = 1_000_000  # Hz; a faster tick leaves the scheduler ISR no time
+MAX_JET_BIT = 31  # jet masks are uint32_t
+MAX_NAME = 24  # jet names become parts of C macro names
+MAX_PREFIX = 16  # the prefix starts every generated symbol; C99 guarantees 31 significant characters
+# Sections the generator needs and `jetshape solve` does not: optional in a
+# spec, required (with an error naming them) by Spec.require_generation().
+GENERATION_SECTIONS = ("timing", "jets", "output")
+_IDENT = re.compile(r"[A-Za-z][A-Za-z0-9_]*\Z")
+_PREFIX = re.compile(r"[a-z][a-z0-9_]*\Z")
 
 
 class SpecError(ValueError):
@@ -31,7 +41,7 @@ class SpecError(ValueError):
 
 @dataclass(frozen=True)
 class Field:
-    kind: str  # "float", "int", "str", "bool", "floats", "matrix", "ints", "order", "float-or-floats"
+    kind: str  # "float", "int", "str", "bool", "floats", "matrix", "ints", "order", "float-or-floats", "name", "names"
     doc: str
     unit: str = ""
     required: bool = False
@@ -88,9 +98,61 @@ SCHEMA: dict[str, dict[str, Field]] = {
         "seed": Field("int", "seed of the deterministic random generator for the seeds", default=0, ge=0, le=2**32 - 1),
         "pulses_per_jet": Field("int", "pulses of each one-sided jet (one-sided-pair); default 1 + sum of robustness orders", ge=1, le=8),
     },
+    # --- generation: quantization to timer ticks (docs/quantization.md) ---
+    "timing": {
+        "tick_rate": Field("int", "scheduler tick rate", "Hz", required=True, ge=1, le=MAX_TICK_RATE),
+        "min_on_time": Field("float", "shortest pulse a valve can make: every commanded pulse of a jet lasts at least this", "s", required=True, ge=0, le=10),
+        "min_off_time": Field("float", "shortest gap between two pulses of the same jet", "s", required=True, ge=0, le=10),
+        "open_delay": Field("float", "valve opening delay: command to thrust", "s", required=True, ge=0, le=1),
+        "close_delay": Field("float", "valve closing delay: command to no thrust", "s", required=True, ge=0, le=1),
+        "quantization": Field("str", "rounding of the edges to ticks", default="optimized", choices=("nearest", "optimized")),
+        "band": Field("floats", "lowest and highest frequency scale of the band the optimized rounding minimises residual vibration over", "1", default=[0.9, 1.1], gt=0, le=10),
+        "band_points": Field("int", "evenly spaced frequency scales in the band (both ends included)", default=21, ge=1, le=1001),
+    },
+    "jets": {
+        "positive": Field("names", "jets opened together for the positive level: u = +1 (two-sided) or u1 = +1 (one-sided-pair)", required=True),
+        "negative": Field("names", "jets opened together for the negative level: u = -1 (two-sided) or u2 = -1 (one-sided-pair)", required=True),
+        "positive_bits": Field("ints", "mask bit of each positive jet, in the order of jets.positive", required=True, ge=0, le=MAX_JET_BIT),
+        "negative_bits": Field("ints", "mask bit of each negative jet, in the order of jets.negative", required=True, ge=0, le=MAX_JET_BIT),
+    },
+    "output": {
+        "prefix": Field("name", "C prefix of every generated file and symbol: lower case letters, digits, _", required=True),
+    },
 }
 
 REQUIRED_SECTIONS = ("plant", "actuator", "maneuver")
+
+
+@dataclass(frozen=True)
+class Timing:
+    tick_rate: int  # Hz
+    min_on_time: float  # s
+    min_off_time: float  # s
+    open_delay: float  # s
+    close_delay: float  # s
+    quantization: str  # "nearest" | "optimized"
+    band: tuple[float, float]  # frequency scales
+    band_points: int
+
+
+@dataclass(frozen=True)
+class Jet:
+    name: str
+    bit: int
+    side: int  # +1: opened for the positive level, -1: for the negative level
+    input: int  # index (0-based) of the input whose level this jet realises
+
+
+@dataclass(frozen=True)
+class Jets:
+    jets: tuple[Jet, ...]  # positive jets first, each side in spec order
+
+    def side_mask(self, side: int) -> int:
+        mask = 0
+        for j in self.jets:
+            if j.side == side:
+                mask |= 1 << j.bit
+        return mask
 
 
 @dataclass(frozen=True)
@@ -103,6 +165,15 @@ class Spec:
     pulses_per_jet: int | None
     sha256: str  # of the normalised spec (sorted-key JSON of the parsed TOML)
     source: str  # file name, for messages
+    timing: Timing | None = None  # [timing]; needed by `generate`
+    jets: Jets | None = None  # [jets]; needed by `generate`
+    prefix: str | None = None  # [output].prefix; needed by `generate`
+
+    def require_generation(self) -> None:
+        """Raise SpecError naming the first section `jetshape generate` needs and the spec lacks."""
+        for section, value in (("timing", self.timing), ("jets", self.jets), ("output", self.prefix)):
+            if value is None:
+                raise SpecError(section, "section is required to generate C (see docs/spec.md)")
 
     @property
     def case(self) -> int:
@@ -136,6 +207,12 @@ def _check_list(path: str, v, f: Field, integer: bool) -> list:
 
 def _check_field(path: str, v, f: Field):
     kind = f.kind
+    if kind == "name":
+        return _check_name(path, v)
+    if kind == "names":
+        if not isinstance(v, list) or not v:
+            raise SpecError(path, f"must be a non-empty list of names (got {v!r})")
+        return [_check_name(f"{path}[{i}]", x) for i, x in enumerate(v)]
     if kind == "str":
         if not isinstance(v, str) or (f.choices and v not in f.choices):
             raise SpecError(path, f"must be {f.allowed()} (got {v!r})")
@@ -159,6 +236,12 @@ def _check_field(path: str, v, f: Field):
                 _check_number(f"{path}[{i}][{j}]", x, f, False)
         return v
     raise AssertionError(kind)
+
+
+def _check_name(path: str, v) -> str:
+    if not isinstance(v, str) or not _IDENT.match(v) or len(v) > MAX_NAME:
+        raise SpecError(path, f"must be a C identifier: a letter, then letters, digits or _, at most {MAX_NAME} characters (got {v!r})")
+    return v
 
 
 def _check_table(path: str, table, fields: dict[str, Field]) -> dict:
@@ -316,6 +399,56 @@ def _check_plant(plant: Plant, actuator: str):
         raise SpecError("plant", "two flexible modes share a frequency; merge them or separate the frequencies")
 
 
+def _timing(t: dict) -> Timing:
+    band = t["band"]
+    if len(band) != 2:
+        raise SpecError("timing.band", f"must be [lowest, highest] frequency scale (got {len(band)} numbers)")
+    if band[0] > band[1]:
+        raise SpecError("timing.band", f"lowest scale must not exceed the highest (got {band!r})")
+    if t["band_points"] == 1 and band[0] != band[1]:
+        raise SpecError("timing.band_points", "must be >= 2 unless timing.band is a single scale [s, s]")
+    return Timing(
+        tick_rate=t["tick_rate"],
+        min_on_time=float(t["min_on_time"]),
+        min_off_time=float(t["min_off_time"]),
+        open_delay=float(t["open_delay"]),
+        close_delay=float(t["close_delay"]),
+        quantization=t["quantization"],
+        band=(float(band[0]), float(band[1])),
+        band_points=t["band_points"],
+    )
+
+
+def _jets(j: dict, actuator: str) -> Jets:
+    # The positive level is input 1 for both actuator types; the negative level
+    # is input 1 (two-sided, u = -1) or input 2 (one-sided-pair, u2 = -1).
+    negative_input = 0 if actuator == "two-sided" else 1
+    jets, names, bits = [], {}, {}
+    for side, key, inp in ((1, "positive", 0), (-1, "negative", negative_input)):
+        if len(j[f"{key}_bits"]) != len(j[key]):
+            raise SpecError(f"jets.{key}_bits", f"must give one bit per name in jets.{key} ({len(j[key])}; got {len(j[f'{key}_bits'])})")
+        for i, (name, bit) in enumerate(zip(j[key], j[f"{key}_bits"])):
+            # Names become upper-case macro names, so they must differ ignoring case.
+            if name.upper() in names:
+                raise SpecError(f"jets.{key}[{i}]", f"jet name {name!r} is already used by {names[name.upper()]}")
+            if bit in bits:
+                raise SpecError(f"jets.{key}_bits[{i}]", f"bit {bit} is already used by jet {bits[bit]!r}")
+            names[name.upper()] = f"jets.{key}[{i}]"
+            bits[bit] = name
+            jets.append(Jet(name=name, bit=bit, side=side, input=inp))
+    return Jets(tuple(jets))
+
+
+def _prefix(o: dict) -> str:
+    p = o["prefix"]
+    if not _PREFIX.match(p) or len(p) > MAX_PREFIX:
+        raise SpecError("output.prefix", f"must be lower case letters, digits or _, starting with a letter, at most {MAX_PREFIX} characters (got {p!r})")
+    if p == "jet":
+        # jet_table.h, jet_edge.h, ... are the runtime's own files.
+        raise SpecError("output.prefix", "'jet' is the runtime's own prefix; choose another")
+    return p
+
+
 def normalised_hash(doc: dict) -> str:
     text = json.dumps(doc, sort_keys=True, separators=(",", ":"), allow_nan=False)
     return hashlib.sha256(text.encode()).hexdigest()
@@ -328,7 +461,11 @@ def parse(doc: dict, source: str = "<spec>") -> Spec:
     for section in REQUIRED_SECTIONS:
         if section not in doc:
             raise SpecError(section, "section is required")
-    sections = {s: _check_table(s, doc.get(s, {}), SCHEMA[s]) for s in SCHEMA if "." not in s}
+    sections = {
+        s: _check_table(s, doc.get(s, {}), SCHEMA[s])
+        for s in SCHEMA
+        if "." not in s and (s in doc or s not in GENERATION_SECTIONS)
+    }
     plant_t, actuator, maneuver = sections["plant"], sections["actuator"], sections["maneuver"]
     form = plant_t["form"]
     if form == "chain":
@@ -352,6 +489,9 @@ def parse(doc: dict, source: str = "<spec>") -> Spec:
         pulses_per_jet=solver.get("pulses_per_jet"),
         sha256=normalised_hash(doc),
         source=source,
+        timing=_timing(sections["timing"]) if "timing" in sections else None,
+        jets=_jets(sections["jets"], actuator["type"]) if "jets" in sections else None,
+        prefix=_prefix(sections["output"]) if "output" in sections else None,
     )
 
 
