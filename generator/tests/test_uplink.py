@@ -1,0 +1,73 @@
+"""`jetshape uplink` and `jetshape inspect`: the ground side of the table image."""
+import json
+
+import pytest
+
+from jetshape import cli, table
+from jetshape import spec as spec_mod
+from jetshape.quantize import quantize
+from jetshape.solve import solve
+from conftest import EXAMPLES
+
+IDS = ["--spacecraft-id", "7", "--table-id", "1", "--version", "3", "--thruster-config", "0x22"]
+
+
+@pytest.mark.parametrize("name", ["paper_case1_robust", "paper_case2_robust"])
+def test_uplink_writes_the_quantized_schedule_and_it_passes_on_board_rules(tmp_path, capsys, name):
+    image, limits = tmp_path / "t.bin", tmp_path / "limits.json"
+    spec_file = EXAMPLES / f"{name}.toml"
+    assert cli.main(["uplink", str(spec_file), "-o", str(image), "--limits-out", str(limits), *IDS]) == 0
+    decoded = table.decode(image.read_bytes())
+    spec = spec_mod.load(spec_file)
+    schedule = quantize(spec, solve(spec))
+    assert decoded.edges == tuple(zip(schedule.ticks, schedule.masks))
+    assert (decoded.spacecraft_id, decoded.table_id, decoded.version, decoded.thruster_config_id) == (7, 1, 3, 0x22)
+    assert decoded.tick_rate_hz == spec.timing.tick_rate
+    lim = table.OnboardLimits.from_dict(json.loads(limits.read_text()))
+    assert table.validate(image.read_bytes(), lim, active_version=2) == "OK"
+    assert table.validate(image.read_bytes(), lim, active_version=3) == "E_VERSION_REPLAY"
+    capsys.readouterr()
+    assert cli.main(["inspect", str(image), "--limits", str(limits)]) == 0
+    assert "status             OK" in capsys.readouterr().out
+    assert cli.main(["inspect", str(image), "--limits", str(limits), "--active-version", "3"]) == 3
+
+
+def test_two_sided_limits_forbid_opposing_jets(tmp_path):
+    limits = tmp_path / "limits.json"
+    spec_file = EXAMPLES / "paper_case1_robust.toml"
+    assert cli.main(["uplink", str(spec_file), "-o", str(tmp_path / "t.bin"), "--limits-out", str(limits), *IDS]) == 0
+    lim = json.loads(limits.read_text())
+    spec = spec_mod.load(spec_file)
+    pos = {j.bit for j in spec.jets.jets if j.side == 1}
+    neg = {j.bit for j in spec.jets.jets if j.side == -1}
+    assert {tuple(p) for p in lim["forbidden_pairs"]} == {(min(a, b), max(a, b)) for a in pos for b in neg}
+
+
+def test_inspect_rejects_a_flipped_bit(tmp_path, capsys):
+    image = tmp_path / "t.bin"
+    assert cli.main(["uplink", str(EXAMPLES / "paper_case1.toml"), "-o", str(image), *IDS]) == 0
+    data = bytearray(image.read_bytes())
+    data[60] ^= 0x10
+    image.write_bytes(bytes(data))
+    capsys.readouterr()
+    assert cli.main(["inspect", str(image)]) == 3
+    assert "E_CRC" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("bad", [["--version", "-1"], ["--table-id", "4294967296"]])
+def test_uplink_bad_ids_exit_2_and_write_nothing(tmp_path, bad):
+    args = dict(zip(IDS[::2], IDS[1::2]))
+    args.update(dict([bad]))
+    flat = [x for kv in args.items() for x in kv]
+    with pytest.raises(SystemExit) as e:
+        cli.main(["uplink", str(EXAMPLES / "paper_case1.toml"), "-o", str(tmp_path / "t.bin"), *flat])
+    assert e.value.code == 2
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_uplink_needs_the_generation_sections(tmp_path, capsys):
+    spec_file = tmp_path / "s.toml"
+    spec_file.write_text((EXAMPLES / "chain4_robust.toml").read_text())
+    assert cli.main(["uplink", str(spec_file), "-o", str(tmp_path / "t.bin"), *IDS]) == 2
+    assert "section is required" in capsys.readouterr().err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["s.toml"]
