@@ -1,0 +1,333 @@
+"""Report: the figures and the comparison table that make the paper's argument for a spec.
+
+`jetshape report SPEC -o DIR` writes into DIR (docs/report.md):
+    responses_<input>.png   input(s) and physical responses for four stiffness
+                            values (paper Figs. 2, 3, 7, 8)
+    sensitivity_frequency.png  residual-vibration ratio against frequency ratio (Fig. 5)
+    sensitivity_stiffness.png  the same against stiffness ratio (physical plants)
+    maneuver_time.png       t_f and control-on time of every input (Fig. 4)
+    index.html              the figures and the summary table
+
+The inputs compared: the rigid bang-bang (the unshaped reference), the
+time-optimal solution, the spec's own (robust) solution, the time-optimal
+input preshaped with ZV (Eq. 41), and the rigid bang-bang shaped with ZV, ZVD,
+EI and ZVDD (shapers.py).
+
+Everything is written into a temporary sibling of DIR and renamed into place
+at the end, so a failure (a bad spec exits 2 before anything is created)
+leaves either the old DIR or the new one, never a half-written report.
+"""
+from __future__ import annotations
+
+import dataclasses
+import html
+import os
+import shutil
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from . import shapers
+from . import spec as spec_mod
+from .response import physical_state, state_at
+from .solve import solve
+
+# Stiffness scales of the response figures (paper Figs. 2, 3, 7, 8 show four k);
+# modal plants have no K, so there the same numbers scale the frequencies.
+RESPONSE_SCALES = (0.8, 0.9, 1.0, 1.2)
+MAX_PANELS = 4  # coordinate panels per response figure; more bodies are sampled evenly
+SENSITIVITY_RANGE = (0.5, 1.5)
+SENSITIVITY_POINTS = 501
+SENSITIVITY_YMAX = 30.0  # percent: the plot is about the band under 5 %, not the tails
+DPI = 110
+PNG_METADATA = {"Software": None}  # no version string: identical input, identical bytes
+
+
+@dataclass(frozen=True)
+class Candidate:
+    key: str  # file-name safe
+    label: str
+    times: np.ndarray
+    levels: np.ndarray
+    style: dict
+    certified: bool | None = None  # None: not a solver solution, no certificate applies
+    band: shapers.Band | None = None
+
+    @property
+    def tf(self) -> float:
+        return float(self.times[-1])
+
+    @property
+    def switch_count(self) -> int:
+        return int(self.times.shape[0] - 2)
+
+    @property
+    def control_on_time(self) -> float:
+        return shapers.Edges(self.times, self.levels).control_on_time
+
+
+# ------------------------------------------------------------------ inputs
+
+
+def time_optimal_spec(spec):
+    """The same spec without robustness (and with the default pulse count that goes with it)."""
+    return dataclasses.replace(spec, orders=tuple(0 for _ in spec.orders), pulses_per_jet=None)
+
+
+def candidates(spec, solution, time_optimal) -> list[Candidate]:
+    plant, act = spec.plant, spec.actuator
+    bb = shapers.rigid_bang_bang(plant, act)
+    out = [Candidate("rigid", "rigid bang-bang (unshaped)", bb.times, bb.levels, {"color": "0.5", "ls": ":"})]
+    out.append(Candidate("time_optimal", "time-optimal", time_optimal.times, time_optimal.levels,
+                         {"color": "tab:blue", "lw": 2.0}, time_optimal.certificate.certified))
+    if any(spec.orders):
+        label = f"robust time-optimal (orders {list(spec.orders)})"
+        out.append(Candidate("robust", label, solution.times, solution.levels,
+                             {"color": "tab:red", "lw": 2.4}, solution.certificate.certified))
+    pre = shapers.preshaped(plant, time_optimal.times, time_optimal.levels, "ZV")
+    out.append(Candidate("time_optimal_zv", "time-optimal + ZV (as Eq. 41)", pre.times, pre.levels,
+                         {"color": "tab:purple", "ls": "-."}))
+    styles = {"ZV": "tab:green", "ZVD": "tab:orange", "EI": "tab:brown", "ZVDD": "tab:olive"}
+    for kind, color in styles.items():
+        try:
+            e = shapers.shaped_bang_bang(plant, act, kind)
+        except NotImplementedError:
+            continue  # EI of a damped mode: no closed form (shapers.py)
+        name = "EI (5 %)" if kind == "EI" else kind
+        out.append(Candidate(kind.lower(), f"bang-bang + {name}", e.times, e.levels, {"color": color, "ls": "--"}))
+    return [dataclasses.replace(c, band=shapers.insensitivity(plant, act, c.times, c.levels)) for c in out]
+
+
+# ----------------------------------------------------------------- figures
+
+
+def _pyplot():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    plt.rcParams.update({"svg.hashsalt": "jetshape", "font.size": 9, "axes.grid": True, "grid.alpha": 0.3})
+    return plt
+
+
+def _save(fig, path: Path) -> None:
+    fig.savefig(path, dpi=DPI, metadata=PNG_METADATA)
+    import matplotlib.pyplot as plt
+
+    plt.close(fig)
+
+
+def _input_names(spec) -> list[str]:
+    return ["u"] if spec.actuator == "two-sided" else ["u1 (positive jet)", "u2 (negative jet)"]
+
+
+def _coordinates(plant, scale: float, c: Candidate, t: np.ndarray):
+    """(values (m, n_panels), panel labels, unit) of the coordinates plotted at stiffness scale `scale`."""
+    scaled = plant.with_frequency_scale(np.sqrt(scale) if plant.shapes is not None else scale)
+    st = state_at(scaled, c.times, c.levels, t)
+    if plant.shapes is not None:
+        x, _ = physical_state(scaled, st)
+        labels = [f"x{i + 1}" for i in range(x.shape[1])]
+        unit = "m"
+    else:
+        x = np.column_stack([st.rigid_position, st.y])
+        labels = ["rigid mode y0"] + [f"mode y{i + 1}" for i in range(st.y.shape[1])]
+        unit = "modal units"
+    pick = np.unique(np.linspace(0, x.shape[1] - 1, min(MAX_PANELS, x.shape[1])).round().astype(int))
+    return x[:, pick], [labels[i] for i in pick], unit
+
+
+def response_figure(spec, c: Candidate, t_end: float, path: Path) -> None:
+    plt = _pyplot()
+    plant = spec.plant
+    t = np.linspace(0.0, t_end, 1200)
+    physical = plant.shapes is not None
+    scale_name = "k / k0" if physical else "ω / ω0"
+    series = [(s, *_coordinates(plant, s, c, t)) for s in RESPONSE_SCALES]
+    n_panels = series[0][1].shape[1]
+    fig, axes = plt.subplots(1 + n_panels, 1, figsize=(8, 2.0 + 1.9 * n_panels), sharex=True)
+    ax = axes[0]
+    tt = np.append(c.times, t_end)
+    for j, name in enumerate(_input_names(spec)):
+        ax.step(tt, np.append(c.levels[:, j], 0.0), where="post", label=name, lw=1.6)
+    ax.set_ylabel("input (fraction of full thrust)")
+    ax.set_title(f"{c.label}: t_f = {c.tf:.4f} s ({spec.source})")
+    ax.legend(loc="upper right")
+    colors = plt.cm.viridis(np.linspace(0.0, 0.85, len(RESPONSE_SCALES)))
+    for p, ax in enumerate(axes[1:]):
+        for (s, x, labels, unit), col in zip(series, colors):
+            ax.plot(t, x[:, p], color=col, lw=1.8 if s == 1.0 else 1.1, label=f"{scale_name} = {s:g}")
+        ax.axvline(c.tf, color="k", ls=":", lw=1, label="t_f")
+        ax.set_ylabel(f"{labels[p]} ({unit})")
+        ax.legend(loc="lower right", ncol=3, fontsize=7)
+    axes[-1].set_xlabel("time (s)")
+    fig.tight_layout()
+    _save(fig, path)
+
+
+def sensitivity_figure(spec, cands: list[Candidate], path: Path, stiffness: bool) -> None:
+    plt = _pyplot()
+    plant, act = spec.plant, spec.actuator
+    x = np.linspace(*SENSITIVITY_RANGE, SENSITIVITY_POINTS)
+    freq = np.sqrt(x) if stiffness else x  # K times s scales every frequency by sqrt(s)
+    fig, ax = plt.subplots(figsize=(8, 4.8))
+    for c in cands:
+        if c.key == "rigid":
+            continue  # 100 % by definition: it is the reference
+        ratio = 100.0 * shapers.vibration_ratio(plant, act, c.times, c.levels, freq)
+        ax.plot(x, ratio, label=f"{c.label} (t_f {c.tf:.2f} s)", **c.style)
+    ax.axhline(100 * shapers.VIBRATION_LIMIT, color="red", lw=1.2, label="5 % limit")
+    ax.set_ylim(0, SENSITIVITY_YMAX)
+    ax.set_xlim(*SENSITIVITY_RANGE)
+    ax.set_xlabel("stiffness ratio k / k0 (1)" if stiffness else "frequency ratio ω / ω0 (1)")
+    ax.set_ylabel("residual vibration (% of unshaped bang-bang's)")
+    ax.set_title("Residual vibration against " + ("stiffness" if stiffness else "frequency") + " error")
+    ax.legend(loc="upper center", fontsize=7, ncol=2)
+    fig.tight_layout()
+    _save(fig, path)
+
+
+def maneuver_time_figure(cands: list[Candidate], path: Path) -> None:
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(8, 0.5 * len(cands) + 1.5))
+    y = np.arange(len(cands))[::-1]
+    tf = [c.tf for c in cands]
+    on = [c.control_on_time for c in cands]
+    ax.barh(y + 0.2, tf, height=0.38, color="tab:blue", label="maneuver time t_f")
+    ax.barh(y - 0.2, on, height=0.38, color="tab:gray", label="control-on time ∫|u| dt")
+    for yi, v in zip(y, tf):
+        ax.text(v, yi + 0.2, f" {v:.3f}", va="center", fontsize=7)
+    ax.set_yticks(y, [c.label for c in cands])
+    ax.set_xlabel("time (s)")
+    ax.set_xlim(0, 1.15 * max(tf))
+    ax.set_title("Maneuver time comparison")
+    ax.legend(loc="upper right")  # the top bars (rigid, time-optimal) are the short ones
+    fig.tight_layout()
+    _save(fig, path)
+
+
+# -------------------------------------------------------------------- html
+
+
+def _band_text(b: shapers.Band) -> str:
+    if b.width == 0:
+        return "0 (over 5 % at ω0)"
+    return f"{b.width:.4f} [{b.low:.4f}, {b.high:.4f}]"
+
+
+def _cert_text(c: Candidate) -> str:
+    if c.certified is None:
+        return "n/a (not a solver solution)"
+    return "certified time-optimal" if c.certified else "NOT certified"
+
+
+def index_html(spec, cands: list[Candidate], figures: list[tuple[str, str]]) -> str:
+    e = html.escape
+    physical = spec.plant.shapes is not None
+    head = ["input", "t_f (s)", "control-on time (s)", "switches", "5 % width in ω/ω0 [low, high]"]
+    if physical:
+        head.append("5 % range in k/k0")
+    head.append("certificate")
+    rows = []
+    for c in cands:
+        cells = [e(c.label), f"{c.tf:.4f}", f"{c.control_on_time:.4f}", str(c.switch_count),
+                 "reference (100 %)" if c.key == "rigid" else e(_band_text(c.band))]
+        if physical:
+            cells.append("—" if c.key == "rigid" or c.band.width == 0 else f"[{c.band.low ** 2:.4f}, {c.band.high ** 2:.4f}]")
+        cells.append(e(_cert_text(c)))
+        rows.append("<tr>" + "".join(f"<td>{x}</td>" for x in cells) + "</tr>")
+    figs = "\n".join(f'<figure><img src="{e(f)}" alt="{e(cap)}"><figcaption>{e(cap)}</figcaption></figure>' for f, cap in figures)
+    return f"""<!DOCTYPE html>
+<html lang="en"><head><meta charset="utf-8"><title>jetshape report: {e(spec.source)}</title>
+<style>
+body {{ font-family: sans-serif; max-width: 980px; margin: 2em auto; color: #222; }}
+table {{ border-collapse: collapse; font-size: 0.9em; }}
+td, th {{ border: 1px solid #bbb; padding: 0.3em 0.6em; text-align: right; }}
+td:first-child {{ text-align: left; }}
+figure {{ margin: 1.5em 0; }} img {{ max-width: 100%; }}
+code {{ font-size: 0.9em; }}
+</style></head><body>
+<h1>jetshape report</h1>
+<p>Spec <code>{e(spec.source)}</code> (SHA-256 of the normalised spec <code>{e(spec.sha256)}</code>),
+{e(spec.actuator)} actuator, robustness orders {e(str(list(spec.orders)))}.</p>
+<h2>Summary</h2>
+<table><tr>{''.join(f'<th>{e(h)}</th>' for h in head)}</tr>
+{chr(10).join(rows)}
+</table>
+<p>Residual vibration ratio: at frequency ratio r (every flexible frequency times r), the residual
+amplitude an input leaves in a mode divided by the amplitude the unshaped rigid bang-bang leaves in that
+mode at the same r, worst excited mode. The 5 % width is the length of the interval of r around 1 on
+which that ratio stays at or under 5 %. Control-on time is ∫|u| dt summed over the inputs (for shaped
+inputs with fractional levels, the open time an equivalent pulse-width modulation needs).
+See <code>docs/report.md</code>.</p>
+<h2>Figures</h2>
+{figs}
+</body></html>
+"""
+
+
+# ------------------------------------------------------------------- build
+
+
+def write_report(spec, out_dir: Path) -> Path:
+    """Solve, draw and publish the report of `spec` into out_dir; returns the index path."""
+    solution = solve(spec)
+    time_optimal = solution if not any(spec.orders) else solve(time_optimal_spec(spec))
+    cands = candidates(spec, solution, time_optimal)
+    out_dir = Path(out_dir)
+    out_dir.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.", suffix=".tmp", dir=out_dir.parent))
+    try:
+        figures = []
+        t_end = 1.4 * max(c.tf for c in cands if c.certified is not None)
+        for c in cands:
+            if c.certified is not None:
+                name = f"responses_{c.key}.png"
+                response_figure(spec, c, t_end, tmp / name)
+                figures.append((name, f"Input and responses of the {c.label} solution for four stiffness values"))
+        sensitivity_figure(spec, cands, tmp / "sensitivity_frequency.png", stiffness=False)
+        figures.append(("sensitivity_frequency.png", "Residual vibration against frequency ratio"))
+        if spec.plant.shapes is not None:
+            sensitivity_figure(spec, cands, tmp / "sensitivity_stiffness.png", stiffness=True)
+            figures.append(("sensitivity_stiffness.png", "Residual vibration against stiffness ratio"))
+        maneuver_time_figure(cands, tmp / "maneuver_time.png")
+        figures.append(("maneuver_time.png", "Maneuver time and control-on time of every input"))
+        (tmp / "index.html").write_text(index_html(spec, cands, figures), encoding="utf-8")
+        _publish(tmp, out_dir)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    return out_dir / "index.html"
+
+
+def _publish(tmp: Path, out_dir: Path) -> None:
+    """Swap the finished directory into place: readers see the old report or the new one."""
+    os.chmod(tmp, 0o755)  # mkdtemp makes it 0700; a report is for sharing
+    if out_dir.exists():
+        old = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.", suffix=".old", dir=out_dir.parent))
+        os.rmdir(old)
+        os.replace(out_dir, old)
+        os.replace(tmp, out_dir)
+        shutil.rmtree(old, ignore_errors=True)
+    else:
+        os.replace(tmp, out_dir)
+
+
+class ReportCommand:
+    name = "report"
+
+    @staticmethod
+    def add_parser(sub):
+        s = sub.add_parser("report", help="write the figures and comparison table of a spec (HTML + PNG)")
+        s.add_argument("spec", help="spec file (TOML), see docs/spec.md")
+        s.add_argument("-o", "--output", required=True, help="report directory (replaced as a whole)")
+
+    @staticmethod
+    def run(args) -> int:
+        spec = spec_mod.load(args.spec)  # a SpecError here exits 2 before anything is written
+        index = write_report(spec, Path(args.output))
+        print(f"report written: {index}")
+        return 0
