@@ -150,7 +150,7 @@ void jet_unity_int(intmax_t expected, intmax_t actual, const char *msg, int line
     char detail[DETAIL_LEN];
 
     if (expected != actual) {
-        snprintf(detail, sizeof detail, "Expected %jd Was %jd", expected, actual);
+        snprintf(detail, sizeof detail, "Expected %lld Was %lld", (long long)expected, (long long)actual);
         fail_with(detail, msg, line);
     }
 }
@@ -159,17 +159,17 @@ static void format_uint(char *out, size_t len, uintmax_t v, jet_unity_style_t st
 {
     switch (style) {
     case JET_UNITY_HEX8:
-        snprintf(out, len, "0x%02jX", v);
+        snprintf(out, len, "0x%02llX", (unsigned long long)v);
         break;
     case JET_UNITY_HEX16:
-        snprintf(out, len, "0x%04jX", v);
+        snprintf(out, len, "0x%04llX", (unsigned long long)v);
         break;
     case JET_UNITY_HEX32:
-        snprintf(out, len, "0x%08jX", v);
+        snprintf(out, len, "0x%08llX", (unsigned long long)v);
         break;
     case JET_UNITY_DEC:
     default:
-        snprintf(out, len, "%ju", v);
+        snprintf(out, len, "%llu", (unsigned long long)v);
         break;
     }
 }
@@ -220,7 +220,7 @@ static void element_mismatch(const char *what, size_t i, uintmax_t expected, uin
 {
     char prefix[64];
 
-    snprintf(prefix, sizeof prefix, "%s %zu ", what, i);
+    snprintf(prefix, sizeof prefix, "%s %lu ", what, (unsigned long)i);
     uint_mismatch(prefix, expected, actual, style, msg, line);
 }
 
