@@ -5,7 +5,7 @@ PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 BUILD  := build
 
-.PHONY: demo test pytest ctest bench clean
+.PHONY: demo test pytest ctest target-test sanitize fuzz size bench clean
 
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -13,10 +13,18 @@ $(STAMP): pyproject.toml
 	$(PY) -m pip install --quiet -e '.[test]'
 	touch $(STAMP)
 
+CC      ?= cc
+C_FLAGS := -std=c99 -Wall -Wextra -Wpedantic -Wconversion -Wshadow -Werror
+
 demo: $(STAMP)
 	$(VENV)/bin/jetshape solve examples/paper_case1_robust.toml
+	$(VENV)/bin/jetshape generate examples/paper_case1_robust.toml -o $(BUILD)/demo
+	$(CC) $(C_FLAGS) -Ifirmware -I$(BUILD)/demo -o $(BUILD)/demo/demo \
+	  examples/demo/demo.c $(BUILD)/demo/pc1r_table.c firmware/jet_scheduler.c
+	$(BUILD)/demo/demo
+	$(VENV)/bin/jetshape report examples/paper_case1_robust.toml -o $(BUILD)/report
 
-test: pytest ctest
+test: pytest ctest target-test sanitize fuzz
 
 pytest: $(STAMP)
 	$(PY) -m pytest -q
@@ -25,6 +33,20 @@ ctest: $(STAMP)
 	cmake -S host_tests -B $(BUILD)/host_tests -DJETSHAPE_PYTHON=$(abspath $(PY))
 	cmake --build $(BUILD)/host_tests --parallel 2
 	ctest --test-dir $(BUILD)/host_tests --output-on-failure
+
+target-test: $(STAMP)
+	JETSHAPE_PYTHON=$(abspath $(PY)) host_tests/run-target-tests
+
+sanitize: $(STAMP)
+	JETSHAPE_PYTHON=$(abspath $(PY)) host_tests/run_sanitized
+
+# Bounded fuzzing of the table validator under ASan + UBSan (needs clang).
+FUZZ_SECONDS ?= 60
+fuzz: $(STAMP)
+	JETSHAPE_PYTHON=$(abspath $(PY)) fuzz/run $(FUZZ_SECONDS)
+
+size:
+	bench/size
 
 bench: $(STAMP)
 	$(PY) bench/solve_time.py

@@ -12,7 +12,10 @@ import sys
 
 from . import spec as spec_mod
 from .atomic import write_atomic
+from .report import ReportCommand
+from .codegen import GenerateCommand
 from .solve import NoSolution, solve
+from .uplink import InspectCommand, UplinkCommand
 
 EXIT_SPEC = 2
 EXIT_CHECK = 3
@@ -65,7 +68,7 @@ class SolveCommand:
         return 0
 
 
-COMMANDS = [SolveCommand]
+COMMANDS = [SolveCommand, GenerateCommand, UplinkCommand, InspectCommand, ReportCommand]
 
 
 def main(argv=None) -> int:
