@@ -5,7 +5,7 @@ PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 BUILD  := build
 
-.PHONY: demo test pytest ctest target-test sanitize fuzz size bench clean
+.PHONY: demo test pytest ctest target-test example-firmware build-step-test sanitize fuzz size bench clean
 
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -24,7 +24,7 @@ demo: $(STAMP)
 	$(BUILD)/demo/demo
 	$(VENV)/bin/jetshape report examples/paper_case1_robust.toml -o $(BUILD)/report
 
-test: pytest ctest target-test sanitize fuzz
+test: pytest fuzz sanitize build-step-test target-test example-firmware ctest
 
 pytest: $(STAMP)
 	$(PY) -m pytest -q
@@ -36,6 +36,14 @@ ctest: $(STAMP)
 
 target-test: $(STAMP)
 	JETSHAPE_PYTHON=$(abspath $(PY)) host_tests/run-target-tests
+
+# The bare-metal example under QEMU: its printed edges must equal the manifest's.
+example-firmware: $(STAMP)
+	JETSHAPE_PYTHON=$(abspath $(PY)) examples/firmware/run-example
+
+# jetshape_add_table regenerates when the spec, a template or the generator changes, and only then.
+build-step-test: $(STAMP)
+	JETSHAPE_PYTHON=$(abspath $(PY)) firmware/cmake/test-jetshape-add-table
 
 sanitize: $(STAMP)
 	JETSHAPE_PYTHON=$(abspath $(PY)) host_tests/run_sanitized
