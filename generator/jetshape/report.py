@@ -6,12 +6,19 @@
     sensitivity_frequency.png  residual-vibration ratio against frequency ratio (Fig. 5)
     sensitivity_stiffness.png  the same against stiffness ratio (physical plants)
     maneuver_time.png       t_f and control-on time of every input (Fig. 4)
+    quantized_schedule.png  the spec's solution against the physical input its
+                            quantized schedule produces (quantize.py), and the
+                            residual vibration of both; only if the spec has
+                            [timing] and [jets] (index.html says why not)
     index.html              the figures and the summary table
 
 The inputs compared: the rigid bang-bang (the unshaped reference), the
 time-optimal solution, the spec's own (robust) solution, the time-optimal
 input preshaped with ZV (Eq. 41), and the rigid bang-bang shaped with ZV, ZVD,
 EI and ZVDD (shapers.py).
+
+An uncertified solution of the spec warns on stderr (cli.certified_solution)
+and at the top of index.html; --require-certificate makes it exit 3 instead.
 
 Everything is written into a temporary sibling of DIR and renamed into place
 at the end, so a failure (a bad spec exits 2 before anything is created)
@@ -21,16 +28,19 @@ from __future__ import annotations
 
 import dataclasses
 import html
+import math
 import os
 import shutil
+import sys
 import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from . import shapers
+from . import response, shapers
 from . import spec as spec_mod
+from .quantize import Figures, Schedule, quantize
 from .response import physical_state, state_at
 from .solve import solve
 
@@ -43,6 +53,9 @@ SENSITIVITY_POINTS = 501
 SENSITIVITY_YMAX = 30.0  # percent: the plot is about the band under 5 %, not the tails
 DPI = 110
 PNG_METADATA = {"Software": None}  # no version string: identical input, identical bytes
+QUANTIZED_FIGURE = "quantized_schedule.png"
+DIFF_ATOL = 1e-9  # s
+QUANTIZED_YMIN = 1e-4  # percent of |D|: the log axis stops here (continuous optima reach ~1e-12)
 
 
 @dataclass(frozen=True)
@@ -209,6 +222,124 @@ def maneuver_time_figure(cands: list[Candidate], path: Path) -> None:
     _save(fig, path)
 
 
+@dataclass(frozen=True)
+class Quantized:
+    """The spec's solution quantized under its [timing] and [jets], or why there is none."""
+
+    schedule: Schedule | None
+    reason: str | None  # set when schedule is None
+
+
+def quantized_schedule(spec, solution) -> Quantized:
+    missing = [name for name, v in (("timing", spec.timing), ("jets", spec.jets)) if v is None]
+    if missing:
+        sections = " and ".join(f"[{m}]" for m in missing)
+        return Quantized(None, f"the spec has no {sections} section{'s' if len(missing) > 1 else ''}, "
+                               "so there is no tick rate, valve delay or jet map to quantize to")
+    # quantize() asks for the whole generation set; [output] only names C files, so a
+    # spec without it still quantizes the same way.
+    gen = spec if spec.prefix is not None else dataclasses.replace(spec, prefix="report")
+    try:
+        return Quantized(quantize(gen, solution), None)
+    except spec_mod.SpecError as e:
+        return Quantized(None, f"the solution cannot be quantized under the spec's [timing]: {e}")
+
+
+def residual_curve(plant, times, levels, scales) -> np.ndarray:
+    """sqrt(sum_i A_i(s)^2) / |D| at each frequency scale s: the quantity quantize.Figures bands over."""
+    if not plant.n_flex:
+        return np.zeros(np.atleast_1d(scales).shape[0])
+    a = response.sensitivity_curve(plant, times, levels, scales)
+    return np.sqrt(np.sum(a**2, axis=1)) / abs(plant.rigid_target)
+
+
+def _held(times, levels, t) -> np.ndarray:
+    """Levels in force at times t (zero before the first edge)."""
+    i = np.searchsorted(times, t, side="right") - 1
+    return np.where((i >= 0)[:, None], levels[np.clip(i, 0, None)], 0.0)
+
+
+def _differences(cont_t, cont_u, q_t, q_u, j):
+    """[(start, end, value)] maximal intervals where input j of the two inputs differ.
+
+    Intervals shorter than DIFF_ATOL s are rounding residue of the delay arithmetic
+    (k / rate - open_delay + close_delay), not a difference a valve could make.
+    """
+    b = np.union1d(cont_t, q_t)
+    d = _held(q_t, q_u, b)[:, j] - _held(cont_t, cont_u, b)[:, j]
+    out = []
+    for k in range(len(b) - 1):
+        if d[k] != 0.0:
+            if out and out[-1][1] == b[k] and out[-1][2] == d[k]:
+                out[-1] = (out[-1][0], b[k + 1], d[k])
+            else:
+                out.append((b[k], b[k + 1], d[k]))
+    return [x for x in out if x[1] - x[0] > DIFF_ATOL]
+
+
+def quantized_figure(spec, solution, sched: Schedule, path: Path) -> None:
+    plt = _pyplot()
+    plant, timing = spec.plant, sched.timing
+    names = _input_names(spec)
+    n_in = len(names)
+    fig = plt.figure(figsize=(8, 3.0 + 2.2 * n_in + 3.2))
+    grid = fig.add_gridspec(2 * n_in + 1, 1, height_ratios=[2.2] * n_in + [1.1] * n_in + [3.2])
+    t_end = max(float(solution.times[-1]), float(sched.input_times[-1]))
+    t_plot = t_end * 1.05
+    axes = [fig.add_subplot(grid[0])]
+    for r in range(1, 2 * n_in):
+        axes.append(fig.add_subplot(grid[r], sharex=axes[0]))
+    for j, name in enumerate(names):
+        ax = axes[j]
+        ax.step(np.append(solution.times, t_plot), np.append(solution.levels[:, j], 0.0), where="post",
+                color="tab:blue", lw=2.6, alpha=0.55, label="continuous solution")
+        ax.step(np.append(sched.input_times, t_plot), np.append(sched.input_levels[:, j], 0.0), where="post",
+                color="tab:red", lw=1.0, label=f"quantized physical input ({sched.policy})")
+        ax.set_ylabel(f"{name.split(' ')[0]} (fraction of thrust)")
+        ax.set_ylim(-1.25, 1.9)  # the band over +1 keeps the legend off the pulses
+        ax.legend(loc="upper center", fontsize=7, ncol=2)
+        if j == 0:
+            ax.set_title(f"Continuous against quantized schedule ({spec.source})\n{timing.tick_rate} Hz ticks, "
+                         f"valve delays {1e3 * timing.open_delay:g} ms open / {1e3 * timing.close_delay:g} ms close, "
+                         f"{sched.policy} rounding")
+    for j, name in enumerate(names):
+        ax = axes[n_in + j]
+        diffs = _differences(solution.times, solution.levels, sched.input_times, sched.input_levels, j)
+        if diffs:
+            ax.bar([a for a, _, _ in diffs], [v for _, _, v in diffs], width=[b - a for a, b, _ in diffs],
+                   align="edge", color="tab:red", edgecolor="tab:red", lw=0.8, label="quantized − continuous")
+            for a, b, v in diffs:
+                right = a > 0.85 * t_end  # label to the left of the bar near the right edge
+                ax.annotate(f"{1e3 * (b - a):.3g} ms", (b if not right else a, 0.5 * v), xytext=(-3 if right else 3, 0),
+                            textcoords="offset points", fontsize=6.5, va="center", ha="right" if right else "left")
+        else:
+            ax.plot([], [], color="tab:red", label="quantized − continuous (none)")
+        ax.axhline(0.0, color="0.4", lw=0.6)
+        ax.set_ylim(-1.3, 2.3)
+        ax.set_ylabel(f"Δ{name.split(' ')[0]} (fraction)")
+        ax.legend(loc="upper center", fontsize=7)
+    axes[2 * n_in - 1].set_xlabel("time from first thrust (s); bar widths: how long the inputs differ")
+    axes[0].set_xlim(-0.02 * t_end, t_plot)
+
+    ax = fig.add_subplot(grid[2 * n_in])
+    x = np.linspace(*SENSITIVITY_RANGE, SENSITIVITY_POINTS)
+    cont = 100.0 * residual_curve(plant, solution.times, solution.levels, x)
+    quant = 100.0 * residual_curve(plant, sched.input_times, sched.input_levels, x)
+    lo, hi = timing.band
+    ax.axvspan(lo, hi, color="0.85", alpha=0.6, label=f"rounding band [{lo:g}, {hi:g}]")
+    ax.semilogy(x, np.maximum(cont, QUANTIZED_YMIN), color="tab:blue", lw=2.0,
+                label=f"continuous (band RMS {100 * sched.before.band_rms:.3g} %)")
+    ax.semilogy(x, np.maximum(quant, QUANTIZED_YMIN), color="tab:red", lw=1.2, ls="--",
+                label=f"quantized (band RMS {100 * sched.after.band_rms:.3g} %)")
+    ax.set_xlim(*SENSITIVITY_RANGE)
+    ax.set_ylim(QUANTIZED_YMIN, None)
+    ax.set_xlabel("frequency ratio ω / ω0 (1)")
+    ax.set_ylabel("residual vibration √ΣA² / |D| (%)")
+    ax.legend(loc="upper center", fontsize=7, ncol=3)
+    fig.tight_layout()
+    _save(fig, path)
+
+
 # -------------------------------------------------------------------- html
 
 
@@ -224,7 +355,36 @@ def _cert_text(c: Candidate) -> str:
     return "certified time-optimal" if c.certified else "NOT certified"
 
 
-def index_html(spec, cands: list[Candidate], figures: list[tuple[str, str]]) -> str:
+def _figures_row(label: str, f: Figures) -> str:
+    cells = [label, f"{math.sqrt(sum(v * v for v in f.vibration)):.3e}", f"{f.band_rms:.3e}", f"{f.band_max:.3e}",
+             f"{f.position_error:+.3e}", f"{f.velocity_error:+.3e}"]
+    return "<tr>" + "".join(f"<td>{html.escape(x)}</td>" for x in cells) + "</tr>"
+
+
+def quantized_html(q: Quantized) -> str:
+    e = html.escape
+    if q.schedule is None:
+        return f"<h2>Quantized schedule</h2>\n<p>No continuous-against-quantized figure: {e(q.reason)}.</p>"
+    s = q.schedule
+    lo, hi = s.timing.band
+    head = ["input", "residual at ω0 √ΣA²/|D|", f"band RMS over [{lo:g}, {hi:g}]", "band max",
+            "position error /|D|", "velocity error ·t_f/|D|"]
+    rows = [_figures_row("continuous solution (before)", s.before)]
+    if s.policy != "nearest":
+        rows.append(_figures_row("nearest rounding", s.nearest))
+    rows.append(_figures_row(f"quantized, {s.policy} (after)", s.after))
+    return f"""<h2>Quantized schedule</h2>
+<p>The spec's solution at {s.tick_rate} Hz, valve delays {1e3 * s.timing.open_delay:g} ms (open) and
+{1e3 * s.timing.close_delay:g} ms (close), {e(s.policy)} rounding: {len(s.ticks)} edges over
+{s.duration_ticks} ticks ({s.duration_ticks / s.tick_rate:.3f} s of commands). Figures as in
+<code>quantize.Figures</code>, every one relative to the move |D| (docs/quantization.md).</p>
+<table><tr>{''.join(f'<th>{e(h)}</th>' for h in head)}</tr>
+{chr(10).join(rows)}
+</table>"""
+
+
+def index_html(spec, cands: list[Candidate], figures: list[tuple[str, str]], q: Quantized | None = None,
+               warnings: tuple[str, ...] = ()) -> str:
     e = html.escape
     physical = spec.plant.shapes is not None
     head = ["input", "t_f (s)", "control-on time (s)", "switches", "5 % width in ω/ω0 [low, high]"]
@@ -249,8 +409,10 @@ td, th {{ border: 1px solid #bbb; padding: 0.3em 0.6em; text-align: right; }}
 td:first-child {{ text-align: left; }}
 figure {{ margin: 1.5em 0; }} img {{ max-width: 100%; }}
 code {{ font-size: 0.9em; }}
+.warn {{ border: 3px solid #c00; background: #fee; padding: 0.6em; font-weight: bold; }}
 </style></head><body>
 <h1>jetshape report</h1>
+{''.join(f'<p class="warn">WARNING: {e(w)}</p>' for w in warnings)}
 <p>Spec <code>{e(spec.source)}</code> (SHA-256 of the normalised spec <code>{e(spec.sha256)}</code>),
 {e(spec.actuator)} actuator, robustness orders {e(str(list(spec.orders)))}.</p>
 <h2>Summary</h2>
@@ -263,6 +425,7 @@ mode at the same r, worst excited mode. The 5 % width is the length of the inter
 which that ratio stays at or under 5 %. Control-on time is ∫|u| dt summed over the inputs (for shaped
 inputs with fractional levels, the open time an equivalent pulse-width modulation needs).
 See <code>docs/report.md</code>.</p>
+{quantized_html(q) if q is not None else ""}
 <h2>Figures</h2>
 {figs}
 </body></html>
@@ -272,11 +435,23 @@ See <code>docs/report.md</code>.</p>
 # ------------------------------------------------------------------- build
 
 
-def write_report(spec, out_dir: Path) -> Path:
-    """Solve, draw and publish the report of `spec` into out_dir; returns the index path."""
-    solution = solve(spec)
+def write_report(spec, out_dir: Path, solution=None) -> Path:
+    """Solve (unless `solution` is given), draw and publish the report of `spec` into out_dir.
+
+    Returns the index path. An uncertified solution is reported, not hidden: the
+    caller warns on stderr (cli.certified_solution) and index.html says so at the top.
+    """
+    solution = solve(spec) if solution is None else solution
     time_optimal = solution if not any(spec.orders) else solve(time_optimal_spec(spec))
+    warnings = []
+    if not solution.certificate.certified:
+        warnings.append(f"the solution is NOT CERTIFIED time-optimal: {solution.certificate.reason}")
+    if time_optimal is not solution and not time_optimal.certificate.certified:
+        msg = f"the time-optimal comparison solution is NOT CERTIFIED: {time_optimal.certificate.reason}"
+        print(f"jetshape: warning: {msg}", file=sys.stderr)
+        warnings.append(msg)
     cands = candidates(spec, solution, time_optimal)
+    q = quantized_schedule(spec, solution)
     out_dir = Path(out_dir)
     out_dir.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.", suffix=".tmp", dir=out_dir.parent))
@@ -295,7 +470,11 @@ def write_report(spec, out_dir: Path) -> Path:
             figures.append(("sensitivity_stiffness.png", "Residual vibration against stiffness ratio"))
         maneuver_time_figure(cands, tmp / "maneuver_time.png")
         figures.append(("maneuver_time.png", "Maneuver time and control-on time of every input"))
-        (tmp / "index.html").write_text(index_html(spec, cands, figures), encoding="utf-8")
+        if q.schedule is not None:
+            quantized_figure(spec, solution, q.schedule, tmp / QUANTIZED_FIGURE)
+            figures.append((QUANTIZED_FIGURE, "Continuous solution against the physical input of its quantized "
+                                              "schedule, and the residual vibration of both"))
+        (tmp / "index.html").write_text(index_html(spec, cands, figures, q, tuple(warnings)), encoding="utf-8")
         _publish(tmp, out_dir)
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
@@ -324,10 +503,19 @@ class ReportCommand:
         s = sub.add_parser("report", help="write the figures and comparison table of a spec (HTML + PNG)")
         s.add_argument("spec", help="spec file (TOML), see docs/spec.md")
         s.add_argument("-o", "--output", required=True, help="report directory (replaced as a whole)")
+        s.add_argument("--require-certificate", action="store_true",
+                       help="exit 3 (writing nothing) unless the spec's solution is certified time-optimal")
 
     @staticmethod
     def run(args) -> int:
+        from .cli import EXIT_CHECK, certified_solution  # cli imports this module
+
         spec = spec_mod.load(args.spec)  # a SpecError here exits 2 before anything is written
-        index = write_report(spec, Path(args.output))
+        solution = certified_solution(args)  # warns loudly on stderr when not certified
+        if solution is None:
+            return EXIT_CHECK
+        if solution.spec_sha256 != spec.sha256:
+            raise spec_mod.SpecError(args.spec, "the file changed while it was being solved; run again")
+        index = write_report(spec, Path(args.output), solution)
         print(f"report written: {index}")
         return 0

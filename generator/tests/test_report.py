@@ -1,10 +1,12 @@
 """`jetshape report`: figures produced, labelled, deterministic; bad specs leave nothing."""
+import math
 import re
 import struct
 
+import numpy as np
 import pytest
 
-from jetshape import cli, report
+from jetshape import certify, cli, quantize, report, response, spec
 
 from conftest import EXAMPLES
 
@@ -16,6 +18,7 @@ EXPECTED = {
     "sensitivity_frequency.png",
     "sensitivity_stiffness.png",
     "maneuver_time.png",
+    "quantized_schedule.png",
 }
 
 
@@ -112,3 +115,93 @@ def test_bad_spec_exits_2_and_writes_nothing(tmp_path, capsys):
     assert cli.main(["report", str(bad), "-o", str(out)]) == 2
     assert "spec error" in capsys.readouterr().err
     assert sorted(p.name for p in tmp_path.iterdir()) == ["bad.toml"]
+
+
+def _line(ax, label_start):
+    lines = [ln for ln in ax.get_lines() if ln.get_label().startswith(label_start)]
+    assert len(lines) == 1, [ln.get_label() for ln in ax.get_lines()]
+    return lines[0]
+
+
+def test_quantized_residual_curve_matches_the_schedule(built, paper_solutions):
+    """The plotted quantized curve at ω/ω0 = 1 is the Schedule's `after` nominal vibration."""
+    _, figures = built
+    fig = dict(figures)["quantized_schedule.png"]
+    ax = fig.get_axes()[-1]
+    s = spec.load(EXAMPLES / "paper_case1_robust.toml")
+    sched = quantize.quantize(s, paper_solutions["paper_case1_robust"])
+    d = abs(s.plant.rigid_target)
+    # independent of the report: the exact residual of the physical input at the nominal plant
+    nominal = np.linalg.norm(response.residual_amplitude(s.plant, sched.input_times, sched.input_levels)) / d
+    assert nominal == pytest.approx(math.sqrt(sum(v * v for v in sched.after.vibration)), rel=1e-12)
+    assert nominal > 1e-5  # quantization leaves something, or the comparison says nothing
+    for label, expected in (("quantized", nominal), ("continuous", math.sqrt(sum(v * v for v in sched.before.vibration)))):
+        ln = _line(ax, label)
+        x, y = np.asarray(ln.get_xdata()), np.asarray(ln.get_ydata())
+        (i,) = np.flatnonzero(x == 1.0)
+        assert y[i] == pytest.approx(max(100 * expected, report.QUANTIZED_YMIN), rel=1e-9)
+    # the physical input is drawn as it is, both jets of the step plot on one axes for case 1
+    step = _line(fig.get_axes()[0], "quantized")
+    assert np.allclose(step.get_xdata()[:-1], sched.input_times)
+
+
+def test_quantized_figures_in_the_summary(built, paper_solutions):
+    out, _ = built
+    page = (out / "index.html").read_text()
+    s = spec.load(EXAMPLES / "paper_case1_robust.toml")
+    sched = quantize.quantize(s, paper_solutions["paper_case1_robust"])
+    assert "Quantized schedule" in page
+    for f in (sched.before, sched.after):
+        assert f"{f.band_rms:.3e}" in page and f"{f.position_error:+.3e}" in page
+    assert "No continuous-against-quantized figure" not in page
+
+
+def test_case2_quantized_figure_has_both_inputs(tmp_path):
+    out = tmp_path / "r2"
+    assert cli.main(["report", str(EXAMPLES / "paper_case2_robust.toml"), "-o", str(out)]) == 0
+    w, h = png_size(out / "quantized_schedule.png")
+    assert 600 <= w <= 2000 and 600 <= h <= 2000
+    assert (out / "quantized_schedule.png").stat().st_size > 20_000
+
+
+def test_no_timing_no_quantized_figure_and_says_why(tmp_path):
+    out = tmp_path / "chain4"
+    assert cli.main(["report", str(EXAMPLES / "chain4_robust.toml"), "-o", str(out)]) == 0
+    assert not (out / "quantized_schedule.png").exists()
+    page = (out / "index.html").read_text()
+    assert "quantized_schedule.png" not in page
+    assert "No continuous-against-quantized figure: the spec has no [timing] and [jets] sections" in page
+
+
+MODAL = (
+    '[plant]\nform = "modal"\nrigid_gain = 1.0\n[[plant.mode]]\nomega = 2.0\ngain = 0.8\n'
+    '[actuator]\ntype = "two-sided"\n[maneuver]\nrigid_displacement = 1.5\n'
+)
+
+
+def test_uncertified_warns_loudly_and_can_be_required(tmp_path, monkeypatch, capsys):
+    def refuse(*args, **kwargs):
+        return certify.Certificate(False, -1.0, 0.0, 1.0, 0.0, 1, 4, "forced for the test")
+
+    monkeypatch.setattr(certify, "certify", refuse)
+    spec_file = tmp_path / "modal.toml"
+    spec_file.write_text(MODAL)
+    out = tmp_path / "rep"
+    assert cli.main(["report", str(spec_file), "-o", str(out)]) == 0
+    err = capsys.readouterr().err
+    assert "NOT CERTIFIED" in err and "forced for the test" in err
+    page = (out / "index.html").read_text()
+    assert 'class="warn">WARNING: the solution is NOT CERTIFIED' in page
+    assert "NOT certified" in page  # the summary row
+    strict = tmp_path / "strict"
+    assert cli.main(["report", str(spec_file), "-o", str(strict), "--require-certificate"]) == 3
+    assert "NOT CERTIFIED" in capsys.readouterr().err
+    assert not strict.exists()
+
+
+def test_certified_report_is_quiet(tmp_path, capsys):
+    spec_file = tmp_path / "modal.toml"
+    spec_file.write_text(MODAL)
+    assert cli.main(["report", str(spec_file), "-o", str(tmp_path / "rep"), "--require-certificate"]) == 0
+    assert "NOT CERTIFIED" not in capsys.readouterr().err
+    assert "WARNING" not in (tmp_path / "rep" / "index.html").read_text()
