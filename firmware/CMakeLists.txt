@@ -23,6 +23,7 @@ set(JETSHAPE_RUNTIME_SOURCES
   jet_crc32.c
   jet_table.c
   # --- END table/crc sources ---
+  jet_resolve.c # on-board re-solve: statuses, integer edge builder (docs/resolve.md)
 )
 list(TRANSFORM JETSHAPE_RUNTIME_SOURCES PREPEND "${CMAKE_CURRENT_SOURCE_DIR}/")
 

@@ -220,3 +220,4 @@ target_link_libraries(test_table_tool PRIVATE jetshape_runtime jetshape_warnings
 
 # Generated-table tests (issue 3, generator side): host_tests/generated/.
 add_subdirectory(generated)
+add_subdirectory(resolve)

@@ -59,10 +59,12 @@ function(jetshape_add_table target)
   set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS "${spec}")
   execute_process(
     COMMAND "${JETSHAPE_PYTHON}" -c
-      "import sys, tomllib; print(tomllib.load(open(sys.argv[1], 'rb'))['output']['prefix'])"
+      "import sys, tomllib; d = tomllib.load(open(sys.argv[1], 'rb')); print(d['output']['prefix'] + (';onboard' if 'onboard' in d else ''))"
       "${spec}"
-    OUTPUT_VARIABLE spec_prefix OUTPUT_STRIP_TRAILING_WHITESPACE
+    OUTPUT_VARIABLE spec_fields OUTPUT_STRIP_TRAILING_WHITESPACE
     ERROR_VARIABLE prefix_error RESULT_VARIABLE prefix_rc)
+  list(GET spec_fields 0 spec_prefix)
+  list(LENGTH spec_fields n_fields)
   if(NOT prefix_rc EQUAL 0 OR spec_prefix STREQUAL "")
     message(FATAL_ERROR "jetshape_add_table: cannot read [output] prefix of ${spec} "
                         "with ${JETSHAPE_PYTHON}: ${prefix_error}")
@@ -83,6 +85,14 @@ function(jetshape_add_table target)
   set(outputs
     "${dir}/${prefix}_table.c" "${dir}/${prefix}_table.h"
     "${dir}/${prefix}_config.h" "${dir}/manifest.json")
+  set(sources "${dir}/${prefix}_table.c" "${dir}/${prefix}_table.h" "${dir}/${prefix}_config.h")
+  # A spec with [onboard] also gets the re-solver (docs/resolve.md).
+  if(n_fields GREATER 1)
+    foreach(f resolve.c resolve.h resolve_casadi.c resolve_casadi.h)
+      list(APPEND outputs "${dir}/${prefix}_${f}")
+      list(APPEND sources "${dir}/${prefix}_${f}")
+    endforeach()
+  endif()
   add_custom_command(
     OUTPUT ${outputs}
     COMMAND "${CMAKE_COMMAND}" -E env "PYTHONPATH=${JETSHAPE_ROOT}/generator"
@@ -94,8 +104,7 @@ function(jetshape_add_table target)
     COMMENT "jetshape: generating ${prefix} tables from ${J_SPEC}"
     VERBATIM)
 
-  target_sources(${target} PRIVATE
-    "${dir}/${prefix}_table.c" "${dir}/${prefix}_table.h" "${dir}/${prefix}_config.h")
+  target_sources(${target} PRIVATE ${sources})
   target_include_directories(${target} PRIVATE "${dir}")
   if(NOT TARGET jetshape_runtime)
     add_subdirectory("${JETSHAPE_ROOT}/firmware" "${CMAKE_BINARY_DIR}/jetshape_runtime")

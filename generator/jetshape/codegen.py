@@ -20,6 +20,7 @@ from pathlib import Path
 import jinja2
 
 from . import quantize as quantize_mod
+from . import resolve_codegen
 from . import spec as spec_mod
 from . import versions
 from .atomic import write_atomic
@@ -219,6 +220,8 @@ def render(spec, solution, schedule) -> dict[str, bytes]:
     env = environment()
     ctx = context(spec, schedule)
     files = {name: WRITERS[template](env, ctx) for template, name in file_names(spec.prefix).items()}
+    # [onboard]: the re-solver (resolve_codegen.py, docs/resolve.md).
+    files.update(resolve_codegen.render(env, spec, solution, ctx["banner"]))
     files["manifest.json"] = manifest(spec, solution, schedule, files)
     return files
 

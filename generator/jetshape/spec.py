@@ -28,6 +28,11 @@ MAX_PREFIX = 16  # the prefix starts every generated symbol; C99 guarantees 31 s
 # Sections the generator needs and `jetshape solve` does not: optional in a
 # spec, required (with an error naming them) by Spec.require_generation().
 GENERATION_SECTIONS = ("timing", "jets", "output")
+# Sections checked (and defaulted) only when present.
+OPTIONAL_SECTIONS = GENERATION_SECTIONS + ("onboard",)
+# Smallest [onboard].tolerance each precision can reach on these residuals (O(1) sums of cosines).
+MIN_TOLERANCE = {"double": 1e-15, "float": 1e-6}
+DEFAULT_TOLERANCE = {"double": 1e-12, "float": 2e-5}
 _IDENT = re.compile(r"[A-Za-z][A-Za-z0-9_]*\Z")
 _PREFIX = re.compile(r"[a-z][a-z0-9_]*\Z")
 
@@ -115,6 +120,15 @@ SCHEMA: dict[str, dict[str, Field]] = {
         "positive_bits": Field("ints", "mask bit of each positive jet, in the order of jets.positive", required=True, ge=0, le=MAX_JET_BIT),
         "negative_bits": Field("ints", "mask bit of each negative jet, in the order of jets.negative", required=True, ge=0, le=MAX_JET_BIT),
     },
+    # --- on-board re-solve (docs/resolve.md); optional ---
+    "onboard": {
+        "frequency_scale": Field("ranges", "lowest and highest scale of the flexible frequencies the spacecraft may re-solve for: [lo, hi] for every flexible mode, or one [lo, hi] per mode", "1", required=True, gt=0, le=10),
+        "displacement_scale": Field("floats", "lowest and highest scale of the rigid move (slew angle) the spacecraft may re-solve for: [lo, hi]", "1", required=True, gt=0, le=10),
+        "precision": Field("str", "real type of the generated re-solver", default="double", choices=("double", "float")),
+        "max_iterations": Field("int", "Newton iteration cap per continuation sub-step", default=20, ge=1, le=200),
+        "tolerance": Field("float", "max-norm of the dimensionless residual that counts as converged; default 1e-12 (double), 2e-5 (float)", "1", gt=0, le=1e-2),
+        "substeps": Field("int", "continuation sub-steps from the nominal parameters to the new ones", default=4, ge=1, le=64),
+    },
     "output": {
         "prefix": Field("name", "C prefix of every generated file and symbol: lower case letters, digits, _", required=True),
     },
@@ -133,6 +147,16 @@ class Timing:
     quantization: str  # "nearest" | "optimized"
     band: tuple[float, float]  # frequency scales
     band_points: int
+
+
+@dataclass(frozen=True)
+class Onboard:
+    frequency_scale: tuple[tuple[float, float], ...]  # one (lo, hi) per flexible mode
+    displacement_scale: tuple[float, float]
+    precision: str  # "double" | "float"
+    max_iterations: int  # per sub-step
+    tolerance: float
+    substeps: int
 
 
 @dataclass(frozen=True)
@@ -168,6 +192,7 @@ class Spec:
     timing: Timing | None = None  # [timing]; needed by `generate`
     jets: Jets | None = None  # [jets]; needed by `generate`
     prefix: str | None = None  # [output].prefix; needed by `generate`
+    onboard: Onboard | None = None  # [onboard]; when present `generate` also writes the re-solver
 
     def require_generation(self) -> None:
         """Raise SpecError naming the first section `jetshape generate` needs and the spec lacks."""
@@ -223,6 +248,10 @@ def _check_field(path: str, v, f: Field):
         return _check_list(path, v, f, kind == "ints")
     if kind == "float-or-floats":
         return [_check_number(path, v, f, False)] if _is_number(v) else _check_list(path, v, f, False)
+    if kind == "ranges":
+        if isinstance(v, list) and v and all(isinstance(r, list) for r in v):
+            return [_check_list(f"{path}[{i}]", r, f, False) for i, r in enumerate(v)]
+        return tuple(_check_list(path, v, f, False))  # one flat [lo, hi] for every mode
     if kind == "order":
         return _check_number(path, v, f, True) if not isinstance(v, list) else _check_list(path, v, f, True)
     if kind == "matrix":
@@ -449,6 +478,34 @@ def _prefix(o: dict) -> str:
     return p
 
 
+def _range(path: str, r: list) -> tuple[float, float]:
+    if len(r) != 2:
+        raise SpecError(path, f"must be [lowest, highest] (got {len(r)} numbers)")
+    if r[0] > r[1]:
+        raise SpecError(path, f"lowest must not exceed highest (got {r!r})")
+    if not r[0] <= 1.0 <= r[1]:
+        raise SpecError(path, f"must contain 1 (the nominal design, where the continuation starts) (got {r!r})")
+    return (float(r[0]), float(r[1]))
+
+
+def _onboard(o: dict, plant: Plant) -> Onboard:
+    ranges = o["frequency_scale"]
+    if plant.n_flex == 0:
+        raise SpecError("onboard", "the plant has no flexible mode: nothing to re-solve for")
+    if isinstance(ranges, tuple):
+        freq = (_range("onboard.frequency_scale", list(ranges)),) * plant.n_flex
+    else:
+        if len(ranges) != plant.n_flex:
+            raise SpecError("onboard.frequency_scale", f"must give one [lo, hi] per flexible mode ({plant.n_flex}; got {len(ranges)})")
+        freq = tuple(_range(f"onboard.frequency_scale[{i}]", r) for i, r in enumerate(ranges))
+    disp = _range("onboard.displacement_scale", o["displacement_scale"])
+    precision = o["precision"]
+    tol = float(o.get("tolerance", DEFAULT_TOLERANCE[precision]))
+    if tol < MIN_TOLERANCE[precision]:
+        raise SpecError("onboard.tolerance", f"must be >= {MIN_TOLERANCE[precision]:g} for precision = {precision!r} (got {tol!r})")
+    return Onboard(freq, disp, precision, o["max_iterations"], tol, o["substeps"])
+
+
 def normalised_hash(doc: dict) -> str:
     text = json.dumps(doc, sort_keys=True, separators=(",", ":"), allow_nan=False)
     return hashlib.sha256(text.encode()).hexdigest()
@@ -464,7 +521,7 @@ def parse(doc: dict, source: str = "<spec>") -> Spec:
     sections = {
         s: _check_table(s, doc.get(s, {}), SCHEMA[s])
         for s in SCHEMA
-        if "." not in s and (s in doc or s not in GENERATION_SECTIONS)
+        if "." not in s and (s in doc or s not in OPTIONAL_SECTIONS)
     }
     plant_t, actuator, maneuver = sections["plant"], sections["actuator"], sections["maneuver"]
     form = plant_t["form"]
@@ -492,6 +549,7 @@ def parse(doc: dict, source: str = "<spec>") -> Spec:
         timing=_timing(sections["timing"]) if "timing" in sections else None,
         jets=_jets(sections["jets"], actuator["type"]) if "jets" in sections else None,
         prefix=_prefix(sections["output"]) if "output" in sections else None,
+        onboard=_onboard(sections["onboard"], plant) if "onboard" in sections else None,
     )
 
 

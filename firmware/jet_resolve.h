@@ -1,0 +1,62 @@
+/*
+ * jet_resolve.h - the precision-independent half of the on-board re-solver
+ * (docs/resolve.md): its statuses, and the integer step from commanded
+ * transition ticks to scheduler edges with the valve rules checked.
+ *
+ * The generated <prefix>_resolve.c (one per spec, float or double as the
+ * spec's [onboard] says) solves for the new switch times, rounds them to
+ * ticks with the nearest rule of docs/quantization.md and calls
+ * jet_resolve_build_edges(); the edges then go through jet_table_encode()
+ * and jet_table_validate() before anything can be staged.
+ *
+ * Nothing here commands a jet or touches a table store: a failing re-solve
+ * leaves the active table and what the scheduler plays as they were.
+ */
+#ifndef JET_RESOLVE_H
+#define JET_RESOLVE_H
+
+#include <stdint.h>
+#include "jet_edge.h"
+
+/* Bound on the transitions of one schedule (two per pulse of each side). */
+#define JET_RESOLVE_MAX_TRANSITIONS 64u
+
+typedef enum {
+    JET_RESOLVE_OK = 0,          /* converged; times ordered and positive */
+    JET_RESOLVE_E_NULL,          /* a pointer argument was NULL */
+    JET_RESOLVE_E_NOT_FINITE,    /* an input (scale) is NaN or infinite */
+    JET_RESOLVE_E_ENVELOPE,      /* an input is outside the spec's [onboard] envelope */
+    JET_RESOLVE_E_ITERATIONS,    /* iteration cap of a sub-step reached */
+    JET_RESOLVE_E_NO_DESCENT,    /* line search found no step lowering the residual */
+    JET_RESOLVE_E_SINGULAR,      /* Jacobian singular (LU pivot too small) */
+    JET_RESOLVE_E_ORDERING,      /* switch times out of order / not positive, or active set changed */
+    JET_RESOLVE_E_DIVERGED,      /* residual or iterate not finite during the solve */
+    JET_RESOLVE_E_QUANTIZE,      /* ticks break a valve rule (min on/off, two switches in a tick, range) */
+    JET_RESOLVE_E_TABLE,         /* the encoded image failed jet_table_validate (see table_status) */
+    JET_RESOLVE_STATUS_COUNT     /* not a status */
+} jet_resolve_status_t;
+
+/* One commanded change of a side's jets. side 0: positive jets, 1: negative. */
+typedef struct {
+    int64_t tick;  /* may be out of range on input; checked */
+    uint8_t side;
+    uint8_t opens;
+} jet_resolve_transition_t;
+
+/* "OK", "E_ENVELOPE", ...; "E_UNKNOWN" outside the enum. */
+const char *jet_resolve_status_name(jet_resolve_status_t status);
+
+/*
+ * Edges from `n` transitions (n <= JET_RESOLVE_MAX_TRANSITIONS): every tick
+ * in 0 .. 0x7FFFFFFF, each side's transitions strictly increasing in tick and
+ * alternating open, close, pulses at least min_on ticks, gaps at least
+ * min_off ticks, the first edge at tick 0, the last closing every jet.
+ * Sorts `tr` in place (by tick, stable). Returns E_QUANTIZE when a rule
+ * fails, E_NULL for NULL pointers; writes *count edges (<= cap) on success.
+ */
+jet_resolve_status_t jet_resolve_build_edges(jet_resolve_transition_t *tr, uint32_t n,
+                                             uint32_t positive_mask, uint32_t negative_mask,
+                                             uint32_t min_on, uint32_t min_off,
+                                             jet_edge_t *edge, uint32_t cap, uint32_t *count);
+
+#endif /* JET_RESOLVE_H */

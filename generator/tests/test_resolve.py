@@ -1,0 +1,170 @@
+"""[onboard] and the generated on-board re-solver (docs/resolve.md)."""
+import math
+import re
+import shutil
+import subprocess
+
+import numpy as np
+import pytest
+
+from jetshape import cli, codegen, quantize, resolve_codegen, spec, versions
+
+from conftest import EXAMPLES, ROOT
+
+SPEC1 = EXAMPLES / "paper_case1_robust.toml"
+RESOLVE_FILES = ["pc1r_resolve.c", "pc1r_resolve.h", "pc1r_resolve_casadi.c", "pc1r_resolve_casadi.h"]
+FLAGS = ["-std=c99", "-Wall", "-Wextra", "-Wpedantic", "-Wconversion", "-Wshadow", "-Werror"]
+
+
+def _with_onboard(text: str, onboard: str) -> str:
+    head = text.split("[onboard]")[0]
+    return head + "[onboard]\n" + onboard + "\n"
+
+
+def test_onboard_section_parsed_with_defaults():
+    s = spec.load(SPEC1)
+    o = s.onboard
+    assert o.frequency_scale == ((0.8, 1.25),)
+    assert o.displacement_scale == (0.5, 2.0)
+    assert (o.precision, o.max_iterations, o.tolerance, o.substeps) == ("double", 20, 1e-12, 4)
+    doc = {**_doc(), "onboard": {"frequency_scale": [0.9, 1.1], "displacement_scale": [1.0, 1.0], "precision": "float"}}
+    o = spec.parse(doc).onboard
+    assert o.tolerance == spec.DEFAULT_TOLERANCE["float"] and o.substeps == 4 and o.max_iterations == 20
+
+
+def _doc():
+    import tomllib
+
+    doc = tomllib.loads(SPEC1.read_text())
+    doc.pop("onboard")
+    return doc
+
+
+def test_without_onboard_no_resolver(tmp_path):
+    text = SPEC1.read_text().split("[onboard]")[0]
+    f = tmp_path / "s.toml"
+    f.write_text(text)
+    assert cli.main(["generate", str(f), "-o", str(tmp_path / "out")]) == 0
+    assert not any("resolve" in p.name for p in (tmp_path / "out").iterdir())
+
+
+BAD = [
+    ("frequency_scale = [0.8]\ndisplacement_scale = [0.5, 2.0]", "onboard.frequency_scale", "[lowest, highest]"),
+    ("frequency_scale = [1.1, 1.3]\ndisplacement_scale = [0.5, 2.0]", "onboard.frequency_scale", "must contain 1"),
+    ("frequency_scale = [1.2, 0.8]\ndisplacement_scale = [0.5, 2.0]", "onboard.frequency_scale", "must not exceed"),
+    ("frequency_scale = [[0.8, 1.2], [0.9, 1.1]]\ndisplacement_scale = [0.5, 2.0]", "onboard.frequency_scale", "one [lo, hi] per flexible mode"),
+    ("frequency_scale = [-0.5, 1.2]\ndisplacement_scale = [0.5, 2.0]", "onboard.frequency_scale[0]", "> 0"),
+    ("frequency_scale = [0.8, 1.2]", "onboard.displacement_scale", "is required"),
+    ("frequency_scale = [0.8, 1.2]\ndisplacement_scale = [0.5, 20.0]", "onboard.displacement_scale[1]", "<= 10"),
+    ("frequency_scale = [0.8, 1.2]\ndisplacement_scale = [0.5, 2.0]\nprecision = \"half\"", "onboard.precision", "'double', 'float'"),
+    ("frequency_scale = [0.8, 1.2]\ndisplacement_scale = [0.5, 2.0]\nmax_iterations = 0", "onboard.max_iterations", ">= 1"),
+    ("frequency_scale = [0.8, 1.2]\ndisplacement_scale = [0.5, 2.0]\nmax_iterations = 2.5", "onboard.max_iterations", "integer"),
+    ("frequency_scale = [0.8, 1.2]\ndisplacement_scale = [0.5, 2.0]\ntolerance = 0.5", "onboard.tolerance", "<= 0.01"),
+    ("frequency_scale = [0.8, 1.2]\ndisplacement_scale = [0.5, 2.0]\nprecision = \"float\"\ntolerance = 1e-12", "onboard.tolerance", ">= 1e-06"),
+    ("frequency_scale = [0.8, 1.2]\ndisplacement_scale = [0.5, 2.0]\nsubsteps = 100", "onboard.substeps", "<= 64"),
+    ("frequency_scale = [0.8, 1.2]\ndisplacement_scale = [0.5, 2.0]\nnewton = 3", "onboard.newton", "unknown key"),
+]
+
+
+@pytest.mark.parametrize("onboard, path, allowed", BAD, ids=[f"{b[1]}:{b[2][:16]}" for b in BAD])
+def test_bad_onboard_exits_2_naming_the_key(tmp_path, capsys, onboard, path, allowed):
+    f = tmp_path / "bad.toml"
+    f.write_text(_with_onboard(SPEC1.read_text(), onboard))
+    out = tmp_path / "out"
+    assert cli.main(["generate", str(f), "-o", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert f"spec error: {path}:" in err or f"spec error: {path} " in err, err
+    assert allowed in err, err
+    assert not out.exists()
+
+
+@pytest.fixture(scope="module")
+def generated(tmp_path_factory):
+    """paper_case1_robust generated twice (double), and once in float."""
+    dirs = [tmp_path_factory.mktemp(n) for n in ("a", "b", "f")]
+    for d in dirs[:2]:
+        assert cli.main(["generate", str(SPEC1), "-o", str(d)]) == 0
+    src = dirs[2] / "float.toml"
+    src.write_text(_with_onboard(SPEC1.read_text(), "frequency_scale = [0.8, 1.25]\ndisplacement_scale = [0.5, 2.0]\nprecision = \"float\""))
+    assert cli.main(["generate", str(src), "-o", str(dirs[2] / "out")]) == 0
+    return dirs[0], dirs[1], dirs[2] / "out"
+
+
+def test_generation_deterministic_and_bannered(generated):
+    a, b, _ = generated
+    s = spec.load(SPEC1)
+    v = versions.banner_fields()
+    for name in RESOLVE_FILES:
+        assert (a / name).read_bytes() == (b / name).read_bytes(), name
+        first = (a / name).read_text().splitlines()[0]
+        assert first == f"/* {codegen.banner(s)} */", name
+        assert v["casadi"] in first and s.sha256 in first
+    # the manifest lists them
+    assert all(n in (a / "manifest.json").read_text() for n in RESOLVE_FILES)
+
+
+def test_float_code_has_no_double(generated):
+    _, _, f = generated
+    for name in ("pc1r_resolve_casadi.c", "pc1r_resolve.c"):
+        text = f.joinpath(name).read_text()
+        body = [ln for ln in text.splitlines() if not ln.lstrip().startswith(("/*", "*", "#"))]
+        for ln in body:
+            ln = re.sub(r"RS_C\([^)]*\)", "", ln)  # RS_C(x) pastes the f suffix on
+            assert not re.search(r"(?<![\w.])(?:\d+\.\d*|\.\d+)(?:[eE][+-]?\d+)?(?![\w.f])", ln), ln
+    assert "#include <tgmath.h>" in f.joinpath("pc1r_resolve_casadi.c").read_text()
+    assert "typedef float pc1r_real_t;" in f.joinpath("pc1r_resolve.h").read_text()
+
+
+@pytest.mark.skipif(shutil.which("cc") is None, reason="no C compiler")
+@pytest.mark.parametrize("which", ["double", "float"])
+def test_generated_c_compiles_with_project_flags(generated, tmp_path, which):
+    d = generated[0] if which == "double" else generated[2]
+    extra = ["-Wdouble-promotion"] if which == "float" else []
+    for name in ("pc1r_resolve.c", "pc1r_resolve_casadi.c"):
+        subprocess.run(["cc", *FLAGS, *extra, f"-I{ROOT / 'firmware'}", f"-I{d}", "-c", str(d / name), "-o", str(tmp_path / (name + ".o"))], check=True)
+
+
+def test_casadi_float_literal_rewrite():
+    code = "  a0=2.;\n  a1=5.0000000000000000e-01;\n  a2=(a0*1.4142135623730951);\n/* CasADi 3.8.2 */\n  *major = 3;\n"
+    out = resolve_codegen._c_float_body(code)
+    assert "a0=2.f;" in out and "5.0000000000000000e-01f" in out and "1.4142135623730951f" in out
+    assert "CasADi 3.8.2 */" in out and "*major = 3;" in out
+
+
+@pytest.fixture(scope="module")
+def case1(paper_solutions):
+    s = spec.load(SPEC1)
+    sol = paper_solutions["paper_case1_robust"]
+    return s, sol, resolve_codegen.square_system(s, sol)
+
+
+def test_onboard_ticks_equal_quantize_py_nearest_rule(case1):
+    """The mirror of the C quantizer, in double, is quantize.py's nearest rule on the same times."""
+    s, sol, system = case1
+    problem = resolve_codegen.make_problem(s.plant, s.actuator, s.orders, s.pulses_per_jet)
+    rng = np.random.default_rng(1)
+    for k in range(200):
+        x = sol.x * rng.uniform(0.9, 1.1) + rng.uniform(-1e-3, 1e-3, sol.x.size) * (k > 0)
+        x = np.sort(x)
+        times, levels = problem.edges(x)
+        trans = quantize.transitions(times, levels, s.jets, s.timing)
+        ref = quantize._transition_ticks(trans, list(range(len(trans))), [quantize.nearest_tick(t.x) for t in trans], True)
+        assert resolve_codegen.nearest_ticks(system, x, s.timing, "double") == ref
+
+
+def test_case1_square_system_is_the_problem_residual(case1):
+    s, sol, system = case1
+    assert system.n_z == system.n_x == 3
+    assert np.max(np.abs(np.array(system.residual(system.z0, system.p0)))) < 1e-12
+    assert system.condition < 1e3
+
+
+def test_case2_kkt_system_well_conditioned(paper_solutions):
+    s = spec.load(EXAMPLES / "paper_case2_robust.toml")
+    system = resolve_codegen.square_system(s, paper_solutions["paper_case2_robust"])
+    # 9 decision unknowns + 6 equalities + lead pin + one active end gap.
+    assert (system.n_x, system.n_z) == (9, 17)
+    assert np.max(np.abs(np.array(system.residual(system.z0, system.p0)))) < 1e-11
+    assert system.condition < 100
+    assert np.min(np.array(system.check(system.z0))) > 0
+    assert "ordering[9]" in system.note
