@@ -56,8 +56,9 @@ fuzz: $(STAMP)
 size:
 	bench/size
 
+# Every benchmark; prints a table and writes bench/RESULTS.md (a few minutes).
 bench: $(STAMP)
-	$(PY) bench/solve_time.py
+	bench/run
 
 clean:
 	rm -rf $(BUILD)

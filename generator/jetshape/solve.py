@@ -29,7 +29,11 @@ from .problem import Case1, Case2, constrained_modes
 from .solution import Checks, Solution
 
 NEWTON_ITERATIONS = 80
-ROOT_TOL = 1e-13  # max-norm of the dimensionless residual that counts as a root
+# Max-norm of the dimensionless residual that counts as a root. The sums of
+# 2(n+r)+1 terms weighted by (w s)^m reach a rounding floor near 1e-13 to
+# 1e-12 for 13+ unknowns, so a tighter bound throws true roots away; shipping
+# still needs <= 1e-10 (SHIP_RESIDUAL).
+ROOT_TOL = 1e-11
 GAP_RTOL = 1e-6  # switch times closer than this fraction of t_f are merged: not valid
 DISTINCT_RTOL = 1e-7
 
@@ -72,9 +76,21 @@ def _distinct(xs, tfs):
 
 
 def _case1_seeds(n: int, count: int, bracket, rng) -> np.ndarray:
+    """Half the seeds near evenly spaced switches, half anywhere.
+
+    Robust time-optimal switches are spread fairly evenly over the move, and
+    Newton's basins around them shrink fast with the number of unknowns: with
+    13 to 16 unknowns, sorted uniform draws reached the least root from about
+    1 seed in 100, jittered even spacing from about 1 in 10 (chain plants of
+    bench/offline.py). The uniform half keeps the search open to other roots.
+    """
     lo, hi = bracket
     half = rng.uniform(lo, hi, count) / 2
-    inner = np.sort(rng.uniform(0.0, 1.0, (count, n - 1)), axis=1) * half[:, None]
+    even = count // 2
+    jitter = rng.uniform(0.1, 0.6, (even, 1)) / n
+    spaced = np.arange(1, n) / n + rng.uniform(-1.0, 1.0, (even, n - 1)) * jitter
+    anywhere = rng.uniform(0.0, 1.0, (count - even, n - 1))
+    inner = np.sort(np.clip(np.vstack([spaced, anywhere]), 1e-3, 1 - 1e-3), axis=1) * half[:, None]
     return np.column_stack([inner, half]).T  # (n, count)
 
 

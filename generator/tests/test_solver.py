@@ -203,3 +203,14 @@ def test_no_valid_root_exits_4(tmp_path, capsys):
     assert cli.main(["solve", str(f), "-o", str(tmp_path / "o.txt")]) == 4
     assert "no solution" in capsys.readouterr().err
     assert not (tmp_path / "o.txt").exists()
+
+
+@pytest.mark.parametrize("n_modes", [4, 5])
+def test_many_modes_second_order_robust_is_found_and_certified(n_modes):
+    """25 and 31 switches: the sizes where sorted-uniform seeds stopped finding any root."""
+    spec = spec_mod.parse(_doc([1.0] * (n_modes + 1), [1.0] * n_modes, order=2))
+    sol = solve(spec)
+    assert len(sol.switch_times) == 2 * (1 + 3 * n_modes) - 1
+    assert sol.certificate.certified
+    assert_shippable(sol, spec.plant)
+    assert sol.checks.sensitivity_rest <= SHIP_REST

@@ -1,0 +1,185 @@
+"""Every jetshape benchmark in one run; prints the tables and writes bench/RESULTS.md.
+
+    bench/run [--repeat N] [--slsqp-repeat N] [--out PATH]
+
+Sections: offline solve time against SLSQP and IPOPT (offline.py), on-board
+re-solve (bench/resolve.py, when it exists, beside the table-lookup baseline
+of lookup.py), scheduler instructions per tick
+(scheduler.py), code size on Cortex-M4F (bench/size). Every figure in the
+file is produced by this run; nothing is carried over from earlier runs.
+"""
+from __future__ import annotations
+
+import argparse
+import datetime
+import json
+import os
+import platform
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import casadi
+import numpy
+import scipy
+from jetshape import solve
+
+import lookup
+import offline
+import scheduler
+
+BENCH = Path(__file__).resolve().parent
+RESOLVE = BENCH / "resolve.py"
+SIZE = BENCH / "size"
+
+
+def _first_line(cmd: list[str]) -> str:
+    if shutil.which(cmd[0]) is None:
+        return "not installed"
+    out = subprocess.run(cmd, capture_output=True, text=True)
+    return (out.stdout or out.stderr).splitlines()[0].strip()
+
+
+def machine() -> list[str]:
+    cpu = next((line.split(":", 1)[1].strip() for line in Path("/proc/cpuinfo").read_text().splitlines()
+                if line.startswith("model name")), platform.processor() or "unknown")
+    mem_kb = next(int(line.split()[1]) for line in Path("/proc/meminfo").read_text().splitlines()
+                  if line.startswith("MemTotal"))
+    os_name = next((line.split("=", 1)[1].strip().strip('"') for line in Path("/etc/os-release").read_text().splitlines()
+                    if line.startswith("PRETTY_NAME")), platform.system())
+    return [
+        "| | |",
+        "|---|---|",
+        f"| date | {datetime.datetime.now().astimezone().isoformat(timespec='seconds')} |",
+        f"| CPU | {cpu} |",
+        f"| cores | {os.cpu_count()} |",
+        f"| memory | {mem_kb / 2**20:.1f} GiB |",
+        f"| OS | {os_name}, Linux {platform.release()} |",
+        f"| Python | {platform.python_version()} |",
+        f"| numpy / scipy / casadi | {numpy.__version__} / {scipy.__version__} / {casadi.__version__} |",
+        f"| gcc | {_first_line(['gcc', '--version'])} |",
+        f"| arm-none-eabi-gcc | {_first_line(['arm-none-eabi-gcc', '--version'])} |",
+        f"| valgrind | {_first_line(['valgrind', '--version'])} |",
+    ]
+
+
+def _missed_checks(row) -> str:
+    """jetshape's own shipping checks (solve.check_root) on the root another method found."""
+    best = row["best"]
+    checks = solve.check_root(best.problem, best.x)
+    rest = max([abs(checks.position_error), abs(checks.final_velocity), checks.sensitivity_rest, *checks.vibration])
+    verdict = solve._shippable(checks) or "passes"
+    return (f"{row['name']}: t_f {best.tf:.6f} s, constraint residual {checks.constraint_residual:.1e}, "
+            f"exact-simulation worst rest/target error {rest:.1e} ({verdict})")
+
+
+def offline_section(repeat: int, slsqp_repeat: int) -> list[str]:
+    rows = offline.benchmark(repeat, slsqp_repeat)
+    missed = [r["name"] for r in rows if not offline.is_least(r["out"]["jetshape"], r["least"])]
+    notes = [
+        "",
+        f"Seconds are medians of {repeat} runs for jetshape and IPOPT and {slsqp_repeat} for SLSQP, each from a fresh "
+        "Problem (CasADi graph building included). jetshape = `make_problem` + `find_roots` (the multi-start, "
+        "without the independent checks and certificate of `solve()`). SLSQP starts from jetshape's own seeds "
+        "(`_case1_seeds`/`_case2_seeds`, same seed) and keeps its best valid point; its cases ran two at a time, "
+        "one per core, after jetshape and IPOPT had finished. IPOPT is one solve from switch times evenly spaced "
+        "over the rigid bang-bang time. ratio = baseline seconds / jetshape seconds. least? = found the least t_f "
+        f"any method found (within {offline.LEAST_RTOL:g} relative); a valid root has residual <= "
+        f"{offline.ROOT_TOL:g} and strictly ordered positive switch times. Switches: of the least-t_f schedule.",
+    ]
+    if missed:
+        notes += ["", f"**jetshape did not find the least t_f for: {', '.join(missed)}.** "
+                  "The least roots found by the other methods, through jetshape's own shipping checks:", ""]
+        notes += [f"- {_missed_checks(r)}" for r in rows if r["name"] in missed and r["best"] is not None]
+    return offline.table(rows) + notes
+
+
+def _json_rows(data) -> list[str]:
+    """bench/resolve.py's JSON (its format is its own): top-level scalars as lines, lists of records as tables."""
+    out = []
+    for key, value in data.items():
+        if isinstance(value, list) and value and all(isinstance(v, dict) for v in value):
+            cols = list(dict.fromkeys(k for v in value for k in v))
+            out += ["", "| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
+            out += ["| " + " | ".join(_cell(v.get(c)) for c in cols) + " |" for v in value]
+        else:
+            out.append(f"- {key}: {_cell(value)}")
+    return out
+
+
+def _cell(v) -> str:
+    return f"{v:.4g}" if isinstance(v, float) else str(v)
+
+
+def resolve_section() -> list[str]:
+    if not RESOLVE.exists():
+        return ["not available: bench/resolve.py does not exist yet (no on-board re-solver to measure); "
+                "the table-lookup baseline needs its envelope, so it is not available either"]
+    with tempfile.TemporaryDirectory() as tmp:
+        out = Path(tmp) / "resolve.json"
+        run = subprocess.run([sys.executable, str(RESOLVE), "--json", str(out)], capture_output=True, text=True)
+        if run.returncode != 0 or not out.exists():
+            return [f"not available: bench/resolve.py --json failed (exit {run.returncode}): "
+                    + (run.stderr.strip().splitlines() or ["no output"])[-1]]
+        lines = ["From `bench/resolve.py --json` (the generated Newton re-solver, host build; its docstring "
+                 "gives the method):", *_json_rows(json.loads(out.read_text()))]
+    try:
+        return lines + ["", *lookup.lines(lookup.measure())]
+    except (ValueError, RuntimeError, subprocess.CalledProcessError) as e:
+        return lines + ["", f"table-lookup baseline not available: {e}"]
+
+
+def scheduler_section() -> list[str]:
+    if shutil.which("valgrind") is None or shutil.which("gcc") is None:
+        return ["not available: valgrind or gcc not installed"]
+    cost = scheduler.measure()
+    return scheduler.lines(cost) + ["", "Method: " + scheduler.METHOD]
+
+
+def size_section() -> list[str]:
+    if not os.access(SIZE, os.X_OK):
+        return ["not available: bench/size does not exist"]
+    run = subprocess.run([str(SIZE)], capture_output=True, text=True)
+    text = run.stdout.strip()
+    if run.returncode != 0 or text.startswith("SKIPPED"):
+        return [f"not available: {text or run.stderr.strip()}"]
+    # bench/size says on stderr which modules it had to leave out: keep that beside the figures.
+    left_out = [line for line in run.stderr.splitlines() if line.startswith("bench/size:")]
+    return ["From `bench/size`:", "", "```", text, *left_out, "```"]
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--repeat", type=int, default=5, help="runs of jetshape and of IPOPT per case (median)")
+    ap.add_argument("--slsqp-repeat", type=int, default=1, help="runs of SLSQP per case (median; the slow one)")
+    ap.add_argument("--out", type=Path, default=BENCH / "RESULTS.md")
+    args = ap.parse_args()
+    start = time.perf_counter()
+    sections = [("Machine", machine)]
+    sections += [
+        ("1. Offline solve time", lambda: offline_section(args.repeat, args.slsqp_repeat)),
+        ("2. On-board re-solve", resolve_section),
+        ("3. Scheduler: instructions per tick", scheduler_section),
+        ("4. Code size on Cortex-M4F", size_section),
+    ]
+    body = []
+    for title, make in sections:
+        print(f"== {title}", flush=True)
+        lines = make()
+        print("\n".join(lines) + "\n", flush=True)
+        body += [f"## {title}", "", *lines, ""]
+    total = time.perf_counter() - start
+    print(f"bench/run: {total:.0f} s in all")
+    header = ["# jetshape benchmark results", "",
+              f"Written by `bench/run` ({' '.join(sys.argv[1:]) or 'default options'}) in {total:.0f} s. "
+              "Every figure below comes from that one run.", ""]
+    args.out.write_text("\n".join(header + body))
+    print(f"wrote {args.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
