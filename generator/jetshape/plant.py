@@ -15,20 +15,13 @@ from dataclasses import dataclass, replace
 import numpy as np
 import scipy.linalg
 
+from .errors import SpecError
+
 # A generalized eigenvalue below this fraction of the largest is a rigid mode.
 RIGID_EIG_RTOL = 1e-9
 # An input gain below this fraction of the largest gain of the mode leaves the
 # mode unexcited (e.g. an antisymmetric mode driven at a chain's centre).
 GAIN_RTOL = 1e-12
-
-
-class PlantError(ValueError):
-    """The structural model is not one jetshape can steer (names the spec key)."""
-
-    def __init__(self, path: str, message: str):
-        super().__init__(f"{path}: {message}")
-        self.path = path
-        self.message = message
 
 
 @dataclass(frozen=True)
@@ -87,16 +80,16 @@ def from_matrices(m, k, g, final_position, zeta=None, path="plant") -> Plant:
     tol = RIGID_EIG_RTOL * max(float(np.max(np.abs(lam))), 1.0)
     rigid = np.abs(lam) <= tol
     if int(np.sum(rigid)) != 1:
-        raise PlantError(
+        raise SpecError(
             path,
             f"the structure has {int(np.sum(rigid))} rigid-body modes; jetshape needs exactly one "
             "(a connected chain, or K with a one-dimensional null space)",
         )
     if np.any(lam[~rigid] < 0):
-        raise PlantError(f"{path}.K", "must be positive semi-definite (a negative eigenvalue was found)")
+        raise SpecError(f"{path}.K", "must be positive semi-definite (a negative eigenvalue was found)")
     k_norm = float(np.linalg.norm(k, 2))
     if np.linalg.norm(k @ x_f) > 1e-9 * k_norm * max(float(np.linalg.norm(x_f)), 1e-300):
-        raise PlantError(
+        raise SpecError(
             "maneuver.final_position",
             "must be a rigid-body motion (K @ final_position = 0): every spring must end unstretched",
         )
@@ -105,7 +98,7 @@ def from_matrices(m, k, g, final_position, zeta=None, path="plant") -> Plant:
     n_flex = omega.shape[0]
     z = np.zeros(n_flex) if zeta is None else np.asarray(zeta, dtype=float)
     if z.shape != (n_flex,):
-        raise PlantError(f"{path}.zeta", f"must list one damping ratio per flexible mode ({n_flex})")
+        raise SpecError(f"{path}.zeta", f"must list one damping ratio per flexible mode ({n_flex})")
     rigid_shape = v[:, rigid][:, 0]
     rigid_target = float(rigid_shape @ m @ x_f)
     shapes = np.column_stack([rigid_shape, v[:, ~rigid]])

@@ -17,7 +17,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .plant import Plant, PlantError, from_chain, from_matrices, from_modal
+from .errors import SpecError
+from .plant import Plant, from_chain, from_matrices, from_modal
 
 MAX_ORDER = 4  # robustness order per mode; beyond this the switch count explodes
 MAX_BODIES = 64
@@ -36,12 +37,6 @@ DEFAULT_TOLERANCE = {"double": 1e-12, "float": 2e-5}
 _IDENT = re.compile(r"[A-Za-z][A-Za-z0-9_]*\Z")
 _PREFIX = re.compile(r"[a-z][a-z0-9_]*\Z")
 
-
-class SpecError(ValueError):
-    def __init__(self, path: str, message: str):
-        super().__init__(f"{path}: {message}")
-        self.path = path
-        self.message = message
 
 
 @dataclass(frozen=True)
@@ -334,7 +329,7 @@ def _chain_plant(plant: dict, actuator: dict, maneuver: dict) -> Plant:
     for i, z in enumerate(plant.get("zeta", [])):
         _reject_damping(f"plant.zeta[{i}]", z)
     x_f = _final_position(maneuver, n)
-    return _plant_or_spec_error(lambda: from_chain(masses, springs, bodies, x_f, plant.get("zeta")))
+    return from_chain(masses, springs, bodies, x_f, plant.get("zeta"))
 
 
 def _matrices_plant(plant: dict, actuator: dict, maneuver: dict) -> Plant:
@@ -356,7 +351,7 @@ def _matrices_plant(plant: dict, actuator: dict, maneuver: dict) -> Plant:
     for i, z in enumerate(plant.get("zeta", [])):
         _reject_damping(f"plant.zeta[{i}]", z)
     x_f = _final_position(maneuver, n)
-    return _plant_or_spec_error(lambda: from_matrices(m, k, g, x_f, plant.get("zeta")))
+    return from_matrices(m, k, g, x_f, plant.get("zeta"))
 
 
 def _modal_plant(plant: dict, modes: list, actuator: dict, maneuver: dict) -> Plant:
@@ -398,13 +393,6 @@ def _final_position(maneuver: dict, n: int) -> list:
     if len(x_f) != n:
         raise SpecError("maneuver.final_position", f"must give one position per body ({n}; got {len(x_f)})")
     return x_f
-
-
-def _plant_or_spec_error(build) -> Plant:
-    try:
-        return build()
-    except PlantError as e:
-        raise SpecError(e.path, e.message) from None
 
 
 def _orders(order, plant: Plant) -> tuple[int, ...]:
