@@ -59,26 +59,12 @@ QUANTIZED_YMIN = 1e-4  # percent of |D|: the log axis stops here (continuous opt
 
 
 @dataclass(frozen=True)
-class Candidate:
+class Candidate(shapers.Edges):
     key: str  # file-name safe
     label: str
-    times: np.ndarray
-    levels: np.ndarray
     style: dict
     certified: bool | None = None  # None: not a solver solution, no certificate applies
     band: shapers.Band | None = None
-
-    @property
-    def tf(self) -> float:
-        return float(self.times[-1])
-
-    @property
-    def switch_count(self) -> int:
-        return int(self.times.shape[0] - 2)
-
-    @property
-    def control_on_time(self) -> float:
-        return shapers.Edges(self.times, self.levels).control_on_time
 
 
 # ------------------------------------------------------------------ inputs
@@ -92,15 +78,15 @@ def time_optimal_spec(spec):
 def candidates(spec, solution, time_optimal) -> list[Candidate]:
     plant, act = spec.plant, spec.actuator
     bb = shapers.rigid_bang_bang(plant, act)
-    out = [Candidate("rigid", "rigid bang-bang (unshaped)", bb.times, bb.levels, {"color": "0.5", "ls": ":"})]
-    out.append(Candidate("time_optimal", "time-optimal", time_optimal.times, time_optimal.levels,
+    out = [Candidate(bb.times, bb.levels, "rigid", "rigid bang-bang (unshaped)", {"color": "0.5", "ls": ":"})]
+    out.append(Candidate(time_optimal.times, time_optimal.levels, "time_optimal", "time-optimal",
                          {"color": "tab:blue", "lw": 2.0}, time_optimal.certificate.certified))
     if any(spec.orders):
         label = f"robust time-optimal (orders {list(spec.orders)})"
-        out.append(Candidate("robust", label, solution.times, solution.levels,
+        out.append(Candidate(solution.times, solution.levels, "robust", label,
                              {"color": "tab:red", "lw": 2.4}, solution.certificate.certified))
     pre = shapers.preshaped(plant, time_optimal.times, time_optimal.levels, "ZV")
-    out.append(Candidate("time_optimal_zv", "time-optimal + ZV (as Eq. 41)", pre.times, pre.levels,
+    out.append(Candidate(pre.times, pre.levels, "time_optimal_zv", "time-optimal + ZV (as Eq. 41)",
                          {"color": "tab:purple", "ls": "-."}))
     styles = {"ZV": "tab:green", "ZVD": "tab:orange", "EI": "tab:brown", "ZVDD": "tab:olive"}
     for kind, color in styles.items():
@@ -109,7 +95,7 @@ def candidates(spec, solution, time_optimal) -> list[Candidate]:
         except NotImplementedError:
             continue  # EI of a damped mode: no closed form (shapers.py)
         name = "EI (5 %)" if kind == "EI" else kind
-        out.append(Candidate(kind.lower(), f"bang-bang + {name}", e.times, e.levels, {"color": color, "ls": "--"}))
+        out.append(Candidate(e.times, e.levels, kind.lower(), f"bang-bang + {name}", {"color": color, "ls": "--"}))
     return [dataclasses.replace(c, band=shapers.insensitivity(plant, act, c.times, c.levels)) for c in out]
 
 
