@@ -41,9 +41,7 @@ add_subdirectory("${CMAKE_CURRENT_SOURCE_DIR}/../firmware"
 # and sets JETSHAPE_UNITY_CHOSEN, or leaves both unset for the next step.
 # ---------------------------------------------------------------------------
 
-# The tests use TEST_ASSERT_DOUBLE_WITHIN, which real Unity only provides when
-# both the library and the test are compiled with UNITY_INCLUDE_DOUBLE.
-set(JETSHAPE_UNITY_DEFINITIONS UNITY_INCLUDE_DOUBLE)
+include("${CMAKE_CURRENT_SOURCE_DIR}/cmake/jet_unity.cmake")
 
 # An installed Unity is only usable if it was built with double support;
 # otherwise the double assertions would fail to link, so look further.
@@ -62,15 +60,6 @@ int main(void) { UNITY_BEGIN(); RUN_TEST(probe); return UNITY_END(); }
   set(${out} ${JETSHAPE_INSTALLED_UNITY_HAS_DOUBLE} PARENT_SCOPE)
 endfunction()
 
-# Unity from source is compiled here, with its own (not our -Werror) flags:
-# it is third-party code and its warnings are not ours to fix.
-function(_jet_unity_from_source dir)
-  add_library(jetshape_unity_impl STATIC "${dir}/src/unity.c")
-  target_include_directories(jetshape_unity_impl SYSTEM PUBLIC "${dir}/src")
-  target_compile_definitions(jetshape_unity_impl PUBLIC ${JETSHAPE_UNITY_DEFINITIONS})
-  set_target_properties(jetshape_unity_impl PROPERTIES C_STANDARD 99 C_EXTENSIONS OFF)
-endfunction()
-
 # 1. installed
 find_package(unity CONFIG QUIET)
 if(unity_FOUND AND TARGET unity::framework)
@@ -87,11 +76,7 @@ endif()
 
 # 2. a given source tree: the user asked for it, so a wrong path is an error.
 if(NOT JETSHAPE_UNITY_CHOSEN AND UNITY_SOURCE_DIR)
-  if(NOT EXISTS "${UNITY_SOURCE_DIR}/src/unity.c")
-    message(FATAL_ERROR "UNITY_SOURCE_DIR=${UNITY_SOURCE_DIR} has no src/unity.c")
-  endif()
-  _jet_unity_from_source("${UNITY_SOURCE_DIR}")
-  set(JETSHAPE_UNITY_CHOSEN "Unity sources at ${UNITY_SOURCE_DIR}")
+  jet_unity_from_user_source("${UNITY_SOURCE_DIR}")
 endif()
 
 # 3. the pinned release. file(DOWNLOAD) with STATUS and our own hash check
@@ -131,24 +116,17 @@ if(NOT JETSHAPE_UNITY_CHOSEN AND JETSHAPE_UNITY_DOWNLOAD)
     endif()
   endif()
   if(_jet_ok)
-    _jet_unity_from_source("${_jet_src}")
+    jet_unity_from_source("${_jet_src}")
     set(JETSHAPE_UNITY_CHOSEN "Unity ${JETSHAPE_UNITY_VERSION} downloaded, SHA-256 checked (${_jet_src})")
   endif()
 endif()
 
-# 4. our harness: held to the project's own warning flags.
+# 4. our harness.
 if(NOT JETSHAPE_UNITY_CHOSEN)
-  add_library(jetshape_unity_impl STATIC
-    "${CMAKE_CURRENT_SOURCE_DIR}/unity_compat/unity.c")
-  target_include_directories(jetshape_unity_impl PUBLIC
-    "${CMAKE_CURRENT_SOURCE_DIR}/unity_compat")
-  target_compile_definitions(jetshape_unity_impl PUBLIC ${JETSHAPE_UNITY_DEFINITIONS})
-  set_target_properties(jetshape_unity_impl PROPERTIES C_STANDARD 99 C_EXTENSIONS OFF)
-  target_link_libraries(jetshape_unity_impl PRIVATE jetshape_warnings)
+  jet_unity_harness()
   if(UNIX)
     target_link_libraries(jetshape_unity_impl PRIVATE m)
   endif()
-  set(JETSHAPE_UNITY_CHOSEN "jetshape's Unity-compatible harness (host_tests/unity_compat)")
 endif()
 
 message(STATUS "jetshape: Unity = ${JETSHAPE_UNITY_CHOSEN}")
