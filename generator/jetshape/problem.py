@@ -28,13 +28,13 @@ import numpy as np
 from .plant import Plant
 
 
-def _moment(times, coeffs, omega, center, order):
-    """Complex moment sum_e c_e (w s_e)^m exp(-j w s_e), as (real, imag)."""
+def _moment(times, coeffs, omega, center, order, unit=None):
+    """Complex moment sum_e c_e (a s_e)^m exp(-j w s_e), as (real, imag); a = unit, or w by default."""
     re = 0
     im = 0
     for t, c in zip(times, coeffs):
         ws = omega * (t - center)
-        weight = c * ws**order if order else c
+        weight = c * (ws if unit is None else unit * (t - center)) ** order if order else c
         re += weight * ca.cos(ws)
         im -= weight * ca.sin(ws)
     return re, im
@@ -237,3 +237,81 @@ class Case2(ProblemBase):
             lv = np.vstack([lv, np.zeros(2)])
         lv[np.abs(lv) < 0.5] = 0.0
         return t_out, lv
+
+
+@dataclass(frozen=True)
+class Structure(ProblemBase):
+    """Any switch structure: the input levels in force from each edge, the edge times free.
+
+    `levels` (E, inputs): levels[e] holds from edge e to edge e + 1; the last
+    row is all 0 (the input is off from t_f on). Edge 0 is at t = 0; the
+    unknowns are x = (t_1, ..., t_{E-1}), the last being t_f. Neither symmetry
+    nor a switch count is assumed: the constraints are every rest-to-rest and
+    robustness equation (rigid velocity and position, the real and imaginary
+    part of every mode's moment of every order), and the least t_f is the
+    solution of the KKT system of "min t_f subject to them". With more edges
+    than equations the structure has freedom only optimality fixes; with the
+    symmetric structures of undamped plants some equations repeat others, so
+    the KKT system is solved in the least-squares sense (solve.refine_structure).
+    """
+
+    levels: tuple[tuple[float, ...], ...] = ()
+
+    @property
+    def n_unknowns(self) -> int:
+        return len(self.levels) - 1
+
+    @property
+    def n_constraints(self) -> int:
+        return 2 + 2 * sum(self.orders[i] + 1 for i in self.modes)
+
+    def deltas(self) -> list[np.ndarray]:
+        lv = np.vstack([np.zeros((1, self.plant.n_inputs)), np.asarray(self.levels, dtype=float)])
+        return list(np.diff(lv, axis=0))
+
+    def edge_times(self, x):
+        return [0] + [x[k] for k in range(self.n_unknowns)]
+
+    def constraint_expr(self, x, p):
+        """Every equation divided by the size of its terms, so each is O(1) whatever t_f and w t_f.
+
+        Rigid velocity and position by |phi_0| t_f and |phi_0| t_f^2 / 2, and the
+        order-m moment weighted by (2 s_e / t_f)^m, not (w s_e)^m: a long
+        maneuver (t_f far above the rigid bang-bang time, w t_f large) keeps
+        residuals and multipliers of order one.
+        """
+        omegas, target = p[: len(self.modes)], p[len(self.modes)]
+        times = self.edge_times(x)
+        tf = times[-1]
+        deltas = self.deltas()
+        phi0 = float(np.max(np.abs(self.plant.rigid_gain)))
+        vel, pos = _rigid(times, [float(self.plant.rigid_gain @ d) for d in deltas], tf)
+        out = [vel / (phi0 * tf), (pos - target) / (phi0 * tf * tf / 2)]
+        for k, mode in enumerate(self.modes):
+            coeffs = self._mode_coeffs(mode, deltas)
+            for m in range(self.orders[mode] + 1):
+                out += list(_moment(times, coeffs, omegas[k], tf / 2, m, 2 / tf))
+        return ca.vertcat(*out)
+
+    @functools.cached_property
+    def functions(self):
+        """CasADi (constraints g(x, p), KKT residual F(x, mu, p), dF/d(x, mu))."""
+        x = ca.SX.sym("x", self.n_unknowns)
+        mu = ca.SX.sym("mu", self.n_constraints)
+        p = ca.SX.sym("p", self.n_params)
+        g = self.constraint_expr(x, p)
+        jac = ca.jacobian(g, x)
+        grad = ca.DM.zeros(self.n_unknowns)
+        grad[self.n_unknowns - 1] = 1.0
+        kkt = ca.vertcat(grad + ca.mtimes(jac.T, mu), g)
+        z = ca.vertcat(x, mu)
+        return (
+            ca.Function("constraints", [x, p], [g]),
+            ca.Function("constraints_jac", [x, p], [jac]),
+            ca.Function("kkt", [z, p], [kkt]),
+            ca.Function("kkt_jac", [z, p], [ca.densify(ca.jacobian(kkt, z))]),
+        )
+
+    def edges(self, x) -> tuple[np.ndarray, np.ndarray]:
+        times = np.asarray(self.edge_times(np.asarray(x, dtype=float)), dtype=float)
+        return times, np.asarray(self.levels, dtype=float)
