@@ -7,10 +7,12 @@ BUILD  := build
 
 .PHONY: demo test pytest ctest target-test example-firmware build-step-test sanitize fuzz size bench clean
 
-$(STAMP): pyproject.toml
+# Editable install: the venv runs this checkout's generator, templates and runtime.
+# Exact versions from constraints.txt; pyproject.toml has the ranges a user's pip may pick from.
+$(STAMP): pyproject.toml constraints.txt firmware/cmake/VERSION
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
-	$(PY) -m pip install --quiet -e '.[test]'
+	$(PY) -m pip install --quiet -c constraints.txt -e '.[test,report]'
 	touch $(STAMP)
 
 CC      ?= cc

@@ -1,11 +1,12 @@
 # jetshape C runtime: the hand-written firmware modules as one static library.
 #
-# Used two ways: added with add_subdirectory() by host_tests/ (and, later, by
-# firmware projects through firmware/cmake/), or configured on its own.
+# Used two ways: added with add_subdirectory() by host_tests/ and by the CMake
+# package (firmware/cmake/jetshapeConfig.cmake, as jetshape::runtime), or
+# configured on its own.
 cmake_minimum_required(VERSION 3.16)
 project(jetshape_runtime LANGUAGES C)
 
-# The flags of DESIGN.md "C conventions" live in one INTERFACE target so the
+# The flags of docs/design.md "C conventions" live in one INTERFACE target so the
 # runtime, the host tests and generated sources are all held to the same bar.
 # Guarded because a parent project may add this directory more than once.
 if(NOT TARGET jetshape_warnings)
@@ -19,10 +20,8 @@ endif()
 # Explicit source list: no globbing, so a stray file never slips into flight code.
 set(JETSHAPE_RUNTIME_SOURCES
   jet_scheduler.c
-  # --- BEGIN table/crc sources (owned by the table-image work) ---
   jet_crc32.c
   jet_table.c
-  # --- END table/crc sources ---
   jet_resolve.c # on-board re-solve: statuses, integer edge builder (docs/resolve.md)
 )
 list(TRANSFORM JETSHAPE_RUNTIME_SOURCES PREPEND "${CMAKE_CURRENT_SOURCE_DIR}/")

@@ -21,7 +21,7 @@
  * No failing call changes the active table or what the scheduler plays.
  *
  * The ground-side mirror of the validator is generator/jetshape/table.py
- * (validate()); both are held to the shared vectors of jetshape.vectors.
+ * (validate()); both are held to the shared vectors of jetshape.testing.vectors.
  *
  * All functions are reentrant for distinct stores; a store must not be used
  * from two contexts at once (e.g. stage from a task while the tick ISR only

@@ -2,7 +2,7 @@
  * fuzz_table.c - libFuzzer harness for the table-image validator and store.
  *
  * Built and run by fuzz/run (clang -fsanitize=fuzzer,address,undefined),
- * seeded with the shared vectors of `python -m jetshape.vectors`; the
+ * seeded with the shared vectors of `python -m jetshape.testing.vectors`; the
  * limits are the vectors' (jet_table_vectors.h).
  *
  * Each input is used twice:

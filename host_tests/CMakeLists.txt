@@ -167,7 +167,7 @@ jet_add_unity_test(NAME test_scheduler
 
 # --- BEGIN table/crc tests (owned by the table-image work) ---
 # The shared table-image vectors are written by the Python encoder at build
-# time (python -m jetshape.vectors) and compiled into the test as C data, so
+# time (python -m jetshape.testing.vectors) and compiled into the test as C data, so
 # the C validator is checked on images made by Python (docs/table-format.md).
 if(JETSHAPE_PYTHON)
   set(_jet_vec_python "${JETSHAPE_PYTHON}")
@@ -180,8 +180,8 @@ set(_jet_generator "${CMAKE_CURRENT_SOURCE_DIR}/../generator")
 add_custom_command(
   OUTPUT "${JETSHAPE_TABLE_VECTORS_DIR}/jet_table_vectors.h"
   COMMAND "${CMAKE_COMMAND}" -E env "PYTHONPATH=${_jet_generator}"
-          "${_jet_vec_python}" -m jetshape.vectors "${JETSHAPE_TABLE_VECTORS_DIR}"
-  DEPENDS "${_jet_generator}/jetshape/table.py" "${_jet_generator}/jetshape/vectors.py"
+          "${_jet_vec_python}" -m jetshape.testing.vectors "${JETSHAPE_TABLE_VECTORS_DIR}"
+  DEPENDS "${_jet_generator}/jetshape/table.py" "${_jet_generator}/jetshape/testing/vectors.py"
   COMMENT "jetshape: writing table-image test vectors"
   VERBATIM)
 jet_add_unity_test(NAME test_table

@@ -9,7 +9,7 @@
  *       print, one line per FILE, jet_table_status_name() of
  *       jet_table_validate(FILE's bytes, jet_vector_limits, FLOOR).
  *
- * Needs jet_table_vectors.h (python -m jetshape.vectors DIR) on the include
+ * Needs jet_table_vectors.h (python -m jetshape.testing.vectors DIR) on the include
  * path for the limits. Exit code 0, or 2 on a usage or I/O error.
  */
 #include <stdio.h>

@@ -1,50 +1,51 @@
 /*
- * main.c - jetshape example firmware for the Arm MPS2 board with the AN386
- * image (Cortex-M4F), run under qemu-system-arm -M mps2-an386.
+ * main.c - jetshape example firmware: plays the schedule that
+ * jetshape_add_table() generates at build time from
+ * examples/paper_case1_robust.toml (prefix "pc1r", its [output] prefix), then
+ * re-solves it on board for a changed plant. Built for the Arm MPS2 board with
+ * the AN386 image (Cortex-M4F, run under qemu-system-arm -M mps2-an386) or for
+ * the host (fw_board.h says how the two boards differ).
  *
- * Plays the schedule that jetshape_add_table() generates at build time from
- * examples/paper_case1_robust.toml (prefix "pc1r", its [output] prefix):
- *
- *   - SysTick interrupts at the table's tick rate (PC1R_TICK_RATE_HZ), clocked
- *     from the core clock (fw_board.h);
- *   - its handler calls jet_scheduler_tick() once per interrupt with a tick
- *     counter, drives the "valves" with the mask it returns, and queues every
- *     edge the scheduler passes (tick since the maneuver start, mask);
- *   - main() waits for interrupts (wfi) and prints each queued edge through
- *     semihosting right after its tick, as
+ *   - the board ticks at the table's rate (PC1R_TICK_RATE_HZ); each tick,
+ *     fw_tick() calls jet_scheduler_tick() with a tick counter, drives the
+ *     "valves" with the mask it returns, and queues every edge the scheduler
+ *     passes (tick since the maneuver start, mask);
+ *   - main() waits for ticks and prints each queued edge right after its
+ *     tick (on the board through semihosting), as
  *         edge tick=<ticks since start> mask=0x<8 hex digits>
  *     (I/O stays out of the interrupt handler), then a summary line;
- *   - main()'s return value is QEMU's exit status (firmware/target):
- *         0  maneuver DONE, no missed edge, every edge reported
- *         1  the scheduler refused the table, or SysTick cannot make the rate
+ *   - then it re-solves the switch times on board (pc1r_resolve.h) for the
+ *     flexible frequency 25 % higher and the move scaled by 1/1.25^2, and
+ *     prints them as
+ *         resolve x<i>=<value, %.17g>
+ *     For this undamped plant that change is time scaled by 1/1.25 (t -> t/s
+ *     multiplies every frequency by s and the rigid move by 1/s^2), so the
+ *     times must be the spec's own switch times divided by 1.25: run-example
+ *     checks them against manifest.json;
+ *   - main()'s return value is the exit status (on the board, QEMU's):
+ *         0  maneuver DONE, no missed edge, every edge reported, re-solve OK
+ *         1  the scheduler refused the table, or the board cannot make the rate
  *         2  edges missed (jet_scheduler_missed() > 0)
  *         3  not DONE within one second (of ticks) after the duration
  *         4  the edge queue overflowed, or the edge count is not the table's
+ *         5  the re-solve failed
  *
- * The tick path is integer-only; no heap (printf's own buffer aside, newlib).
+ * The tick path is integer-only; no heap (printf's own buffer aside).
  */
 #include <stdint.h>
 #include <stdio.h>
 
 #include "fw_board.h"
+#include "jet_resolve.h"
 #include "jet_scheduler.h"
 #include "pc1r_config.h"
+#include "pc1r_resolve.h"
 #include "pc1r_table.h"
-
-/* SysTick: count the core clock, one interrupt per scheduler tick. */
-#define FW_SYSTICK_RELOAD (FW_CPU_CLOCK_HZ / PC1R_TICK_RATE_HZ - 1u)
-
-#if (FW_CPU_CLOCK_HZ % PC1R_TICK_RATE_HZ) != 0u
-#error "the tick rate does not divide the core clock: SysTick would drift"
-#endif
-#if (FW_CPU_CLOCK_HZ / PC1R_TICK_RATE_HZ) < 2u || (FW_CPU_CLOCK_HZ / PC1R_TICK_RATE_HZ - 1u) > FW_SYST_RVR_MAX
-#error "SysTick's 24-bit reload cannot make the table's tick rate from this core clock"
-#endif
 
 /* Give up this many ticks (one second) after the maneuver should have ended. */
 #define FW_TIMEOUT_TICKS (PC1R_DURATION_TICKS + PC1R_TICK_RATE_HZ)
 
-/* Edges queued by the SysTick handler for main() to print. Single producer
+/* Edges queued by the tick handler for main() to print. Single producer
  * (the handler writes `head`), single consumer (main writes `tail`). */
 #define FW_QUEUE_SIZE 64u /* power of two */
 
@@ -64,8 +65,13 @@ static volatile uint32_t fw_start;    /* absolute tick of the maneuver start */
 /* The valve command register of a real board; here only a variable. */
 static volatile uint32_t fw_valves;
 
-/* Replaces the weak default of firmware/target/jet_startup.c. */
-void jet_target_systick_handler(void)
+/* The on-board re-solve (see the top of this file): frequency scale of the
+ * flexible mode and displacement scale 1/FW_RESOLVE_SCALE^2. */
+#define FW_RESOLVE_SCALE 1.25
+static pc1r_resolve_work_t fw_resolve_work; /* static: no heap, no big stack frame */
+
+/* Called by the board once per tick (fw_board.h). */
+void fw_tick(void)
 {
     const uint32_t now = fw_now;
     uint32_t at = 0u;
@@ -88,19 +94,6 @@ void jet_target_systick_handler(void)
     fw_now = now + 1u;
 }
 
-static void systick_start(void)
-{
-    FW_SYST_CSR = 0u;
-    FW_SYST_RVR = FW_SYSTICK_RELOAD;
-    FW_SYST_CVR = 0u; /* any write clears the counter */
-    FW_SYST_CSR = FW_SYST_CSR_CLKSOURCE | FW_SYST_CSR_TICKINT | FW_SYST_CSR_ENABLE;
-}
-
-static void systick_stop(void)
-{
-    FW_SYST_CSR = 0u;
-}
-
 /* Print the queued edges; returns how many. */
 static uint32_t drain(void)
 {
@@ -116,6 +109,27 @@ static uint32_t drain(void)
     return n;
 }
 
+/* Re-solve for the changed plant and print the new switch times; 0 on success. */
+static int resolve(void)
+{
+    const pc1r_real_t freq_scale[PC1R_RESOLVE_N_FLEX] = { FW_RESOLVE_SCALE };
+    pc1r_resolve_result_t result;
+    jet_resolve_status_t st;
+    uint32_t i;
+
+    st = pc1r_resolve_solve(freq_scale, 1.0 / (FW_RESOLVE_SCALE * FW_RESOLVE_SCALE), &fw_resolve_work, &result);
+    printf("resolve: frequency x%.2f, move x%.4f: %s after %lu iterations, residual %.3g\n", FW_RESOLVE_SCALE,
+           1.0 / (FW_RESOLVE_SCALE * FW_RESOLVE_SCALE), jet_resolve_status_name(st),
+           (unsigned long)result.iterations, (double)result.residual);
+    if (st != JET_RESOLVE_OK) {
+        return 1;
+    }
+    for (i = 0u; i < PC1R_RESOLVE_N_X; ++i) {
+        printf("resolve x%lu=%.17g\n", (unsigned long)i, (double)result.x[i]);
+    }
+    return 0;
+}
+
 int main(void)
 {
     uint32_t reported = 0u;
@@ -123,14 +137,11 @@ int main(void)
     jet_sched_state_t state;
     int status;
 
-    printf("jetshape example firmware: pc1r, %lu edges, %lu ticks at %lu Hz; "
-           "SysTick from the %lu Hz core clock, reload %lu\n",
-           (unsigned long)PC1R_EDGE_COUNT, (unsigned long)PC1R_DURATION_TICKS,
-           (unsigned long)PC1R_TICK_RATE_HZ, (unsigned long)FW_CPU_CLOCK_HZ,
-           (unsigned long)FW_SYSTICK_RELOAD);
+    printf("jetshape example firmware: pc1r, %lu edges, %lu ticks at %lu Hz\n", (unsigned long)PC1R_EDGE_COUNT,
+           (unsigned long)PC1R_DURATION_TICKS, (unsigned long)PC1R_TICK_RATE_HZ);
 
-    /* The maneuver starts at tick 0, the first interrupt: its edge at tick 0
-     * takes effect one tick period after SysTick is enabled. */
+    /* The maneuver starts at tick 0, the first tick: its edge at tick 0
+     * takes effect one tick period after the ticks start. */
     fw_now = 0u;
     fw_start = 0u;
     if (jet_scheduler_init(&fw_sched) != JET_SCHED_OK ||
@@ -139,16 +150,19 @@ int main(void)
         printf("error: the scheduler refused the table\n");
         return 1;
     }
-    systick_start();
+    if (fw_board_start_ticks(PC1R_TICK_RATE_HZ) != 0) {
+        printf("error: the board cannot tick at %lu Hz\n", (unsigned long)PC1R_TICK_RATE_HZ);
+        return 1;
+    }
 
-    /* Bounded: the handler advances fw_now every tick, and the loop ends at
-     * FW_TIMEOUT_TICKS at the latest. A wfi after the last check only waits
-     * for the next SysTick interrupt, which comes. */
+    /* Bounded: every tick advances fw_now, and the loop ends at
+     * FW_TIMEOUT_TICKS at the latest. A wait after the last check only waits
+     * for the next tick, which comes. */
     while (jet_scheduler_state(&fw_sched) == JET_SCHED_RUNNING && fw_now <= FW_TIMEOUT_TICKS) {
-        __asm__ volatile("wfi" ::: "memory");
+        fw_board_wait();
         reported += drain();
     }
-    systick_stop();
+    fw_board_stop_ticks();
     if (jet_scheduler_state(&fw_sched) == JET_SCHED_RUNNING) {
         jet_scheduler_abort(&fw_sched); /* jets closed */
         fw_valves = 0u;
@@ -165,6 +179,9 @@ int main(void)
         status = 4;
     } else {
         status = 0;
+    }
+    if (status == 0 && resolve() != 0) {
+        status = 5;
     }
     printf("done: state %s after %lu ticks, %lu edges reported, %lu missed, %lu dropped; exit %d\n",
            state == JET_SCHED_DONE ? "DONE" : "NOT DONE", (unsigned long)fw_now,

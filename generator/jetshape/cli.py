@@ -1,32 +1,46 @@
 """jetshape command line: one subcommand per pipeline product.
 
-Each command module provides `add_parser(subparsers)` and `run(args) -> int`.
-Exit status: 0 done; 2 bad spec or usage; 3 a required check failed (e.g. not
-certified with --require-certificate, or an invalid table image); 4 no
-shippable solution.
+This module is the only one that parses arguments, prints for the user and
+chooses exit statuses; it imports the pipeline stages, never the reverse.
+Each command imports its stages when it runs, so a command loads only what
+it needs: `inspect` and `--version` never load CasADi, numpy or Jinja2.
+
+Each command provides `add_parser(subparsers)` and `run(args) -> int`.
+Exit status: 0 done; 2 bad spec or usage (also `report` without matplotlib);
+3 a required check failed (e.g. not certified with --require-certificate, or
+an invalid table image); 4 no shippable solution.
 """
 from __future__ import annotations
 
 import argparse
+import importlib.util
+import json
 import sys
+from pathlib import Path
 
-from . import spec as spec_mod
+from . import table
 from .atomic import write_atomic
-from .report import ReportCommand
-from .codegen import GenerateCommand
-from .solve import NoSolution, solve
-from .uplink import InspectCommand, UplinkCommand
+from .errors import NoSolution, SpecError
 
 EXIT_SPEC = 2
 EXIT_CHECK = 3
 EXIT_NO_SOLUTION = 4
 
+U32 = "a u32 (0 .. 4294967295)"
+
 
 class _Parser(argparse.ArgumentParser):
     def error(self, message):
         self.print_usage(sys.stderr)
-        print(f"jetshape: error: {message}", file=sys.stderr)
+        print(f"{self.prog}: error: {message}", file=sys.stderr)
         sys.exit(EXIT_SPEC)
+
+
+def _u32(text: str) -> int:
+    value = int(text, 0)
+    if not 0 <= value <= table.U32_MAX:
+        raise argparse.ArgumentTypeError(f"must be {U32} (got {text})")
+    return value
 
 
 def warn_uncertified(solution) -> None:
@@ -36,12 +50,20 @@ def warn_uncertified(solution) -> None:
 
 def certified_solution(args):
     """Load and solve args.spec; None (after the warning) if --require-certificate fails."""
-    solution = solve(spec_mod.load(args.spec))
+    from .solve import solve
+    from .spec import load
+
+    solution = solve(load(args.spec))
     if not solution.certificate.certified:
         warn_uncertified(solution)
         if getattr(args, "require_certificate", False):
             return None
     return solution
+
+
+def _same_spec(args, spec, solution) -> None:
+    if solution.spec_sha256 != spec.sha256:
+        raise SpecError(args.spec, "the file changed while it was being solved; run again")
 
 
 class SolveCommand:
@@ -68,11 +90,210 @@ class SolveCommand:
         return 0
 
 
+class GenerateCommand:
+    name = "generate"
+
+    @staticmethod
+    def add_parser(sub):
+        s = sub.add_parser("generate", help="quantize a spec's solution and write C sources and manifest.json")
+        s.add_argument("spec", help="spec file (TOML) with [timing], [jets] and [output], see docs/spec.md")
+        s.add_argument("-o", "--output", required=True, help="folder to write into (created if missing)")
+        s.add_argument("--require-certificate", action="store_true", help="exit 3 unless certified time-optimal")
+
+    @staticmethod
+    def run(args) -> int:
+        from . import codegen
+        from .spec import load
+
+        # Check the generation sections before the (slow) solve, so a bad
+        # [timing] is reported at once.
+        spec = load(args.spec)
+        spec.require_generation()
+        solution = certified_solution(args)
+        if solution is None:
+            return EXIT_CHECK
+        _same_spec(args, spec, solution)
+        files = codegen.generate(spec, solution)
+        codegen.write_outputs(args.output, files)
+        print(f"jetshape: wrote {', '.join(files)} to {args.output}", file=sys.stderr)
+        return 0
+
+
+class UplinkCommand:
+    name = "uplink"
+
+    @staticmethod
+    def add_parser(sub):
+        s = sub.add_parser("uplink", help="write the binary table image of a spec for uplink (docs/table-format.md)")
+        s.add_argument("spec", help="spec file (TOML) with [timing], [jets] and [output]")
+        s.add_argument("-o", "--output", required=True, help="image file to write (e.g. table.bin)")
+        s.add_argument("--spacecraft-id", type=_u32, required=True)
+        s.add_argument("--table-id", type=_u32, required=True)
+        s.add_argument("--version", type=_u32, required=True, help="monotonic table version (must exceed the active one)")
+        s.add_argument("--thruster-config", type=_u32, required=True, help="id of the thruster configuration")
+        s.add_argument("--limits-out", help="also write the on-board limits this spec implies (JSON)")
+        s.add_argument("--require-certificate", action="store_true", help="exit 3 unless certified time-optimal")
+
+    @staticmethod
+    def run(args) -> int:
+        from .spec import load
+        from .uplink import write_uplink
+
+        load(args.spec).require_generation()  # fail fast, before the solve
+        solution = certified_solution(args)
+        if solution is None:
+            return EXIT_CHECK
+        spec = load(args.spec)
+        try:
+            schedule = write_uplink(spec, solution, args.output, spacecraft_id=args.spacecraft_id,
+                                    table_id=args.table_id, version=args.version,
+                                    thruster_config_id=args.thruster_config, limits_out=args.limits_out)
+        except table.TableImageError as e:
+            print(f"jetshape uplink: the image would be rejected on board: {e}", file=sys.stderr)
+            return EXIT_CHECK
+        print(f"jetshape: wrote {args.output} ({len(schedule.ticks)} edges, version {args.version})", file=sys.stderr)
+        return 0
+
+
+def _open_jets(mask: int) -> str:
+    return ",".join(str(j) for j in range(32) if mask >> j & 1) or "-"
+
+
+def _inspect_text(path: str, size: int, found: table.Inspection, out) -> None:
+    print(f"{path}: {size} bytes", file=out)
+    image = found.image
+    if image is not None:
+        print(f"  format             {image.format_major}.{image.format_minor}", file=out)
+        print(f"  spacecraft id      {image.spacecraft_id}", file=out)
+        print(f"  table id           {image.table_id}", file=out)
+        print(f"  version            {image.version}", file=out)
+        print(f"  thruster config    {image.thruster_config_id}", file=out)
+        print(f"  tick rate          {image.tick_rate_hz} Hz", file=out)
+        print(f"  duration           {image.duration_ticks} ticks ({image.duration_s:.6g} s)", file=out)
+        print(f"  edges              {len(image.edges)}", file=out)
+        print(f"  crc32              {found.crc_trailer:#010x}", file=out)
+        print("      #        tick        mask  open jets", file=out)
+        for i, (t, m) in enumerate(image.edges):
+            print(f"  {i:5d}  {t:10d}  {m:#010x}  {_open_jets(m)}", file=out)
+    checked = "all on-board rules" if found.all_rules else "format rules 1-8 only (no --limits)"
+    print(f"  checked            {checked}", file=out)
+    print(f"  status             {found.status}: {found.reason}", file=out)
+
+
+def _inspect_json(path: str, size: int, found: table.Inspection) -> dict:
+    return {
+        "schema": "jetshape.inspect/1",
+        "file": path,
+        "bytes": size,
+        "valid": found.status == "OK",
+        "status": found.status,
+        "reason": found.reason,
+        "checked": "all" if found.all_rules else "format",
+        "crc32": f"{found.crc_trailer:#010x}" if found.crc_trailer is not None else None,
+        "table": found.image.summary_dict() if found.image is not None else None,
+    }
+
+
+class InspectCommand:
+    """Decode an image and apply the on-board rules: all of them with --limits,
+    the format rules 1-8 without. Exit 0 valid, 3 not (status and reason are
+    printed), 2 on usage errors (bad options, unreadable file or limits)."""
+
+    name = "inspect"
+
+    @staticmethod
+    def add_parser(sub):
+        s = sub.add_parser("inspect", help="decode a table image and apply the on-board rules (exit 0 valid, 3 not)",
+                           description="Decode and check a jetshape table image.")
+        s.add_argument("image", help="table image file (.bin)")
+        s.add_argument("--limits", help="on-board limits (JSON or TOML); without it only the format rules 1-8 are checked")
+        s.add_argument("--active-version", type=int, default=0, help="version floor: the image must be newer (default 0)")
+        s.add_argument("--json", action="store_true", help="print JSON")
+
+    @staticmethod
+    def run(args) -> int:
+        try:
+            data = Path(args.image).read_bytes()
+        except OSError as e:
+            print(f"jetshape inspect: cannot read {args.image}: {e.strerror or e}", file=sys.stderr)
+            return EXIT_SPEC
+        limits = None
+        if args.limits:
+            try:
+                limits = table.load_limits(args.limits)
+            except (OSError, ValueError, TypeError) as e:
+                print(f"jetshape inspect: bad limits file {args.limits}: {e}", file=sys.stderr)
+                return EXIT_SPEC
+        found = table.inspect(data, limits, args.active_version)
+        if args.json:
+            print(json.dumps(_inspect_json(str(args.image), len(data), found), indent=2))
+        else:
+            _inspect_text(args.image, len(data), found, sys.stdout)
+        return 0 if found.status == "OK" else EXIT_CHECK
+
+
+class ReportCommand:
+    name = "report"
+
+    @staticmethod
+    def add_parser(sub):
+        s = sub.add_parser("report", help="write the figures and comparison table of a spec (HTML + PNG)")
+        s.add_argument("spec", help="spec file (TOML), see docs/spec.md")
+        s.add_argument("-o", "--output", required=True, help="report directory (replaced as a whole)")
+        s.add_argument("--require-certificate", action="store_true",
+                       help="exit 3 (writing nothing) unless the spec's solution is certified time-optimal")
+
+    @staticmethod
+    def run(args) -> int:
+        if importlib.util.find_spec("matplotlib") is None:
+            print("jetshape report: needs matplotlib, which is not installed: pip install 'jetshape[report]'",
+                  file=sys.stderr)
+            return EXIT_SPEC
+        from .report import write_report
+        from .spec import load
+
+        spec = load(args.spec)  # a SpecError here exits 2 before anything is written
+        solution = certified_solution(args)  # warns loudly on stderr when not certified
+        if solution is None:
+            return EXIT_CHECK
+        _same_spec(args, spec, solution)
+        index = write_report(spec, Path(args.output), solution)
+        print(f"report written: {index}")
+        return 0
+
+
 COMMANDS = [SolveCommand, GenerateCommand, UplinkCommand, InspectCommand, ReportCommand]
+
+
+class _PrintAndExit(argparse.Action):
+    """--version and --cmake-dir: print one line, exit 0, no command needed."""
+
+    def __init__(self, option_strings, dest, text, **kwargs):
+        super().__init__(option_strings, dest, nargs=0, **kwargs)
+        self.text = text
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        print(self.text())
+        parser.exit(0)
+
+
+def _version() -> str:
+    from .versions import jetshape_version
+
+    return f"jetshape {jetshape_version()}"
+
+
+def _cmake_dir() -> str:
+    from .resources import cmake_dir
+
+    return str(cmake_dir())
 
 
 def main(argv=None) -> int:
     parser = _Parser(prog="jetshape", description="Robust time-optimal thruster switch tables for flexible spacecraft.")
+    parser.add_argument("--version", action=_PrintAndExit, text=_version, help="print the version and exit")
+    parser.add_argument("--cmake-dir", action=_PrintAndExit, text=_cmake_dir,
+                        help="print the folder of jetshapeConfig.cmake (for find_package(jetshape)) and exit")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     for command in COMMANDS:
         command.add_parser(sub)
@@ -80,7 +301,7 @@ def main(argv=None) -> int:
     run = {c.name: c.run for c in COMMANDS}[args.command]
     try:
         return run(args)
-    except spec_mod.SpecError as e:
+    except SpecError as e:
         print(f"jetshape: spec error: {e}", file=sys.stderr)
         return EXIT_SPEC
     except NoSolution as e:

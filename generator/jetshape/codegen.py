@@ -1,6 +1,7 @@
 """Codegen: a Schedule rendered into C sources and a manifest (`jetshape generate`).
 
-One Jinja2 template per generated file (templates/<file>.j2); one small
+One Jinja2 template per generated file (templates/<file>.j2, package data
+jetshape.templates); one small
 function per file or per piece of context, so each output is easy to find
 and to test. Everything is rendered in memory first; only when every file
 exists are they written, into a temporary folder inside the output folder and
@@ -13,7 +14,6 @@ import hashlib
 import json
 import os
 import shutil
-import sys
 import tempfile
 from pathlib import Path
 
@@ -21,12 +21,10 @@ import jinja2
 
 from . import quantize as quantize_mod
 from . import resolve_codegen
-from . import spec as spec_mod
-from . import versions
+from . import resources, versions
 from .atomic import write_atomic
 
 MANIFEST_SCHEMA = "jetshape.manifest/1"
-TEMPLATES = Path(__file__).resolve().parents[2] / "templates"
 SIDE_LEVEL = {
     ("two-sided", 1): "u = +1",
     ("two-sided", -1): "u = -1",
@@ -59,14 +57,17 @@ def file_names(prefix: str) -> dict[str, str]:
 
 
 def environment() -> jinja2.Environment:
-    return jinja2.Environment(
-        loader=jinja2.FileSystemLoader(str(TEMPLATES)),
+    env = jinja2.Environment(
+        loader=jinja2.FileSystemLoader(str(resources.templates_dir())),
         undefined=jinja2.StrictUndefined,
         keep_trailing_newline=True,
         trim_blocks=True,
         lstrip_blocks=True,
         autoescape=False,
     )
+    # Every generated header that uses the runtime checks its version (_runtime_check.h.j2).
+    env.globals["runtime_version"] = resources.runtime_version()
+    return env
 
 
 def jets_context(spec) -> list[dict]:
@@ -182,6 +183,7 @@ def manifest(spec, solution, schedule, files: dict[str, bytes]) -> bytes:
         "banner": banner(spec),
         "schema": MANIFEST_SCHEMA,
         "generator": versions.banner_fields(),
+        "runtime_version": resources.runtime_version(),
         "spec_sha256": spec.sha256,
         "prefix": spec.prefix,
         "files": {name: hashlib.sha256(data).hexdigest() for name, data in sorted(files.items())},
@@ -250,31 +252,3 @@ def generate(spec, solution) -> dict[str, bytes]:
     schedule = quantize_mod.quantize(spec, solution)
     return render(spec, solution, schedule)
 
-
-class GenerateCommand:
-    name = "generate"
-
-    @staticmethod
-    def add_parser(sub):
-        s = sub.add_parser("generate", help="quantize a spec's solution and write C sources and manifest.json")
-        s.add_argument("spec", help="spec file (TOML) with [timing], [jets] and [output], see docs/spec.md")
-        s.add_argument("-o", "--output", required=True, help="folder to write into (created if missing)")
-        s.add_argument("--require-certificate", action="store_true", help="exit 3 unless certified time-optimal")
-
-    @staticmethod
-    def run(args) -> int:
-        from .cli import EXIT_CHECK, certified_solution
-
-        # Check the generation sections before the (slow) solve, so a bad
-        # [timing] is reported at once.
-        spec = spec_mod.load(args.spec)
-        spec.require_generation()
-        solution = certified_solution(args)
-        if solution is None:
-            return EXIT_CHECK
-        if solution.spec_sha256 != spec.sha256:
-            raise spec_mod.SpecError(args.spec, "the file changed while it was being solved; run again")
-        files = generate(spec, solution)
-        write_outputs(args.output, files)
-        print(f"jetshape: wrote {', '.join(files)} to {args.output}", file=sys.stderr)
-        return 0

@@ -1,4 +1,4 @@
-"""The one error a bad spec raises, wherever it is found (spec parsing or plant building)."""
+"""The errors the command line turns into exit statuses, importable without loading the solver."""
 
 
 class SpecError(ValueError):
@@ -8,3 +8,7 @@ class SpecError(ValueError):
         super().__init__(f"{path}: {message}")
         self.path = path
         self.message = message
+
+
+class NoSolution(RuntimeError):
+    """No valid root was found, or a root failed an independent check (CLI exit 4)."""

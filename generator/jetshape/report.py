@@ -17,7 +17,7 @@ time-optimal solution, the spec's own (robust) solution, the time-optimal
 input preshaped with ZV (Eq. 41), and the rigid bang-bang shaped with ZV, ZVD,
 EI and ZVDD (shapers.py).
 
-An uncertified solution of the spec warns on stderr (cli.certified_solution)
+An uncertified solution of the spec warns on stderr (the command line does)
 and at the top of index.html; --require-certificate makes it exit 3 instead.
 
 Everything is written into a temporary sibling of DIR and renamed into place
@@ -425,7 +425,7 @@ def write_report(spec, out_dir: Path, solution=None) -> Path:
     """Solve (unless `solution` is given), draw and publish the report of `spec` into out_dir.
 
     Returns the index path. An uncertified solution is reported, not hidden: the
-    caller warns on stderr (cli.certified_solution) and index.html says so at the top.
+    caller warns on stderr (the command line does) and index.html says so at the top.
     """
     solution = solve(spec) if solution is None else solution
     time_optimal = solution if not any(spec.orders) else solve(time_optimal_spec(spec))
@@ -480,28 +480,3 @@ def _publish(tmp: Path, out_dir: Path) -> None:
     else:
         os.replace(tmp, out_dir)
 
-
-class ReportCommand:
-    name = "report"
-
-    @staticmethod
-    def add_parser(sub):
-        s = sub.add_parser("report", help="write the figures and comparison table of a spec (HTML + PNG)")
-        s.add_argument("spec", help="spec file (TOML), see docs/spec.md")
-        s.add_argument("-o", "--output", required=True, help="report directory (replaced as a whole)")
-        s.add_argument("--require-certificate", action="store_true",
-                       help="exit 3 (writing nothing) unless the spec's solution is certified time-optimal")
-
-    @staticmethod
-    def run(args) -> int:
-        from .cli import EXIT_CHECK, certified_solution  # cli imports this module
-
-        spec = spec_mod.load(args.spec)  # a SpecError here exits 2 before anything is written
-        solution = certified_solution(args)  # warns loudly on stderr when not certified
-        if solution is None:
-            return EXIT_CHECK
-        if solution.spec_sha256 != spec.sha256:
-            raise spec_mod.SpecError(args.spec, "the file changed while it was being solved; run again")
-        index = write_report(spec, Path(args.output), solution)
-        print(f"report written: {index}")
-        return 0

@@ -24,6 +24,7 @@ import casadi as ca
 import numpy as np
 
 from . import certify, response
+from .errors import NoSolution
 from .plant import Plant
 from .problem import Case1, Case2, constrained_modes
 from .solution import Checks, Solution
@@ -284,10 +285,6 @@ def find_roots(problem, seeds: int, seed: int) -> Roots:
 
 
 # ---------------------------------------------------------------- the pipeline stage
-
-
-class NoSolution(RuntimeError):
-    """No valid root was found, or a root failed an independent check (exit 4)."""
 
 
 SHIP_RESIDUAL = 1e-10  # constraint residual a shipped root may have

@@ -4,7 +4,7 @@ This module is the ground-side half of table image format v1
 (``docs/table-format.md``); ``firmware/jet_table.c`` is the on-board half.
 Both apply the same validation rules in the same order and return the same
 status names, and both encode a table to the same bytes. The shared test
-vectors (``python -m jetshape.vectors OUTDIR``) hold them to that.
+vectors (``python -m jetshape.testing.vectors OUTDIR``) hold them to that.
 
 Public API:
 
@@ -16,19 +16,17 @@ Public API:
 * :class:`OnboardLimits` and :func:`validate` -- every on-board rule, in the
   on-board order; returns a status name (``"OK"``, ``"E_CRC"``, ...).
 * :func:`write_image` -- encode and write atomically (``jetshape uplink``).
-* :func:`inspect_main` -- ``jetshape inspect IMAGE [--limits F] [--json]``.
+* :func:`inspect` -- what ``jetshape inspect`` reports about an image.
 """
 
 from __future__ import annotations
 
-import argparse
 import json
 import os
-import sys
 import zlib
 from dataclasses import asdict, dataclass, fields
 from pathlib import Path
-from typing import Iterable, Sequence
+from typing import Iterable
 
 from .atomic import write_atomic
 
@@ -104,11 +102,6 @@ STATUS_DESCRIPTIONS: dict[str, str] = {
 # Statuses only the on-board store returns (staging/activation), never validate().
 STORE_STATUSES = ("E_NOT_STAGED", "E_BUSY", "E_CORRUPT", "E_NO_PREVIOUS", "E_SCHEDULER", "E_BUFFER")
 VALIDATION_STATUSES = tuple(STATUS_DESCRIPTIONS)
-
-EXIT_VALID = 0
-EXIT_USAGE = 2
-EXIT_INVALID = 3
-
 
 class TableImageError(ValueError):
     """An image broke a rule; ``status`` is the rule's status name."""
@@ -521,85 +514,24 @@ def load_limits(path: str | os.PathLike) -> OnboardLimits:
     return OnboardLimits.from_dict(d)
 
 
-def _jets(mask: int) -> str:
-    return ",".join(str(j) for j in range(32) if mask >> j & 1) or "-"
+@dataclass(frozen=True)
+class Inspection:
+    """What ``jetshape inspect`` reports about an image."""
+
+    status: str  # "OK" or the first rule broken
+    reason: str
+    all_rules: bool  # False: only the format rules 1-8 were checked (no limits)
+    image: TableImage | None  # the decoded content when the format rules hold
+    crc_trailer: int | None  # the CRC as stored, when there are at least 4 bytes
 
 
-def inspect_main(argv: Sequence[str] | None = None, *, stdout=None, stderr=None) -> int:
-    """``jetshape inspect IMAGE [--limits FILE] [--active-version N] [--json]``.
-
-    Decodes the image and applies the on-board rules: all of them with
-    ``--limits``, the format rules 1-8 without. Exit code 0 when valid,
-    3 when not (the status name and reason are printed), 2 on usage errors
-    (bad options, unreadable file or limits).
-    """
-    out = stdout or sys.stdout
-    err = stderr or sys.stderr
-    parser = argparse.ArgumentParser(prog="jetshape inspect",
-                                     description="Decode and check a jetshape table image.")
-    parser.add_argument("image", help="table image file (.bin)")
-    parser.add_argument("--limits", help="on-board limits (JSON or TOML); without it only the "
-                                         "format rules 1-8 are checked")
-    parser.add_argument("--active-version", type=int, default=0,
-                        help="version floor: the image must be newer (default 0)")
-    parser.add_argument("--json", action="store_true", help="print JSON")
-    try:
-        args = parser.parse_args(list(sys.argv[1:] if argv is None else argv))
-    except SystemExit as e:
-        return EXIT_USAGE if e.code else EXIT_VALID
-    try:
-        data = Path(args.image).read_bytes()
-    except OSError as e:
-        print(f"jetshape inspect: cannot read {args.image}: {e.strerror or e}", file=err)
-        return EXIT_USAGE
-    limits = None
-    if args.limits:
-        try:
-            limits = load_limits(args.limits)
-        except (OSError, ValueError, TypeError) as e:
-            print(f"jetshape inspect: bad limits file {args.limits}: {e}", file=err)
-            return EXIT_USAGE
+def inspect(data: bytes, limits: OnboardLimits | None = None, active_version: int = 0) -> Inspection:
+    """Apply every on-board rule with ``limits``, the format rules 1-8 without."""
+    data = bytes(data)
     if limits is not None:
-        status, reason = validation_result(data, limits, args.active_version)
-        checked = "all on-board rules"
+        status, reason = validation_result(data, limits, active_version)
     else:
         status, reason = _format_status(data)
-        checked = "format rules 1-8 only (no --limits)"
     image = decode(data) if _format_status(data)[0] == "OK" else None
-
-    if args.json:
-        doc = {
-            "schema": "jetshape.inspect/1",
-            "file": str(args.image),
-            "bytes": len(data),
-            "valid": status == "OK",
-            "status": status,
-            "reason": reason,
-            "checked": "all" if limits is not None else "format",
-            "crc32": f"{_u32(data, len(data) - 4):#010x}" if len(data) >= 4 else None,
-            "table": image.summary_dict() if image is not None else None,
-        }
-        print(json.dumps(doc, indent=2), file=out)
-    else:
-        print(f"{args.image}: {len(data)} bytes", file=out)
-        if image is not None:
-            print(f"  format             {image.format_major}.{image.format_minor}", file=out)
-            print(f"  spacecraft id      {image.spacecraft_id}", file=out)
-            print(f"  table id           {image.table_id}", file=out)
-            print(f"  version            {image.version}", file=out)
-            print(f"  thruster config    {image.thruster_config_id}", file=out)
-            print(f"  tick rate          {image.tick_rate_hz} Hz", file=out)
-            print(f"  duration           {image.duration_ticks} ticks ({image.duration_s:.6g} s)",
-                  file=out)
-            print(f"  edges              {len(image.edges)}", file=out)
-            print(f"  crc32              {_u32(data, len(data) - 4):#010x}", file=out)
-            print("      #        tick        mask  open jets", file=out)
-            for i, (t, m) in enumerate(image.edges):
-                print(f"  {i:5d}  {t:10d}  {m:#010x}  {_jets(m)}", file=out)
-        print(f"  checked            {checked}", file=out)
-        print(f"  status             {status}: {reason}", file=out)
-    return EXIT_VALID if status == "OK" else EXIT_INVALID
-
-
-if __name__ == "__main__":  # pragma: no cover
-    sys.exit(inspect_main())
+    crc = _u32(data, len(data) - CRC_LEN) if len(data) >= CRC_LEN else None
+    return Inspection(status, reason, limits is not None, image, crc)

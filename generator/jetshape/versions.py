@@ -1,8 +1,6 @@
 """Versions that go into every generated file's banner and every JSON output."""
 from importlib import metadata
 
-import casadi
-
 
 def jetshape_version() -> str:
     try:
@@ -12,4 +10,6 @@ def jetshape_version() -> str:
 
 
 def banner_fields() -> dict:
+    import casadi  # here, not at import: `jetshape inspect` and `--version` never load CasADi
+
     return {"jetshape": jetshape_version(), "casadi": casadi.__version__}

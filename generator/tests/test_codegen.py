@@ -83,6 +83,31 @@ def test_generated_c_compiles_warning_free(generated, tmp_path):
     assert subprocess.run([str(tmp_path / "m")]).returncode == 0
 
 
+def test_manifest_records_the_runtime_version(generated):
+    a, _ = generated
+    header = (EXAMPLES.parent / "firmware" / "jet_version.h").read_text()
+    version = int(re.search(r"#define JETSHAPE_RUNTIME_VERSION (\d+)", header).group(1))
+    assert json.loads((a / "manifest.json").read_text())["runtime_version"] == version
+
+
+@pytest.mark.skipif(shutil.which("cc") is None, reason="no C compiler")
+def test_generated_header_refuses_another_runtime_version(generated, tmp_path):
+    """A table compiled against a runtime of another version stops at #error, naming the version."""
+    a, _ = generated
+    runtime = tmp_path / "runtime"
+    shutil.copytree(EXAMPLES.parent / "firmware", runtime, ignore=shutil.ignore_patterns("cmake", "target"))
+    version_h = runtime / "jet_version.h"
+    text = version_h.read_text()
+    current = int(re.search(r"#define JETSHAPE_RUNTIME_VERSION (\d+)", text).group(1))
+    compile_table = ["cc", "-std=c99", "-Wall", "-Werror", f"-I{runtime}", f"-I{a}", "-c", str(a / "pc1_table.c"),
+                     "-o", str(tmp_path / "t.o")]
+    assert subprocess.run(compile_table, capture_output=True).returncode == 0
+    version_h.write_text(text.replace(f"JETSHAPE_RUNTIME_VERSION {current}", f"JETSHAPE_RUNTIME_VERSION {current + 1}"))
+    failed = subprocess.run(compile_table, capture_output=True, text=True)
+    assert failed.returncode != 0
+    assert f"generated for jetshape runtime version {current}" in failed.stderr
+
+
 # ------------------------------------------------------------- bad specs
 
 

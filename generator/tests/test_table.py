@@ -20,8 +20,9 @@ from pathlib import Path
 
 import pytest
 
+from jetshape import cli
 from jetshape import table as T
-from jetshape import vectors as V
+from jetshape.testing import vectors as V
 
 ROOT = Path(__file__).resolve().parents[2]
 FIRMWARE = ROOT / "firmware"
@@ -338,7 +339,7 @@ def test_vectors_usage_error(capsys):
 
 
 # --------------------------------------------------------------------------
-# write_image (uplink) and inspect_main
+# write_image (uplink) and jetshape inspect
 # --------------------------------------------------------------------------
 
 IDS = dict(spacecraft_id=42, table_id=7, version=5, thruster_config_id=3, tick_rate_hz=1000)
@@ -382,7 +383,7 @@ def vecdir(tmp_path):
 
 
 def test_inspect_valid(vecdir, capsys):
-    rc = T.inspect_main([str(vecdir / "valid.bin"), "--limits", str(vecdir / "limits.json"),
+    rc = cli.main(["inspect", str(vecdir / "valid.bin"), "--limits", str(vecdir / "limits.json"),
                          "--active-version", "4"])
     out = capsys.readouterr().out
     assert rc == 0
@@ -393,7 +394,7 @@ def test_inspect_valid(vecdir, capsys):
 
 @pytest.mark.parametrize("vec", [v for v in VECTORS if v.status != "OK"], ids=lambda v: v.name)
 def test_inspect_invalid_exits_3_with_reason(vec, vecdir, capsys):
-    rc = T.inspect_main([str(vecdir / f"{vec.name}.bin"), "--limits",
+    rc = cli.main(["inspect", str(vecdir / f"{vec.name}.bin"), "--limits",
                          str(vecdir / "limits.json"), "--active-version", str(vec.floor), "--json"])
     doc = json.loads(capsys.readouterr().out)
     assert rc == 3
@@ -401,7 +402,7 @@ def test_inspect_invalid_exits_3_with_reason(vec, vecdir, capsys):
 
 
 def test_inspect_json_valid(vecdir, capsys):
-    rc = T.inspect_main([str(vecdir / "valid.bin"), "--limits", str(vecdir / "limits.json"),
+    rc = cli.main(["inspect", str(vecdir / "valid.bin"), "--limits", str(vecdir / "limits.json"),
                          "--json"])
     doc = json.loads(capsys.readouterr().out)
     assert rc == 0 and doc["status"] == "OK" and doc["checked"] == "all"
@@ -410,9 +411,9 @@ def test_inspect_json_valid(vecdir, capsys):
 
 
 def test_inspect_without_limits_checks_format_only(vecdir, capsys):
-    assert T.inspect_main([str(vecdir / "wrong_spacecraft.bin"), "--json"]) == 0
+    assert cli.main(["inspect", str(vecdir / "wrong_spacecraft.bin"), "--json"]) == 0
     assert json.loads(capsys.readouterr().out)["checked"] == "format"
-    assert T.inspect_main([str(vecdir / "crc_flipped.bin")]) == 3
+    assert cli.main(["inspect", str(vecdir / "crc_flipped.bin")]) == 3
     assert "E_CRC" in capsys.readouterr().out
 
 
@@ -422,18 +423,20 @@ def test_inspect_toml_limits(vecdir, tmp_path, capsys):
     toml.write_text(
         "[onboard_limits]\n"
         + "".join(f"{k} = {json.dumps(v)}\n" for k, v in lim.to_dict().items()))
-    assert T.inspect_main([str(vecdir / "opposing_jets.bin"), "--limits", str(toml),
+    assert cli.main(["inspect", str(vecdir / "opposing_jets.bin"), "--limits", str(toml),
                            "--active-version", "4"]) == 3
     assert "E_OPPOSING_JETS" in capsys.readouterr().out
 
 
 def test_inspect_usage_errors(vecdir, tmp_path, capsys):
-    assert T.inspect_main([]) == 2
-    assert T.inspect_main([str(tmp_path / "missing.bin")]) == 2
+    for usage in ([], [str(vecdir / "valid.bin"), "--bogus"]):
+        with pytest.raises(SystemExit) as e:
+            cli.main(["inspect", *usage])
+        assert e.value.code == 2
+    assert cli.main(["inspect", str(tmp_path / "missing.bin")]) == 2
     bad = tmp_path / "bad.json"
     bad.write_text('{"spacecraft_id": 1}')
-    assert T.inspect_main([str(vecdir / "valid.bin"), "--limits", str(bad)]) == 2
-    assert T.inspect_main([str(vecdir / "valid.bin"), "--bogus"]) == 2
+    assert cli.main(["inspect", str(vecdir / "valid.bin"), "--limits", str(bad)]) == 2
     capsys.readouterr()
 
 

@@ -41,7 +41,7 @@ foreach(_spec IN LISTS _jet_specs)
     "${_out}/${_prefix}_config.h" "${_out}/manifest.json")
   add_custom_command(
     OUTPUT ${_generated} "${_out}/expected.h"
-    COMMAND "${JETSHAPE_PYTHON}" -m jetshape.cli generate "${_spec}" -o "${_out}"
+    COMMAND "${JETSHAPE_PYTHON}" -m jetshape generate "${_spec}" -o "${_out}"
     COMMAND "${JETSHAPE_PYTHON}" "${CMAKE_CURRENT_SOURCE_DIR}/manifest_to_header.py"
             "${_out}/manifest.json" "${_out}/expected.h"
     DEPENDS "${_spec}" ${_jet_generator_deps}

@@ -29,7 +29,7 @@ endif()
 set(UNITY_SOURCE_DIR "" CACHE PATH
   "A Unity source tree (the folder that holds src/unity.c)")
 set(JETSHAPE_PYTHON "" CACHE FILEPATH
-  "Python interpreter for the table-image test vectors (python -m jetshape.vectors)")
+  "Python interpreter for the table-image test vectors (python -m jetshape.testing.vectors)")
 set(JETSHAPE_TARGET_TEST_TIMEOUT 120 CACHE STRING "CTest timeout of each on-target test, seconds")
 
 set(_jet_host_tests "${CMAKE_CURRENT_SOURCE_DIR}/..")
@@ -129,8 +129,8 @@ if(_jet_vec_python)
   add_custom_command(
     OUTPUT "${_jet_vec_dir}/jet_table_vectors.h"
     COMMAND "${CMAKE_COMMAND}" -E env "PYTHONPATH=${_jet_generator}"
-            "${_jet_vec_python}" -m jetshape.vectors "${_jet_vec_dir}"
-    DEPENDS "${_jet_generator}/jetshape/table.py" "${_jet_generator}/jetshape/vectors.py"
+            "${_jet_vec_python}" -m jetshape.testing.vectors "${_jet_vec_dir}"
+    DEPENDS "${_jet_generator}/jetshape/table.py" "${_jet_generator}/jetshape/testing/vectors.py"
     COMMENT "jetshape: writing table-image test vectors"
     VERBATIM)
   jet_add_target_test(NAME target_test_table

@@ -1,0 +1,1 @@
+"""The jetshape C runtime, its CMake package and board support (package data; see jetshape.resources)."""
