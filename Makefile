@@ -5,7 +5,7 @@ PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 BUILD  := build
 
-.PHONY: demo test pytest ctest target-test example-firmware build-step-test sanitize fuzz size bench clean
+.PHONY: demo test pytest ctest target-test example-firmware build-step-test consumer-test sanitize fuzz size bench clean
 
 # Editable install: the venv runs this checkout's generator, templates and runtime.
 # Exact versions from constraints.txt; pyproject.toml has the ranges a user's pip may pick from.
@@ -26,22 +26,28 @@ demo: $(STAMP)
 	$(BUILD)/demo/demo
 	$(VENV)/bin/jetshape report examples/paper_case1_robust.toml -o $(BUILD)/report
 
-test: pytest fuzz sanitize build-step-test target-test example-firmware ctest
+# A step whose tool is missing prints one SKIPPED line (host_tests/need-tools.sh);
+# with JETSHAPE_REQUIRE_ALL_TOOLS=1 (set by .ci/run) it fails instead.
+test: pytest fuzz sanitize build-step-test target-test example-firmware consumer-test ctest
 
 pytest: $(STAMP)
 	$(PY) -m pytest -q
 
 ctest: $(STAMP)
-	cmake -S host_tests -B $(BUILD)/host_tests -DJETSHAPE_PYTHON=$(abspath $(PY))
-	cmake --build $(BUILD)/host_tests --parallel 2
-	ctest --test-dir $(BUILD)/host_tests --output-on-failure
+	JETSHAPE_PYTHON=$(abspath $(PY)) host_tests/run-host-tests
 
 target-test: $(STAMP)
 	JETSHAPE_PYTHON=$(abspath $(PY)) host_tests/run-target-tests
 
-# The bare-metal example under QEMU: its printed edges must equal the manifest's.
+# The example firmware on the host and under QEMU, against this checkout's jetshape:
+# its printed edges must equal the manifest's, its re-solved times the scaled ones.
 example-firmware: $(STAMP)
 	JETSHAPE_PYTHON=$(abspath $(PY)) examples/firmware/run-example
+
+# The wheel in a fresh venv outside the checkout: the command line, and the example
+# firmware as an outside CMake project with find_package (host and QEMU).
+consumer-test:
+	PYTHON=$(PYTHON) examples/firmware/consumer-test
 
 # jetshape_add_table regenerates when the spec, a template or the generator changes, and only then.
 build-step-test: $(STAMP)

@@ -5,7 +5,8 @@
 Sections: offline solve time against SLSQP and IPOPT (offline.py), on-board
 re-solve (bench/resolve.py, when it exists, beside the table-lookup baseline
 of lookup.py), scheduler instructions per tick
-(scheduler.py), code size on Cortex-M4F (bench/size). Every figure in the
+(scheduler.py), code size on Cortex-M4F (bench/size), start-up of
+`jetshape inspect` (startup.py). Every figure in the
 file is produced by this run; nothing is carried over from earlier runs.
 """
 from __future__ import annotations
@@ -30,6 +31,7 @@ from jetshape import solve
 import lookup
 import offline
 import scheduler
+import startup
 
 BENCH = Path(__file__).resolve().parent
 RESOLVE = BENCH / "resolve.py"
@@ -164,6 +166,7 @@ def main() -> int:
         ("2. On-board re-solve", resolve_section),
         ("3. Scheduler: instructions per tick", scheduler_section),
         ("4. Code size on Cortex-M4F", size_section),
+        ("5. Command start-up", lambda: startup.lines(startup.measure())),
     ]
     body = []
     for title, make in sections:

@@ -5,7 +5,7 @@
 #   cmake --build build/host_tests
 #   ctest --test-dir build/host_tests --output-on-failure
 #
-# Unity is resolved in the order of DESIGN.md "Unity" (first hit wins):
+# Unity is resolved in the order of docs/design.md "Unity" (first hit wins):
 #   1. an installed Unity:   find_package(unity CONFIG)  (skip it with
 #                            -DCMAKE_DISABLE_FIND_PACKAGE_unity=ON)
 #   2. a Unity source tree:  -DUNITY_SOURCE_DIR=/path/to/Unity
@@ -27,8 +27,8 @@ set(JETSHAPE_UNITY_SHA256 "aa4c9fb1ae5fc5242f914c65f3557e817e40cb37f04a31e5ff76d
 set(JETSHAPE_UNITY_URL
   "https://github.com/ThrowTheSwitch/Unity/archive/refs/tags/v${JETSHAPE_UNITY_VERSION}.tar.gz"
   CACHE STRING "Where the pinned Unity release is downloaded from (a mirror may be given)")
-# Passed by the top-level Makefile; generated-table tests will run the
-# generator with it once `jetshape generate` exists.
+# The Python that runs the generator (generated/, resolve/) and writes the
+# test vectors; host_tests/run-host-tests passes the checkout's .venv.
 set(JETSHAPE_PYTHON "" CACHE FILEPATH "Python interpreter with jetshape installed")
 
 enable_testing()
@@ -165,7 +165,6 @@ jet_add_unity_test(NAME test_scheduler
   SOURCES test_scheduler.c
   LABELS scheduler)
 
-# --- BEGIN table/crc tests (owned by the table-image work) ---
 # The shared table-image vectors are written by the Python encoder at build
 # time (python -m jetshape.testing.vectors) and compiled into the test as C data, so
 # the C validator is checked on images made by Python (docs/table-format.md).
@@ -194,8 +193,7 @@ add_executable(test_table_tool test_table_tool.c "${JETSHAPE_TABLE_VECTORS_DIR}/
 set_target_properties(test_table_tool PROPERTIES C_STANDARD 99 C_EXTENSIONS OFF)
 target_include_directories(test_table_tool PRIVATE "${JETSHAPE_TABLE_VECTORS_DIR}")
 target_link_libraries(test_table_tool PRIVATE jetshape_runtime jetshape_warnings)
-# --- END table/crc tests ---
 
-# Generated-table tests (issue 3, generator side): host_tests/generated/.
+# Generated-table tests: host_tests/generated/; re-solver tests: host_tests/resolve/.
 add_subdirectory(generated)
 add_subdirectory(resolve)

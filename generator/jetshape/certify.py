@@ -5,7 +5,7 @@ a costate lambda(t) = exp(-A^T t) lambda_0 whose switching function
 sigma(t) = B^T lambda(t) has, on every interval, the sign that makes the
 applied level minimise sigma . u (level at the upper bound where sigma < 0, at
 the lower bound where sigma > 0), and vanishes only at the switches, proves the
-schedule time-optimal (DESIGN.md "Certificate"; paper Eqs. 16-21).
+schedule time-optimal (docs/design.md "Certificate"; paper Eqs. 16-21).
 
 Robust schedules are certified on the plant augmented with the frequency
 sensitivities y^(k) = d^k y / dw^k of each constrained mode (k <= r_i); they

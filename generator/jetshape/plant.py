@@ -1,6 +1,6 @@
 """Plant: the spacecraft's structure in mass-normalised modal form.
 
-Modal equations (DESIGN.md "The mathematics"):
+Modal equations (docs/design.md "The mathematics"):
     rigid:     y0''                          = rigid_gain . u
     flexible:  yi'' + 2 zeta_i w_i yi' + w_i^2 yi = flex_gain[i] . u
 

@@ -2,7 +2,7 @@
 
 Both cases write the input as edges: at time t_e the input levels change by
 du_e. For the rest-to-rest move every constraint is a moment of those edges
-(DESIGN.md "The mathematics"; paper Eqs. 9, 14, 31, 35, 45-56):
+(docs/design.md "The mathematics"; paper Eqs. 9, 14, 31, 35, 45-56):
 
     rigid velocity   sum_e (phi_0 . du_e) (t_f - t_e)          = 0
     rigid position   sum_e (phi_0 . du_e) (t_f - t_e)^2 / 2    = target

@@ -1,4 +1,4 @@
-"""Exact response of a plant to a piecewise-constant input (DESIGN.md "Exact response").
+"""Exact response of a plant to a piecewise-constant input (docs/design.md "Exact response").
 
 Between two edges every input is constant, so each modal equation
 

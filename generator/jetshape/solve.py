@@ -1,7 +1,7 @@
 """Solve: find the least-t_f valid root of a Problem, globally.
 
 A single local solve lands on whichever root is nearest its start, and the
-constraint systems have many roots (DESIGN.md). The search is bracketed:
+constraint systems have many roots (docs/design.md). The search is bracketed:
 
   lower bound  the rigid-body bang-bang time 2 sqrt(target / phi_0): no input
                moves the rigid body faster;

@@ -381,7 +381,7 @@ def _modal_plant(plant: dict, modes: list, actuator: dict, maneuver: dict) -> Pl
 
 
 def _reject_damping(path: str, zeta: float):
-    # The switch structure of Eq. (35) assumes undamped modes; damped solving is a later issue.
+    # The switch structure of Eq. (35) assumes undamped modes; damped ones are not solved.
     if zeta != 0:
         raise SpecError(path, f"damped modes are not solved yet: must be 0 (got {zeta!r})")
 

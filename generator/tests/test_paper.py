@@ -1,4 +1,4 @@
-"""Every published number of ../shared/reference/README.md, to the digits given there.
+"""Every published number of the paper (docs/design.md, "The paper's numbers"), to the digits given there.
 
 A value printed with d decimals is checked to half a unit of its last digit.
 Values the paper derived from other rounded values (noted) get the sum of

@@ -157,8 +157,8 @@ def test_vectors_cover_every_validator_status():
             assert status in covered, status
 
 
-def test_issue_fault_list_is_covered():
-    # the "Done when" list of issue 4, name -> status
+def test_required_fault_list_is_covered():
+    # every fault the table format must reject, vector name -> status
     wanted = {
         "empty": "E_TOO_SHORT", "one_byte_short": "E_IMAGE_LENGTH",
         "one_byte_long": "E_IMAGE_LENGTH", "bad_magic": "E_MAGIC",

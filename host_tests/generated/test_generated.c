@@ -20,7 +20,7 @@
 #include "jet_scheduler.h"
 #include "expected.h"
 
-/* Relative tolerance of the simulation check (issue 3). */
+/* Relative tolerance of the simulation check against the manifest's prediction. */
 #define REL_TOL 1e-9
 /* Room for every edge a waveform can have, plus one to catch extra ones. */
 #define MAX_CHANGES (EXP_EDGE_COUNT + 1u)

@@ -1,7 +1,7 @@
 # jetshape on-target tests: the host Unity tests (host_tests/test_*.c),
 # unchanged, cross-compiled for the Cortex-M4F and run under QEMU's model of
 # the MPS2-AN386 board, with Unity's output and the exit status carried by
-# semihosting (DESIGN.md "Tests, in layers", 3).
+# semihosting (docs/design.md "Tests, in layers", 3).
 #
 #   cmake -S host_tests/target -B build/target_tests \
 #         -DCMAKE_TOOLCHAIN_FILE=firmware/cmake/arm-none-eabi.cmake
@@ -58,7 +58,7 @@ enable_testing()
 
 add_subdirectory("${_jet_root}/firmware" "${CMAKE_CURRENT_BINARY_DIR}/firmware")
 add_subdirectory("${_jet_root}/firmware/target" "${CMAKE_CURRENT_BINARY_DIR}/firmware_target")
-# Float builds are also held to -Wdouble-promotion (DESIGN.md "C conventions").
+# Float builds are also held to -Wdouble-promotion (docs/design.md "C conventions").
 target_compile_options(jetshape_runtime PRIVATE -Wdouble-promotion)
 
 # ---------------------------------------------------------------------------
@@ -69,7 +69,7 @@ if(UNITY_SOURCE_DIR)
   jet_unity_from_user_source("${UNITY_SOURCE_DIR}")
 else()
   jet_unity_harness()
-  # Float builds are held to -Wdouble-promotion (DESIGN.md "C conventions").
+  # Float builds are held to -Wdouble-promotion (docs/design.md "C conventions").
   target_compile_options(jetshape_unity_impl PRIVATE -Wdouble-promotion)
 endif()
 message(STATUS "jetshape: Unity (target) = ${JETSHAPE_UNITY_CHOSEN}")
