@@ -61,9 +61,23 @@ def certified_solution(args):
     return solution
 
 
-def _same_spec(args, spec, solution) -> None:
+def solved_spec(args, generation: bool = False):
+    """(spec, solution) of args.spec, or None if --require-certificate fails.
+
+    The spec (and with `generation` its [timing], [jets], [output]) is checked
+    before the slow solve, so a bad one is reported at once.
+    """
+    from .spec import load
+
+    spec = load(args.spec)
+    if generation:
+        spec.require_generation()
+    solution = certified_solution(args)
+    if solution is None:
+        return None
     if solution.spec_sha256 != spec.sha256:
         raise SpecError(args.spec, "the file changed while it was being solved; run again")
+    return spec, solution
 
 
 class SolveCommand:
@@ -103,17 +117,11 @@ class GenerateCommand:
     @staticmethod
     def run(args) -> int:
         from . import codegen
-        from .spec import load
 
-        # Check the generation sections before the (slow) solve, so a bad
-        # [timing] is reported at once.
-        spec = load(args.spec)
-        spec.require_generation()
-        solution = certified_solution(args)
-        if solution is None:
+        solved = solved_spec(args, generation=True)
+        if solved is None:
             return EXIT_CHECK
-        _same_spec(args, spec, solution)
-        files = codegen.generate(spec, solution)
+        files = codegen.generate(*solved)
         codegen.write_outputs(args.output, files)
         print(f"jetshape: wrote {', '.join(files)} to {args.output}", file=sys.stderr)
         return 0
@@ -136,16 +144,13 @@ class UplinkCommand:
 
     @staticmethod
     def run(args) -> int:
-        from .spec import load
         from .uplink import write_uplink
 
-        load(args.spec).require_generation()  # fail fast, before the solve
-        solution = certified_solution(args)
-        if solution is None:
+        solved = solved_spec(args, generation=True)
+        if solved is None:
             return EXIT_CHECK
-        spec = load(args.spec)
         try:
-            schedule = write_uplink(spec, solution, args.output, spacecraft_id=args.spacecraft_id,
+            schedule = write_uplink(*solved, args.output, spacecraft_id=args.spacecraft_id,
                                     table_id=args.table_id, version=args.version,
                                     thruster_config_id=args.thruster_config, limits_out=args.limits_out)
         except table.TableImageError as e:
@@ -250,13 +255,11 @@ class ReportCommand:
                   file=sys.stderr)
             return EXIT_SPEC
         from .report import write_report
-        from .spec import load
 
-        spec = load(args.spec)  # a SpecError here exits 2 before anything is written
-        solution = certified_solution(args)  # warns loudly on stderr when not certified
-        if solution is None:
+        solved = solved_spec(args)  # warns loudly on stderr when not certified; nothing written yet
+        if solved is None:
             return EXIT_CHECK
-        _same_spec(args, spec, solution)
+        spec, solution = solved
         index = write_report(spec, Path(args.output), solution)
         print(f"report written: {index}")
         return 0
