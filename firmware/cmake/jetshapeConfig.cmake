@@ -59,7 +59,7 @@ endmacro()
 # ---------------------------------------------------------------- Python
 if(NOT JETSHAPE_PYTHON)
   set(_jet_python "")
-  string(REGEX MATCH "^(.*)/lib/python3\\.[0-9]+/site-packages/jetshape/runtime/cmake$"
+  string(REGEX MATCH "^(.*)/lib/python3\\.[0-9]+/(site|dist)-packages/jetshape/runtime/cmake$"
          _jet_site "${CMAKE_CURRENT_LIST_DIR}")
   if(_jet_site AND EXISTS "${CMAKE_MATCH_1}/bin/python3")
     set(_jet_python "${CMAKE_MATCH_1}/bin/python3")
