@@ -32,7 +32,7 @@ U32 = "a u32 (0 .. 4294967295)"
 class _Parser(argparse.ArgumentParser):
     def error(self, message):
         self.print_usage(sys.stderr)
-        print(f"{self.prog}: error: {message}", file=sys.stderr)
+        print(f"jetshape: error: {message}", file=sys.stderr)
         sys.exit(EXIT_SPEC)
 
 
