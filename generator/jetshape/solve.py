@@ -1,7 +1,7 @@
 """Solve: find the least-t_f valid root of a Problem, globally.
 
 A single local solve lands on whichever root is nearest its start, and the
-constraint systems have many roots (DESIGN.md). The search is bracketed:
+constraint systems have many roots (docs/design.md). The search is bracketed:
 
   lower bound  the rigid-body bang-bang time 2 sqrt(target / phi_0): no input
                moves the rigid body faster;
@@ -24,6 +24,7 @@ import casadi as ca
 import numpy as np
 
 from . import certify, response
+from .errors import NoSolution
 from .plant import Plant
 from .problem import Case1, Case2, constrained_modes
 from .solution import Checks, Solution
@@ -284,10 +285,6 @@ def find_roots(problem, seeds: int, seed: int) -> Roots:
 
 
 # ---------------------------------------------------------------- the pipeline stage
-
-
-class NoSolution(RuntimeError):
-    """No valid root was found, or a root failed an independent check (exit 4)."""
 
 
 SHIP_RESIDUAL = 1e-10  # constraint residual a shipped root may have
