@@ -12,6 +12,10 @@ all of them alike) to its best valid root:
             scipy's default iteration limit (100), ftol 1e-12
   IPOPT     one CasADi nlpsol solve from a naive start: switch times evenly
             spaced over the rigid bang-bang time
+  LP bound  lpbound.least_time: the least time of inputs piecewise constant on
+            the solver's default grid (solve._pieces), HiGHS LPs in a
+            bracketing search: no root, an upper bound on the least time (its
+            value is shown, and its gap to the least t_f)
 
 A point counts only if it is a valid root: constraint residual <= ROOT_TOL
 and strictly ordered positive switch times (solve.GAP_RTOL). "least" means
@@ -31,8 +35,8 @@ import casadi as ca
 import numpy as np
 import scipy.optimize
 
+from jetshape import lpbound, solve
 from jetshape import spec as spec_mod
-from jetshape import solve
 from jetshape.problem import Case1
 
 from solve_time import EXAMPLES
@@ -196,6 +200,23 @@ def run_ipopt(spec):
     return problem, [x] if valid_tf(problem, x) is not None else []
 
 
+def run_lp(spec):
+    """(problem, bound): the LP bound with the solver's own grid and bracket."""
+    problem = new_problem(spec)
+    bracket = solve.time_bracket(problem.plant, problem.orders, problem.modes)
+    return problem, lpbound.least_time(problem.plant, problem.modes, problem.orders, solve.bounds_of(spec.actuator),
+                                       bracket, solve._pieces(spec, problem.modes, bracket))
+
+
+def measure_lp(spec, repeat: int) -> tuple[float, object]:
+    times = []
+    for _ in range(repeat):
+        start = time.perf_counter()
+        _, bound = run_lp(spec)
+        times.append(time.perf_counter() - start)
+    return statistics.median(times), bound
+
+
 METHODS = {"jetshape": run_jetshape, "slsqp": run_slsqp, "ipopt": run_ipopt}
 
 
@@ -240,8 +261,8 @@ def benchmark(repeat: int, slsqp_repeat: int, only=None, workers: int = 2) -> li
     rows = []
     for name, spec in selected:
         out = {"jetshape": measure(run_jetshape, spec, repeat), "ipopt": measure(run_ipopt, spec, repeat)}
-        rows.append({"name": name, "spec": spec, "out": out})
-        print(f"  jetshape, IPOPT: {name}", flush=True)
+        rows.append({"name": name, "spec": spec, "out": out, "lp": measure_lp(spec, repeat)})
+        print(f"  jetshape, IPOPT, LP bound: {name}", flush=True)
     # Only now: nothing else may share the cores while jetshape is timed.
     with multiprocessing.get_context("spawn").Pool(workers) as pool:
         for row, (name, o) in zip(rows, pool.imap(_slsqp_worker, [(name, slsqp_repeat) for name, _ in selected])):
@@ -265,20 +286,24 @@ def is_least(o: Outcome, least) -> bool:
 def table(rows) -> list[str]:
     """Markdown table lines."""
     head = ("| case | switches | seeds | least t_f (s) | jetshape s | least? | SLSQP s | ratio | least? "
-            "| IPOPT s | ratio | least? |")
+            "| IPOPT s | ratio | least? | LP bound s | ratio | LP bound (s) | pieces | gap (s) |")
     lines = [head, "|" + "---|" * (head.count("|") - 1)]
     for r in rows:
         out = r["out"]
         js = out["jetshape"]
+        lp_s, bound = r["lp"]
 
         def cell(o: Outcome) -> str:
             return "yes" if is_least(o, r["least"]) else ("no valid root" if o.tf is None else f"no ({o.tf:.6f})")
 
         least = f"{r['least']:.6f}" if r["least"] is not None else "none found"
+        gap = f"{bound.tf - r['least']:.1e}" if r["least"] is not None else "—"
         lines.append(
             f"| {r['name']} | {r['switches']} | {r['spec'].seeds} | {least} | {js.seconds:.3f} | {cell(js)} "
             f"| {out['slsqp'].seconds:.3f} | {out['slsqp'].seconds / js.seconds:.1f} | {cell(out['slsqp'])} "
-            f"| {out['ipopt'].seconds:.3f} | {out['ipopt'].seconds / js.seconds:.2f} | {cell(out['ipopt'])} |"
+            f"| {out['ipopt'].seconds:.3f} | {out['ipopt'].seconds / js.seconds:.2f} | {cell(out['ipopt'])} "
+            f"| {lp_s:.3f} | {lp_s / js.seconds:.2f} | {bound.tf:.6f} | {bound.pieces} "
+            f"| {gap} |"
         )
     return lines
 

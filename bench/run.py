@@ -2,7 +2,9 @@
 
     bench/run [--repeat N] [--slsqp-repeat N] [--out PATH]
 
-Sections: offline solve time against SLSQP and IPOPT (offline.py), on-board
+Sections: offline solve time against SLSQP, IPOPT and the LP bound (offline.py),
+solve() with the bound on and off against the paper-structure pipeline
+(solve_time.py), on-board
 re-solve (bench/resolve.py, when it exists, beside the table-lookup baseline
 of lookup.py), scheduler instructions per tick
 (scheduler.py), code size on Cortex-M4F (bench/size), start-up of
@@ -31,6 +33,7 @@ from jetshape import solve
 import lookup
 import offline
 import scheduler
+import solve_time
 import startup
 
 BENCH = Path(__file__).resolve().parent
@@ -88,7 +91,9 @@ def offline_section(repeat: int, slsqp_repeat: int) -> list[str]:
         "without the independent checks and certificate of `solve()`). SLSQP starts from jetshape's own seeds "
         "(`_case1_seeds`/`_case2_seeds`, same seed) and keeps its best valid point; its cases ran two at a time, "
         "one per core, after jetshape and IPOPT had finished. IPOPT is one solve from switch times evenly spaced "
-        "over the rigid bang-bang time. ratio = baseline seconds / jetshape seconds. least? = found the least t_f "
+        "over the rigid bang-bang time. LP bound = `lpbound.least_time` on the solver's default grid and bracket "
+        "(an upper bound on the least time, not a root; gap = bound - least t_f). "
+        "ratio = baseline seconds / jetshape seconds. least? = found the least t_f "
         f"any method found (within {offline.LEAST_RTOL:g} relative); a valid root has residual <= "
         f"{offline.ROOT_TOL:g} and strictly ordered positive switch times. Switches: of the least-t_f schedule.",
     ]
@@ -163,6 +168,7 @@ def main() -> int:
     sections = [("Machine", machine)]
     sections += [
         ("1. Offline solve time", lambda: offline_section(args.repeat, args.slsqp_repeat)),
+        ("1b. solve() with the LP bound on and off", lambda: solve_time.lines(solve_time.measure(args.repeat), args.repeat)),
         ("2. On-board re-solve", resolve_section),
         ("3. Scheduler: instructions per tick", scheduler_section),
         ("4. Code size on Cortex-M4F", size_section),

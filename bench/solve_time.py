@@ -1,6 +1,13 @@
-"""Offline solve time: median of repeated runs, and the ratio to the paper's robust case 1.
+"""Offline solve time of solve() with the LP bound on and off, against the paper-structure-only pipeline.
 
-Run: make bench   (or .venv/bin/python bench/solve_time.py [--repeat N])
+The baseline is what solve() did before it knew other structures: the
+multi-start of the paper's structure, the independent checks and the
+certificate of its best root (solve.find_roots + solve._attempt). With the
+bound off and a certified paper root, solve() does exactly that and no more,
+so its ratio to the baseline should stay at 1; the bound-on column adds the LP
+bound (lpbound.py); the hub spec adds the structure search as well.
+
+Run: .venv/bin/python bench/solve_time.py [--repeat N]   (also part of bench/run)
 Prints figures only; nothing here is asserted by the tests.
 """
 from __future__ import annotations
@@ -10,39 +17,64 @@ import statistics
 import time
 from pathlib import Path
 
+from jetshape import solve as solve_mod
 from jetshape import spec as spec_mod
-from jetshape.solve import solve
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
-CASES = ["paper_case1", "paper_case1_robust", "paper_case2", "paper_case2_robust", "chain4_robust"]
-BASELINE = "paper_case1_robust"
+CASES = ["paper_case1", "paper_case1_robust", "paper_case2", "paper_case2_robust", "chain4_robust", "hub_appendage_robust"]
 
 
-def median_seconds(spec, repeat: int) -> tuple[float, object]:
-    times, sol = [], None
+def paper_only(spec):
+    """The baseline: the paper's structure, checked and certified (solve() before the structure search)."""
+    problem = solve_mod.make_problem(spec.plant, spec.actuator, spec.orders, spec.pulses_per_jet)
+    roots = solve_mod.find_roots(problem, spec.seeds, spec.seed)
+    return solve_mod._attempt("paper", problem, roots.x[0], solve_mod.bounds_of(spec.actuator))
+
+
+def median_seconds(run, repeat: int):
+    times, out = [], None
     for _ in range(repeat):
         start = time.perf_counter()
-        sol = solve(spec)
+        out = run()
         times.append(time.perf_counter() - start)
-    return statistics.median(times), sol
+    return statistics.median(times), out
+
+
+def measure(repeat: int) -> list[dict]:
+    rows = []
+    for name in CASES:
+        spec = spec_mod.load(EXAMPLES / f"{name}.toml")
+        base, attempt = median_seconds(lambda: paper_only(spec), repeat)
+        off, sol_off = median_seconds(lambda: solve_mod.solve(spec, bound=False), repeat)
+        on, sol = median_seconds(lambda: solve_mod.solve(spec, bound=True), repeat)
+        rows.append({"name": name, "base": base, "off": off, "on": on, "sol": sol, "paper": attempt})
+    return rows
+
+
+def lines(rows, repeat: int) -> list[str]:
+    out = [
+        f"Median of {repeat} runs each, same process. baseline = the paper's structure only (multi-start, checks, "
+        "certificate); bound off / on = `solve(spec, bound=False / True)`; ratio = that / baseline.",
+        "",
+        "| spec | baseline s | bound off s | ratio | bound on s | ratio | t_f (s) | structure | paper's t_f (s) "
+        "| paper certified | LP bound (s) | certified |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        sol = r["sol"]
+        out.append(
+            f"| {r['name']} | {r['base']:.3f} | {r['off']:.3f} | {r['off'] / r['base']:.2f} | {r['on']:.3f} "
+            f"| {r['on'] / r['base']:.2f} | {sol.tf:.6f} | {sol.structure.source} | {r['paper'].tf:.6f} "
+            f"| {r['paper'].certified} | {sol.bound.tf:.6f} | {sol.shippable} |"
+        )
+    return out
 
 
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--repeat", type=int, default=5)
     args = ap.parse_args()
-    rows = {}
-    for name in CASES:
-        spec = spec_mod.load(EXAMPLES / f"{name}.toml")
-        rows[name] = median_seconds(spec, args.repeat) + (spec,)
-    base = rows[BASELINE][0]
-    print(f"solve time, median of {args.repeat} runs (same process); ratio against {BASELINE}")
-    print(f"{'spec':22} {'switches':>8} {'seeds':>6} {'median s':>9} {'ratio':>7} {'t_f s':>9}  certified")
-    for name, (seconds, sol, spec) in rows.items():
-        print(
-            f"{name:22} {len(sol.switch_times):8d} {spec.seeds:6d} {seconds:9.3f} {seconds / base:7.2f}"
-            f" {sol.tf:9.4f}  {sol.certificate.certified}"
-        )
+    print("\n".join(lines(measure(args.repeat), args.repeat)))
 
 
 if __name__ == "__main__":

@@ -5,7 +5,7 @@
 #   # configure with -Djetshape_DIR="$(jetshape --cmake-dir)"
 #   find_package(jetshape 0.1 CONFIG REQUIRED [COMPONENTS mps2_an386])
 #   add_executable(fw main.c)
-#   jetshape_add_table(fw SPEC slew.toml [PREFIX <p>] [OUTPUT_DIR <dir>])
+#   jetshape_add_table(fw SPEC slew.toml [PREFIX <p>] [OUTPUT_DIR <dir>] [ALLOW_UNCERTIFIED])
 #
 # `jetshape --cmake-dir` (or `python -m jetshape --cmake-dir`) prints this
 # folder: inside the installed package, or firmware/cmake/ of a checkout with
@@ -34,6 +34,10 @@
 #               it from the spec's [output] prefix; given here it must equal
 #               that (it is checked at configure time). Default: the spec's.
 #   OUTPUT_DIR  default ${CMAKE_CURRENT_BINARY_DIR}/jetshape/<prefix>
+#   ALLOW_UNCERTIFIED  generate even when the solution is not certified
+#               time-optimal (or is slower than the LP bound): the table then
+#               has <PREFIX>_CERTIFIED 0 in <p>_config.h. Without it such a
+#               spec fails the build with the generator's message naming it.
 #
 # Which Python runs the generator (cache variable JETSHAPE_PYTHON), first hit:
 #   1. -DJETSHAPE_PYTHON=...
@@ -132,7 +136,7 @@ endforeach()
 
 # ------------------------------------------------------ the build step
 function(jetshape_add_table target)
-  cmake_parse_arguments(PARSE_ARGV 1 J "" "SPEC;PREFIX;OUTPUT_DIR" "")
+  cmake_parse_arguments(PARSE_ARGV 1 J "ALLOW_UNCERTIFIED" "SPEC;PREFIX;OUTPUT_DIR" "")
   if(J_UNPARSED_ARGUMENTS)
     message(FATAL_ERROR "jetshape_add_table: unknown arguments ${J_UNPARSED_ARGUMENTS}")
   endif()
@@ -186,9 +190,13 @@ function(jetshape_add_table target)
       list(APPEND sources "${dir}/${prefix}_${f}")
     endforeach()
   endif()
+  set(allow "")
+  if(J_ALLOW_UNCERTIFIED)
+    set(allow --allow-uncertified)
+  endif()
   add_custom_command(
     OUTPUT ${outputs}
-    COMMAND "${JETSHAPE_PYTHON}" -m jetshape generate "${spec}" -o "${dir}"
+    COMMAND "${JETSHAPE_PYTHON}" -m jetshape generate "${spec}" -o "${dir}" ${allow}
     # The generator may leave an unchanged file untouched: mark all outputs
     # new, so the build tool sees this step done and does not rerun it.
     COMMAND "${CMAKE_COMMAND}" -E touch ${outputs}

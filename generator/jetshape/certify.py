@@ -33,7 +33,7 @@ import scipy.optimize
 
 from .plant import Plant
 
-NULL_RTOL = 1e-8  # singular values below this fraction of the largest span the costate space
+NULL_RTOL = 1e-10  # singular values below this fraction of the largest (columns equilibrated) span the costate space
 INTERIOR = 0.1  # the margin is read on each interval less this fraction at each switching end
 SAMPLES_PER_PERIOD = 64
 MIN_SAMPLES = 4000
@@ -115,13 +115,18 @@ def endpoint_deviation(plant: Plant, modes, orders, times, levels) -> np.ndarray
     a, b = augmented_plant(plant, modes, orders)
     z = final_state(a, b, np.asarray(times, dtype=float), np.asarray(levels, dtype=float).reshape(len(times), -1))
     z[0] -= plant.rigid_target
-    tf = float(times[-1])
-    scale = np.empty_like(z)
-    for j, (mode, k) in enumerate(augmented_blocks(modes, orders)):
+    return np.abs(z) * state_scale(plant, modes, orders, float(times[-1]))
+
+
+def state_scale(plant: Plant, modes, orders, tf: float) -> np.ndarray:
+    """Factors that make the augmented state dimensionless (endpoint_deviation), per state."""
+    blocks = augmented_blocks(modes, orders)
+    scale = np.empty(2 * len(blocks))
+    for j, (mode, k) in enumerate(blocks):
         w = 1.0 / tf if mode is None else plant.omega[mode]
         scale[2 * j] = w**k
         scale[2 * j + 1] = w ** (k - 1)
-    return np.abs(z) * scale / abs(plant.rigid_target)
+    return scale / abs(plant.rigid_target)
 
 
 def _rows(a, b, t):
@@ -216,11 +221,21 @@ def _why_not(margin, wrong, min_slope, switch_res, endpoint):
 
 
 def _null_space(rows, n):
+    """Costates lambda_0 with rows @ lambda_0 = 0, found on equilibrated columns.
+
+    The states of a long, robust maneuver differ in size by orders of
+    magnitude (the k-th frequency sensitivity grows like t_f^k), and so do
+    the columns of `rows`; the rank test is only scale-free once each column
+    has unit norm. The basis is mapped back to the original coordinates.
+    """
     if rows.size == 0:
         return np.eye(n)
-    _, s, vt = np.linalg.svd(rows)
+    col = np.linalg.norm(rows, axis=0)
+    col[col == 0] = 1.0
+    _, s, vt = np.linalg.svd(rows / col)
     rank = int(np.sum(s > NULL_RTOL * s[0]))
-    return vt[rank:].T
+    basis = vt[rank:].T / col[:, None]
+    return basis / np.maximum(np.linalg.norm(basis, axis=0), 1e-300)
 
 
 def _interior_mask(grid, times, levels, interval):

@@ -7,8 +7,10 @@ it needs: `inspect` and `--version` never load CasADi, numpy or Jinja2.
 
 Each command provides `add_parser(subparsers)` and `run(args) -> int`.
 Exit status: 0 done; 2 bad spec or usage (also `report` without matplotlib);
-3 a required check failed (e.g. not certified with --require-certificate, or
-an invalid table image); 4 no shippable solution.
+3 a required check failed (e.g. an invalid table image); 4 no shippable
+solution: none passed the independent checks, or the best one is not
+certified time-optimal (or is slower than the LP bound) and
+--allow-uncertified was not given.
 """
 from __future__ import annotations
 
@@ -45,24 +47,33 @@ def _u32(text: str) -> int:
 
 def warn_uncertified(solution) -> None:
     bar = "!" * 72
-    print(f"{bar}\nWARNING: the solution is NOT CERTIFIED time-optimal: {solution.certificate.reason}\n{bar}", file=sys.stderr)
+    print(f"{bar}\nWARNING (--allow-uncertified): {solution.refusal()}\n{bar}", file=sys.stderr)
+
+
+def add_solve_options(s) -> None:
+    """The options of every command that solves a spec."""
+    s.add_argument("--allow-uncertified", action="store_true",
+                   help="go on (with a loud warning) when the solution is not certified time-optimal or is slower than"
+                        " the LP bound; without it such a solution exits 4 and nothing is written")
+    s.add_argument("--no-bound", action="store_true",
+                   help="skip the LP bound on the least time when the paper's structure certifies (as solver.bound = false)")
 
 
 def certified_solution(args):
-    """Load and solve args.spec; None (after the warning) if --require-certificate fails."""
+    """Load and solve args.spec; NoSolution (exit 4) unless it ships or --allow-uncertified is given."""
     from .solve import solve
     from .spec import load
 
-    solution = solve(load(args.spec))
-    if not solution.certificate.certified:
+    solution = solve(load(args.spec), bound=False if args.no_bound else None)
+    if not solution.shippable:
+        if not args.allow_uncertified:
+            raise NoSolution(solution.refusal() + " (--allow-uncertified ships it anyway)")
         warn_uncertified(solution)
-        if getattr(args, "require_certificate", False):
-            return None
     return solution
 
 
 def solved_spec(args, generation: bool = False):
-    """(spec, solution) of args.spec, or None if --require-certificate fails.
+    """(spec, solution) of args.spec (see certified_solution).
 
     The spec (and with `generation` its [timing], [jets], [output]) is checked
     before the slow solve, so a bad one is reported at once.
@@ -73,8 +84,6 @@ def solved_spec(args, generation: bool = False):
     if generation:
         spec.require_generation()
     solution = certified_solution(args)
-    if solution is None:
-        return None
     if solution.spec_sha256 != spec.sha256:
         raise SpecError(args.spec, "the file changed while it was being solved; run again")
     return spec, solution
@@ -87,15 +96,13 @@ class SolveCommand:
     def add_parser(sub):
         s = sub.add_parser("solve", help="solve a spec and print the switch table")
         s.add_argument("spec", help="spec file (TOML), see docs/spec.md")
-        s.add_argument("--json", action="store_true", help="print JSON (schema jetshape.solution/1)")
+        s.add_argument("--json", action="store_true", help="print JSON (schema jetshape.solution/2)")
         s.add_argument("-o", "--output", help="write to this file instead of standard output")
-        s.add_argument("--require-certificate", action="store_true", help="exit 3 unless certified time-optimal")
+        add_solve_options(s)
 
     @staticmethod
     def run(args) -> int:
         solution = certified_solution(args)
-        if solution is None:
-            return EXIT_CHECK
         text = solution.to_json() if args.json else solution.summary()
         if args.output:
             write_atomic(args.output, text)
@@ -112,15 +119,13 @@ class GenerateCommand:
         s = sub.add_parser("generate", help="quantize a spec's solution and write C sources and manifest.json")
         s.add_argument("spec", help="spec file (TOML) with [timing], [jets] and [output], see docs/spec.md")
         s.add_argument("-o", "--output", required=True, help="folder to write into (created if missing)")
-        s.add_argument("--require-certificate", action="store_true", help="exit 3 unless certified time-optimal")
+        add_solve_options(s)
 
     @staticmethod
     def run(args) -> int:
         from . import codegen
 
         solved = solved_spec(args, generation=True)
-        if solved is None:
-            return EXIT_CHECK
         files = codegen.generate(*solved)
         codegen.write_outputs(args.output, files)
         print(f"jetshape: wrote {', '.join(files)} to {args.output}", file=sys.stderr)
@@ -140,15 +145,13 @@ class UplinkCommand:
         s.add_argument("--version", type=_u32, required=True, help="monotonic table version (must exceed the active one)")
         s.add_argument("--thruster-config", type=_u32, required=True, help="id of the thruster configuration")
         s.add_argument("--limits-out", help="also write the on-board limits this spec implies (JSON)")
-        s.add_argument("--require-certificate", action="store_true", help="exit 3 unless certified time-optimal")
+        add_solve_options(s)
 
     @staticmethod
     def run(args) -> int:
         from .uplink import write_uplink
 
         solved = solved_spec(args, generation=True)
-        if solved is None:
-            return EXIT_CHECK
         try:
             schedule = write_uplink(*solved, args.output, spacecraft_id=args.spacecraft_id,
                                     table_id=args.table_id, version=args.version,
@@ -245,8 +248,7 @@ class ReportCommand:
         s = sub.add_parser("report", help="write the figures and comparison table of a spec (HTML + PNG)")
         s.add_argument("spec", help="spec file (TOML), see docs/spec.md")
         s.add_argument("-o", "--output", required=True, help="report directory (replaced as a whole)")
-        s.add_argument("--require-certificate", action="store_true",
-                       help="exit 3 (writing nothing) unless the spec's solution is certified time-optimal")
+        add_solve_options(s)
 
     @staticmethod
     def run(args) -> int:
@@ -256,10 +258,7 @@ class ReportCommand:
             return EXIT_SPEC
         from .report import write_report
 
-        solved = solved_spec(args)  # warns loudly on stderr when not certified; nothing written yet
-        if solved is None:
-            return EXIT_CHECK
-        spec, solution = solved
+        spec, solution = solved_spec(args)  # nothing written yet
         index = write_report(spec, Path(args.output), solution)
         print(f"report written: {index}")
         return 0
@@ -308,7 +307,8 @@ def main(argv=None) -> int:
         print(f"jetshape: spec error: {e}", file=sys.stderr)
         return EXIT_SPEC
     except NoSolution as e:
-        print(f"jetshape: no solution: {e}", file=sys.stderr)
+        spec = getattr(args, "spec", None)
+        print(f"jetshape: no solution{f' for {spec}' if spec else ''}: {e}", file=sys.stderr)
         return EXIT_NO_SOLUTION
 
 

@@ -89,11 +89,12 @@ def edges_context(schedule) -> list[dict]:
     ]
 
 
-def context(spec, schedule) -> dict:
+def context(spec, solution, schedule) -> dict:
     t = spec.timing
     jets = spec.jets
     return {
         "banner": banner(spec),
+        "certified": int(solution.shippable),
         "prefix": spec.prefix,
         "PREFIX": spec.prefix.upper(),
         "edges": edges_context(schedule),
@@ -194,9 +195,12 @@ def manifest(spec, solution, schedule, files: dict[str, bytes]) -> bytes:
         "side_masks": {"positive": spec.jets.side_mask(1), "negative": spec.jets.side_mask(-1)},
         "edges": [{"tick": t, "mask": m} for t, m in zip(schedule.ticks, schedule.masks)],
         "duration_ticks": schedule.duration_ticks,
+        "certified": bool(solution.shippable),
         "solution": {
             "tf": solution.tf,
             "certified": bool(solution.certificate.certified),
+            "structure": solution.structure.source,
+            "lp_bound": None if solution.bound is None else solution.bound.tf,
             "edges": [{"t": float(t), "u": [float(v) for v in u]} for t, u in zip(solution.times, solution.levels)],
         },
         "plant": manifest_plant(spec.plant),
@@ -220,7 +224,7 @@ def manifest(spec, solution, schedule, files: dict[str, bytes]) -> bytes:
 def render(spec, solution, schedule) -> dict[str, bytes]:
     """Every generated file, name -> bytes; manifest.json last."""
     env = environment()
-    ctx = context(spec, schedule)
+    ctx = context(spec, solution, schedule)
     files = {name: WRITERS[template](env, ctx) for template, name in file_names(spec.prefix).items()}
     # [onboard]: the re-solver (resolve_codegen.py, docs/resolve.md).
     files.update(resolve_codegen.render(env, spec, solution, ctx["banner"]))

@@ -32,7 +32,7 @@ import numpy as np
 import scipy.linalg
 import scipy.optimize
 
-from .certify import augmented_plant
+from .certify import augmented_plant, state_scale
 from .plant import Plant
 
 DEFAULT_PIECES = 800
@@ -42,9 +42,15 @@ MAX_LP = 80  # LP solves per bound: the bracket search cannot run away
 # HiGHS tolerances: alpha is read to about this accuracy, so t_f to about it over dalpha/dt_f.
 # HiGHS's dual simplex with tight tolerances first; its default tolerances and
 # its interior-point method when that reports numerical trouble.
-TIGHT = {"primal_feasibility_tolerance": 1e-10, "dual_feasibility_tolerance": 1e-10}
-SOLVERS = (("highs-ds", TIGHT), ("highs-ds", {}), ("highs-ipm", {}))
-VERIFY_TOL = 1e-8  # a bound's grid input must reach the move to this (relative to the largest response)
+# Each capped in iterations: the dual simplex can cycle for minutes on the
+# degenerate LPs of a thin reachable set (a few hundred iterations do otherwise).
+TIGHT = {"primal_feasibility_tolerance": 1e-10, "dual_feasibility_tolerance": 1e-10, "maxiter": 4000}
+SOLVERS = (("highs-ds", TIGHT), ("highs-ds", {"maxiter": 4000}), ("highs-ipm", {"maxiter": 400}))
+STEP_DOWN = 0.85  # the search for an infeasible t_f below a feasible one steps down by this factor
+# A bound's grid input must end this close to the target at rest, in every
+# state (certify.endpoint_deviation's units: relative to the move).
+VERIFY_TOL = 1e-8
+RANK_RTOL = 1e-14  # an LP whose terminal equations have a pivot below this (relative) is not solved
 
 
 @dataclass(frozen=True)
@@ -76,6 +82,7 @@ class _Plant:
     """The augmented plant and target, fixed while t_f varies."""
 
     def __init__(self, plant: Plant, modes, orders, bounds):
+        self.plant, self.modes, self.orders = plant, tuple(modes), tuple(orders)
         self.a, self.b = augmented_plant(plant, modes, orders)
         self.n, self.m = self.b.shape
         self.target = np.zeros(self.n)
@@ -98,19 +105,27 @@ class _Plant:
 
 
 def _solve_alpha(p: _Plant, tf: float, pieces: int) -> GridInput | None:
-    """The LP at one t_f, or None when HiGHS cannot solve it (read as: not shown feasible).
+    """The LP at one t_f, or None when it is not solved to VERIFY_TOL (read as: not shown feasible).
 
-    Far below the least time the reachable set is thin and the LP degenerate;
-    HiGHS then reports numerical trouble. Calling such a t_f infeasible can
-    only make the bound less tight, never wrong: the bound is a t_f whose LP
-    solution verify() accepts.
+    The terminal equations are given to HiGHS with orthonormal rows: with
+    A^T = Q R, A u = alpha z  <=>  Q^T u = alpha R^-T z, the same feasible set.
+    Close frequencies with robustness make the rows of A nearly dependent
+    (the sensitivities of two modes 1 % apart almost coincide), which HiGHS
+    cannot pivot on; Q^T has condition number 1. Far below the least time the
+    reachable set is thin and the LP degenerate, and HiGHS may still fail:
+    calling such a t_f infeasible can only make the bound less tight, never
+    wrong, since the bound is a t_f whose grid input verify() accepts.
     """
     phi = p.responses(tf, pieces)
     # Columns input-major: u[0, input 0], u[1, input 0], ..., then input 1.
     a = phi.transpose(1, 2, 0).reshape(p.n, p.m * pieces)
     scale = np.max(np.abs(a), axis=1)
     scale[scale == 0] = 1.0
-    a_eq = np.column_stack([a / scale[:, None], -p.target / scale])
+    q, r = np.linalg.qr((a / scale[:, None]).T)
+    if np.min(np.abs(np.diag(r))) <= RANK_RTOL * np.max(np.abs(np.diag(r))):
+        return None  # a direction of the state no grid input moves: nothing is shown feasible
+    target = scipy.linalg.solve_triangular(r.T, p.target / scale, lower=True)
+    a_eq = np.column_stack([q.T, -target])
     cost = np.zeros(a_eq.shape[1])
     cost[-1] = -1.0
     bounds = [bd for bd in p.bounds for _ in range(pieces)] + [(0.0, None)]
@@ -118,25 +133,28 @@ def _solve_alpha(p: _Plant, tf: float, pieces: int) -> GridInput | None:
         res = scipy.optimize.linprog(cost, A_eq=a_eq, b_eq=np.zeros(p.n), bounds=bounds, method=method, options=options)
         if res.status == 0:
             u = res.x[:-1].reshape(p.m, pieces).T
-            return GridInput(tf=tf, alpha=float(res.x[-1]), u=u, costate=np.asarray(res.eqlin.marginals) / scale)
+            costate = scipy.linalg.solve_triangular(r, np.asarray(res.eqlin.marginals)) / scale
+            grid = GridInput(tf=tf, alpha=float(res.x[-1]), u=u, costate=costate)
+            return grid if grid.alpha < 1.0 or verify(p, grid, phi) <= VERIFY_TOL else None
     return None
 
 
-def verify(p: _Plant, grid: GridInput) -> float:
-    """Relative miss of the grid input scaled to reach the move exactly (u / alpha), in state units.
+def verify(p: _Plant, grid: GridInput, phi: np.ndarray | None = None) -> float:
+    """Largest scaled miss of the target (certify.endpoint_deviation's units) by the grid input u / alpha.
 
-    Checked apart from HiGHS's own tolerances: the input stays in its bounds
-    and the exact piecewise-constant response reaches the target.
+    Checked apart from HiGHS and its tolerances: the input is clipped into its
+    bounds and its piecewise-constant response summed afresh.
     """
     if grid.alpha < 1.0 - ALPHA_TOL:
         return np.inf
+    lo = np.array([b[0] for b in p.bounds])
+    hi = np.array([b[1] for b in p.bounds])
     u = grid.u / grid.alpha
-    for j, (lo, hi) in enumerate(p.bounds):
-        if np.any(u[:, j] < lo - 1e-9) or np.any(u[:, j] > hi + 1e-9):
-            return np.inf
-    z = np.einsum("knm,km->n", p.responses(grid.tf, grid.pieces), np.clip(u, [b[0] for b in p.bounds], [b[1] for b in p.bounds]))
-    scale = np.max(np.abs(p.responses(grid.tf, grid.pieces)), axis=(0, 2)) * grid.pieces
-    return float(np.max(np.abs(z - p.target) / scale))
+    if np.any(u < lo - 1e-9) or np.any(u > hi + 1e-9):
+        return np.inf
+    phi = p.responses(grid.tf, grid.pieces) if phi is None else phi
+    z = np.einsum("knm,km->n", phi, np.clip(u, lo, hi))
+    return float(np.max(np.abs(z - p.target) * state_scale(p.plant, p.modes, p.orders, grid.tf)))
 
 
 class BoundError(RuntimeError):
@@ -148,26 +166,36 @@ def _alpha(grid: GridInput | None) -> float:
 
 
 def least_time(plant: Plant, modes, orders, bounds, bracket, pieces: int = DEFAULT_PIECES) -> Bound:
-    """The grid's least time inside `bracket` = (lower, upper guess); the upper end grows until feasible.
+    """The grid's least time inside `bracket` = (lower, upper guess).
 
-    Illinois regula falsi on alpha(t_f) - 1 - ALPHA_TOL / 2: alpha is monotone
-    and smooth between the LP's vertex changes, so the bracket closes in a few
-    LP solves, never leaves the bracket, and stops on a feasible t_f whose
+    From the upper end (grown until feasible) t_f steps down by STEP_DOWN
+    until the LP is infeasible, so no LP is solved far below the least time,
+    where the reachable set is thin and the LP degenerate. Then Illinois
+    regula falsi on alpha(t_f) - 1 - ALPHA_TOL / 2 closes the bracket: alpha
+    is monotone and smooth between the LP's vertex changes, so it takes a
+    few LP solves, never leaves the bracket, and stops on a feasible t_f whose
     alpha is within ALPHA_TOL of 1.
     """
     p = _Plant(plant, modes, orders, bounds)
     aim = 1.0 + 0.5 * ALPHA_TOL
-    lo, hi = float(bracket[0]), float(bracket[1])
-    f_lo = -aim  # alpha(lower) = 0: nothing moves the rigid body faster than its bang-bang
+    floor, hi = float(bracket[0]), float(bracket[1])
     best = _solve_alpha(p, hi, pieces)
     solves = 1
     while _alpha(best) < 1.0:
         if solves >= MAX_LP:
             raise BoundError(f"the grid LP reaches only {_alpha(best):.3g} of the move in {hi:.6g} s")
-        lo, f_lo = hi, _alpha(best) - aim
-        hi *= 1.5
+        hi /= STEP_DOWN
         best = _solve_alpha(p, hi, pieces)
         solves += 1
+    lo, f_lo = None, None
+    while lo is None:
+        trial_tf = max(floor, hi * STEP_DOWN)
+        trial = _solve_alpha(p, trial_tf, pieces) if trial_tf > floor else None
+        solves += 1
+        if _alpha(trial) >= 1.0 and solves < MAX_LP:
+            hi, best = trial_tf, trial
+        else:
+            lo, f_lo = trial_tf, _alpha(trial) - aim
     f_hi = best.alpha - aim
     side = 0
     while best.alpha - 1.0 > ALPHA_TOL and hi - lo > TIME_RTOL * hi and solves < MAX_LP:
@@ -187,9 +215,6 @@ def least_time(plant: Plant, modes, orders, bounds, bracket, pieces: int = DEFAU
             if side == -1:
                 f_hi /= 2
             side = -1
-    miss = verify(p, best)
-    if not miss <= VERIFY_TOL:
-        raise BoundError(f"the grid input at {hi:.6g} s misses the move by {miss:.2g} when simulated")
     return Bound(tf=hi, infeasible_tf=lo, pieces=pieces, lp_solves=solves, grid_input=best)
 
 

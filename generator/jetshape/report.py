@@ -17,8 +17,10 @@ time-optimal solution, the spec's own (robust) solution, the time-optimal
 input preshaped with ZV (Eq. 41), and the rigid bang-bang shaped with ZV, ZVD,
 EI and ZVDD (shapers.py).
 
-An uncertified solution of the spec warns on stderr (the command line does)
-and at the top of index.html; --require-certificate makes it exit 3 instead.
+The page opens with the least-time table: the shipped t_f and structure, the
+paper structure's root when another was shipped, and the LP bound. An
+uncertified solution reaches a report only with --allow-uncertified (the
+command line refuses it otherwise) and is warned about at the top.
 
 Everything is written into a temporary sibling of DIR and renamed into place
 at the end, so a failure (a bad spec exits 2 before anything is created)
@@ -369,8 +371,30 @@ def quantized_html(q: Quantized) -> str:
 </table>"""
 
 
+def least_time_html(solution) -> str:
+    """The shipped t_f beside the paper's structure and the independent LP bound."""
+    e = html.escape
+    st, b = solution.structure, solution.bound
+    rows = [("shipped", f"{solution.tf:.6f}", f"{st.edges - 2} switches, "
+             + ("the paper's structure" if st.source == "paper" else "the structure the LP bound shows"),
+             "certified time-optimal" if solution.certificate.certified else "NOT certified")]
+    if st.source != "paper":
+        rows.append(("paper's structure", "—" if st.paper_tf is None else f"{st.paper_tf:.6f}",
+                     "best root of the multi-start", "certified" if st.paper_certified else "not certified"))
+    if b is not None:
+        rows.append(("LP bound", f"{b.tf:.6f}", f"least time of piecewise-constant inputs on {b.pieces} pieces"
+                     f" ({b.lp_solves} LPs): an upper bound on the least time",
+                     "t_f within it" if b.within else "t_f ABOVE IT"))
+    body = "\n".join("<tr>" + "".join(f"<td>{e(x)}</td>" for x in r) + "</tr>" for r in rows)
+    return f"""<h2>Least time</h2>
+<table><tr><th></th><th>t_f (s)</th><th>what</th><th>verdict</th></tr>
+{body}
+</table>
+{"<p>The LP bound was off (solver.bound = false) and not needed.</p>" if b is None else ""}"""
+
+
 def index_html(spec, cands: list[Candidate], figures: list[tuple[str, str]], q: Quantized | None = None,
-               warnings: tuple[str, ...] = ()) -> str:
+               warnings: tuple[str, ...] = (), solution=None) -> str:
     e = html.escape
     physical = spec.plant.shapes is not None
     head = ["input", "t_f (s)", "control-on time (s)", "switches", "5 % width in ω/ω0 [low, high]"]
@@ -401,6 +425,7 @@ code {{ font-size: 0.9em; }}
 {''.join(f'<p class="warn">WARNING: {e(w)}</p>' for w in warnings)}
 <p>Spec <code>{e(spec.source)}</code> (SHA-256 of the normalised spec <code>{e(spec.sha256)}</code>),
 {e(spec.actuator)} actuator, robustness orders {e(str(list(spec.orders)))}.</p>
+{least_time_html(solution) if solution is not None else ""}
 <h2>Summary</h2>
 <table><tr>{''.join(f'<th>{e(h)}</th>' for h in head)}</tr>
 {chr(10).join(rows)}
@@ -430,10 +455,10 @@ def write_report(spec, out_dir: Path, solution=None) -> Path:
     solution = solve(spec) if solution is None else solution
     time_optimal = solution if not any(spec.orders) else solve(time_optimal_spec(spec))
     warnings = []
-    if not solution.certificate.certified:
-        warnings.append(f"the solution is NOT CERTIFIED time-optimal: {solution.certificate.reason}")
-    if time_optimal is not solution and not time_optimal.certificate.certified:
-        msg = f"the time-optimal comparison solution is NOT CERTIFIED: {time_optimal.certificate.reason}"
+    if not solution.shippable:
+        warnings.append(f"the solution may not ship: {solution.refusal()}")
+    if time_optimal is not solution and not time_optimal.shippable:
+        msg = f"the time-optimal comparison solution may not ship: {time_optimal.refusal()}"
         print(f"jetshape: warning: {msg}", file=sys.stderr)
         warnings.append(msg)
     cands = candidates(spec, solution, time_optimal)
@@ -460,7 +485,7 @@ def write_report(spec, out_dir: Path, solution=None) -> Path:
             quantized_figure(spec, solution, q.schedule, tmp / QUANTIZED_FIGURE)
             figures.append((QUANTIZED_FIGURE, "Continuous solution against the physical input of its quantized "
                                               "schedule, and the residual vibration of both"))
-        (tmp / "index.html").write_text(index_html(spec, cands, figures, q, tuple(warnings)), encoding="utf-8")
+        (tmp / "index.html").write_text(index_html(spec, cands, figures, q, tuple(warnings), solution), encoding="utf-8")
         _publish(tmp, out_dir)
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)

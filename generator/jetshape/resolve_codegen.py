@@ -33,12 +33,15 @@ from pathlib import Path
 
 import casadi as ca
 import numpy as np
+import scipy.linalg
 
 from . import quantize as quantize_mod
-from .problem import Case1, Case2
+from .problem import Case1, Case2, Structure
 from .solve import make_problem
 
 ACTIVE_RTOL = 1e-9  # an ordering entry <= this * t_f at the nominal solution is active
+RANK_RTOL = 1e-9  # a pivot of the equations' QR below this fraction of the first drops the equation
+MAX_CONDITION = 1e12  # a KKT system worse conditioned than this is not shipped to the spacecraft
 # A pulse ending within this fraction of t_f of t_f ends at t_f (problem.Case2.edges snaps the same way).
 SNAP_RTOL = {"double": 1e-12, "float": 1e-6}
 NP_REAL = {"double": np.float64, "float": np.float32}
@@ -177,8 +180,65 @@ def _case2_system(problem: Case2, solution, spec) -> SquareSystem:
     )
 
 
+def _structure_system(problem: Structure, solution, spec) -> SquareSystem:
+    """KKT of "min t_f subject to the structure's equations", the equations cut to an independent set.
+
+    A symmetric structure (an undamped plant, and for a one-sided pair equal
+    jets) repeats some equations at every frequency and move, not only at the
+    nominal ones, so the rows a pivoted QR of the nominal Jacobian leaves out
+    stay implied on board too; the rest give a nonsingular square system.
+    """
+    n = problem.n_unknowns
+    x = ca.SX.sym("x", n)
+    p = ca.SX.sym("p", problem.n_params)
+    x0 = np.array(solution.x, dtype=float)
+    p0 = problem.params()
+    g = problem.constraint_expr(x, p)
+    jac0 = np.array(ca.Function("J", [x, p], [ca.jacobian(g, x)])(x0, p0))
+    _, r, pivots = scipy.linalg.qr(jac0.T, pivoting=True, mode="economic")
+    rank = int(np.sum(np.abs(np.diag(r)) > RANK_RTOL * abs(r[0, 0])))
+    rows = sorted(int(i) for i in pivots[:rank])
+    c = ca.vertcat(*[g[i] for i in rows])
+    lam = ca.SX.sym("lam", rank)
+    grad = ca.DM.zeros(n)
+    grad[n - 1] = 1.0
+    f = ca.vertcat(grad + ca.mtimes(ca.jacobian(c, x).T, lam), c)
+    z = ca.vertcat(x, lam)
+    lam0 = np.linalg.lstsq(jac0[rows].T, -np.eye(n)[n - 1], rcond=None)[0]
+    z0 = np.concatenate([x0, lam0])
+    jf = ca.Function("J", [z, p], [ca.densify(ca.jacobian(f, z))])
+    cond = float(np.linalg.cond(np.array(jf(z0, p0))))
+    if not np.isfinite(cond) or cond > MAX_CONDITION:
+        raise ValueError(f"the structure's KKT system is singular at the nominal solution (condition {cond:.3g})")
+    gaps = ca.vertcat(x[0], x[1:] - x[:-1])
+    times, levels = problem.edges(x0)
+    trans = [
+        OnboardTransition(TimeFormula(t.edge - 1, 1, 0, 0) if t.edge else TimeFormula(-1, 0, 0, 0), t.side, t.opens, t.edge)
+        for t in quantize_mod.transitions(times, levels, spec.jets, spec.timing)
+    ]
+    return SquareSystem(
+        case=spec.case, n_x=n, z0=z0, p0=p0,
+        residual=ca.Function("F", [z, p], [f]), jacobian=jf,
+        check=ca.Function("h", [z], [gaps]),
+        transitions=trans,
+        note=(f"the structure the LP bound shows ({n + 1} edges): KKT of min t_f with {rank} independent of its "
+              f"{g.numel()} equations; z = (edge times[{n}], lambda[{rank}]), {n + rank} x {n + rank}"),
+        condition=cond,
+    )
+
+
+def problem_of(spec, solution):
+    """The problem whose unknowns solution.x are: the paper's structure or the one the LP bound showed."""
+    if solution.structure.source == "paper":
+        return make_problem(spec.plant, spec.actuator, spec.orders, spec.pulses_per_jet)
+    levels = tuple(tuple(float(v) for v in row) for row in solution.levels)
+    return Structure(plant=spec.plant, orders=tuple(spec.orders), modes=tuple(solution.modes), levels=levels)
+
+
 def square_system(spec, solution) -> SquareSystem:
-    problem = make_problem(spec.plant, spec.actuator, spec.orders, spec.pulses_per_jet)
+    problem = problem_of(spec, solution)
+    if isinstance(problem, Structure):
+        return _structure_system(problem, solution, spec)
     if isinstance(problem, Case1):
         return _case1_system(problem, solution, spec)
     return _case2_system(problem, solution, spec)
@@ -343,7 +403,7 @@ def c_real(x: float, precision: str) -> str:
 def context(spec, solution, system: SquareSystem, banner: str) -> dict:
     o = spec.onboard
     prec = o.precision
-    problem = make_problem(spec.plant, spec.actuator, spec.orders, spec.pulses_per_jet)
+    problem = problem_of(spec, solution)
     t = spec.timing
     return {
         "banner": banner,

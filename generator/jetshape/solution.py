@@ -1,6 +1,6 @@
 """Solution: switch times in seconds, t_f, certificate and the checks behind them.
 
-Its JSON form is schema "jetshape.solution/1" (docs/solution-format.md).
+Its JSON form is schema "jetshape.solution/2" (docs/solution-format.md).
 """
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ import numpy as np
 
 from . import versions
 
-SCHEMA = "jetshape.solution/1"
+SCHEMA = "jetshape.solution/2"
 BEST_REPORTED = 5
 
 
@@ -24,6 +24,39 @@ class Checks:
     final_velocity: float  # exact simulation: rigid velocity at t_f, times t_f / target
     vibration: tuple[float, ...]  # exact simulation: residual amplitude per flexible mode, relative to the move
     sensitivity_rest: float  # augmented plant at t_f: max |d^k y / dw^k| state, relative to the move
+
+
+@dataclass(frozen=True)
+class StructureInfo:
+    """Which switch structure the solution has, and how the paper's structure did."""
+
+    source: str  # "paper": the paper's structure; "lp": the structure the LP bound showed
+    edges: int
+    paper_tf: float | None  # t_f of the best root of the paper's structure (None: none found)
+    paper_certified: bool
+
+
+@dataclass(frozen=True)
+class BoundCheck:
+    """The LP bound on the least time (lpbound.py) and the check of the solution against it."""
+
+    tf: float  # the least time on the grid: an upper bound on the true least time
+    infeasible_tf: float  # the largest t_f tried that the LP did not show feasible
+    pieces: int
+    lp_solves: int
+    within: bool  # t_f <= tf * (1 + tolerance)
+    tolerance: float
+
+    def as_dict(self, solution_tf: float) -> dict:
+        return {
+            "lp_bound": self.tf,
+            "pieces": self.pieces,
+            "lp_solves": self.lp_solves,
+            "infeasible_below": self.infeasible_tf,
+            "tolerance": self.tolerance,
+            "within": self.within,
+            "gap": self.tf - solution_tf,
+        }
 
 
 @dataclass(frozen=True)
@@ -42,6 +75,23 @@ class Solution:
     checks: Checks
     certificate: object  # certify.Certificate
     spec_sha256: str
+    structure: StructureInfo
+    bound: BoundCheck | None  # None when the bound was off and not needed
+
+    @property
+    def shippable(self) -> bool:
+        """Certified time-optimal, and no slower than the LP bound where it was computed."""
+        return bool(self.certificate.certified) and (self.bound is None or self.bound.within)
+
+    def refusal(self) -> str:
+        """Why the solution must not ship (empty when it may): the time, the certificate and the bound."""
+        if self.shippable:
+            return ""
+        why = self.certificate.reason if not self.certificate.certified else "slower than the LP bound"
+        text = f"best t_f {self.tf:.6f} s is not certified: {why}"
+        if self.bound is not None:
+            text += f"; LP bound on the least time {self.bound.tf:.6f} s ({self.bound.pieces} pieces)"
+        return text
 
     @property
     def tf(self) -> float:
@@ -82,7 +132,30 @@ class Solution:
                 "sensitivity_rest": self.checks.sensitivity_rest,
             },
             "certificate": self.certificate.as_dict(),
+            "structure": {
+                "source": self.structure.source,
+                "edges": self.structure.edges,
+                "paper_tf": self.structure.paper_tf,
+                "paper_certified": self.structure.paper_certified,
+            },
+            "bound": None if self.bound is None else self.bound.as_dict(self.tf),
+            "shippable": self.shippable,
         }
+
+    def _structure_text(self) -> str:
+        st = self.structure
+        if st.source == "paper":
+            return f"the paper's ({st.edges - 2} switches)"
+        paper = "no valid root" if st.paper_tf is None else (
+            f"t_f {st.paper_tf:.6f} s, {'certified' if st.paper_certified else 'not certified'}")
+        return f"from the LP bound ({st.edges - 2} switches); the paper's structure: {paper}"
+
+    def _bound_text(self) -> str:
+        b = self.bound
+        if b is None:
+            return "off"
+        verdict = "t_f within it" if b.within else "t_f ABOVE IT"
+        return f"{b.tf:.6f} s on {b.pieces} pieces ({b.lp_solves} LPs): {verdict} (gap {b.tf - self.tf:.2e} s)"
 
     def to_json(self) -> str:
         return json.dumps(self.as_dict(), indent=2, allow_nan=False) + "\n"
@@ -102,7 +175,7 @@ class Solution:
         lines += [f"                 {t:10.6f}  {' '.join(f'{v:+.0f}' for v in u)}" for t, u in zip(self.times, self.levels)]
         best = ", ".join(f"{t:.4f}" for t in self.roots_tf[:BEST_REPORTED])
         lines += [
-            f"roots            {len(self.roots_tf)} distinct valid roots from {self.seeds} seeds; best t_f: {best}",
+            f"roots            {len(self.roots_tf)} distinct valid roots of the paper's structure from {self.seeds} seeds; best t_f: {best or 'none'}",
             f"certificate      {'CERTIFIED time-optimal' if c.certified else 'NOT CERTIFIED'}"
             f" (margin {c.margin:.3g}, min slope {c.min_slope:.3g}, on a {c.states}-state plant"
             f"{' with frequency sensitivities' if any(self.orders[i] for i in self.modes) else ''})",
@@ -110,5 +183,7 @@ class Solution:
             f"checks           constraints {self.checks.constraint_residual:.1e}, position {self.checks.position_error:.1e},"
             f" velocity {self.checks.final_velocity:.1e}, sensitivity states {self.checks.sensitivity_rest:.1e}",
             f"residual vib.    {', '.join(f'{v:.1e}' for v in self.checks.vibration) or 'no flexible modes'} (relative to the move)",
+            f"structure        {self._structure_text()}",
+            f"LP bound         {self._bound_text()}",
         ]
         return "\n".join(lines) + "\n"

@@ -23,11 +23,11 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
-from . import certify, response
+from . import certify, lpbound, response, structure
 from .errors import NoSolution
 from .plant import Plant
 from .problem import Case1, Case2, constrained_modes
-from .solution import Checks, Solution
+from .solution import BoundCheck, Checks, Solution, StructureInfo
 
 NEWTON_ITERATIONS = 80
 # Max-norm of the dimensionless residual that counts as a root. The sums of
@@ -287,6 +287,16 @@ def find_roots(problem, seeds: int, seed: int) -> Roots:
 # ---------------------------------------------------------------- the pipeline stage
 
 
+# The LP bound (lpbound.py): grid pieces at least this many per period of the
+# fastest constrained mode, at most MAX_PIECES; a structure that fails to
+# certify is looked for again on a grid REFINEMENTS times 4x finer at most.
+PIECES_PER_PERIOD = 32
+MAX_PIECES = 16000
+REFINEMENTS = 2
+# A t_f within this fraction above the bound is within it: the LP reads alpha to
+# 1e-8 (lpbound.ALPHA_TOL), which moves the grid's least time by less.
+BOUND_RTOL = 1e-7
+
 SHIP_RESIDUAL = 1e-10  # constraint residual a shipped root may have
 SHIP_REST = 1e-9  # exact-simulation error at t_f a shipped root may have
 
@@ -323,36 +333,161 @@ def _shippable(checks: Checks) -> str | None:
     return None
 
 
-def solve(spec) -> Solution:
-    """Spec -> the least-t_f valid root, checked and certified."""
+@dataclass(frozen=True)
+class Attempt:
+    """A root of one structure with its independent checks and certificate."""
+
+    source: str  # "paper" (the paper's structure) or "lp" (the structure the LP bound shows)
+    problem: object
+    x: np.ndarray
+    checks: Checks
+    certificate: certify.Certificate
+    failed: str | None  # why it cannot ship (an independent check failed), or None
+
+    @property
+    def tf(self) -> float:
+        return float(self.problem.edges(self.x)[0][-1])
+
+    @property
+    def certified(self) -> bool:
+        return self.failed is None and self.certificate.certified
+
+
+def _attempt(source: str, problem, x: np.ndarray, bounds) -> Attempt:
+    checks = check_root(problem, x)
+    times, levels = problem.edges(x)
+    cert = certify.certify(problem.plant, problem.modes, problem.orders, times, levels, bounds)
+    return Attempt(source, problem, x, checks, cert, _shippable(checks))
+
+
+def _choose(attempts: list[Attempt]) -> Attempt | None:
+    """The fastest certified attempt, else the fastest one that passed the independent checks."""
+    for wanted in (lambda a: a.certified, lambda a: a.failed is None):
+        ok = sorted((a for a in attempts if wanted(a)), key=lambda a: a.tf)
+        if ok:
+            return ok[0]
+    return None
+
+
+def _pieces(spec, modes, bracket) -> int:
+    """LP pieces: the spec's, but at least PIECES_PER_PERIOD per period of the fastest constrained mode."""
+    w = max((float(spec.plant.omega[i]) for i in modes), default=0.0)
+    periods = bracket[1] * w / (2 * np.pi)
+    return int(min(MAX_PIECES, max(spec.bound_pieces, np.ceil(PIECES_PER_PERIOD * periods))))
+
+
+def within(tf: float, bound: lpbound.Bound) -> bool:
+    """The independent check: no slower than the grid's least time, up to the LP's tolerances."""
+    return tf <= bound.tf * (1 + BOUND_RTOL)
+
+
+def _structure_search(spec, modes, bounds, bracket, best: Attempt | None):
+    """LP bounds on finer grids, each with its structure refined, until one certifies within its bound.
+
+    Returns (the finest bound, the attempts). The bracket's upper end is the
+    best root known so far, so each LP search starts close to the answer.
+    """
+    lower, upper = bracket
+    if best is not None:
+        upper = min(upper, best.tf * (1 + 1e-6))
+    pieces = _pieces(spec, modes, bracket)
+    bound, attempts = None, []
+    for _ in range(REFINEMENTS + 1):
+        bound = lpbound.least_time(spec.plant, modes, spec.orders, bounds, (lower, upper), pieces)
+        found = structure.search(spec.plant, modes, spec.orders, bounds, bound)
+        if found.x is not None:
+            attempts.append(_attempt("lp", found.problem, found.x, bounds))
+            if attempts[-1].certified and within(attempts[-1].tf, bound):
+                break
+        upper = bound.tf * (1 + 1e-6)
+        if pieces >= MAX_PIECES:
+            break
+        pieces = min(MAX_PIECES, 4 * pieces)
+    return bound, attempts
+
+
+def solve(spec, bound: bool | None = None) -> Solution:
+    """Spec -> the least-t_f root over switch structures, checked, certified and bounded.
+
+    The paper's structure is tried first (multi-start). The LP bound is
+    computed unless `bound` (default: the spec's solver.bound) is off, and
+    whenever the paper's root is not certified: then the LP's own structure
+    is refined too, on finer grids until it certifies. The result may be
+    uncertified (Solution.shippable says so) for the caller to refuse;
+    NoSolution only when no root passed the independent checks.
+    """
+    bounds = bounds_of(spec.actuator)
     problem = make_problem(spec.plant, spec.actuator, spec.orders, spec.pulses_per_jet)
     roots = find_roots(problem, spec.seeds, spec.seed)
-    if not roots.x:
-        raise NoSolution(
-            f"no valid root from {roots.seeds} seeds ({roots.converged} converged to invalid ones); "
-            "try more solver.seeds" + (" or another solver.pulses_per_jet" if isinstance(problem, Case2) else "")
-        )
-    x = roots.x[0]
-    checks = check_root(problem, x)
-    why = _shippable(checks)
-    if why:
-        raise NoSolution(f"the best root (t_f = {roots.tf[0]:.6f} s) failed an independent check: {why}")
-    times, levels = problem.edges(x)
-    cert = certify.certify(spec.plant, problem.modes, problem.orders, times, levels, bounds_of(spec.actuator))
-    pulses = tuple((j, float(a), float(w)) for j, a, w in problem.pulse_list(x)) if isinstance(problem, Case2) else ()
+    attempts = [_attempt("paper", problem, roots.x[0], bounds)] if roots.x else []
+    paper = attempts[0] if attempts else None
+    bracket = time_bracket(spec.plant, spec.orders, problem.modes)
+    lp = None
+    if paper is not None and paper.certified and (spec.bound if bound is None else bound):
+        lp = lpbound.least_time(spec.plant, problem.modes, spec.orders, bounds,
+                                (bracket[0], paper.tf * (1 + 1e-6)), _pieces(spec, problem.modes, bracket))
+    if paper is None or not paper.certified or (lp is not None and not within(paper.tf, lp)):
+        lp, found = _structure_search(spec, problem.modes, bounds, bracket, _choose(attempts))
+        attempts += found
+    chosen = _choose(attempts)
+    if chosen is None:
+        raise NoSolution(_no_root(roots, problem, attempts, lp))
+    return _solution(spec, chosen, roots, paper, lp)
+
+
+def _no_root(roots: Roots, problem, attempts: list[Attempt], lp) -> str:
+    parts = [f"the paper's structure: {len(roots.x)} valid roots from {roots.seeds} seeds"]
+    parts += [f"{a.source} structure root t_f = {a.tf:.6f} s failed an independent check: {a.failed}" for a in attempts]
+    if lp is not None:
+        parts.append(f"LP bound on the least time {lp.tf:.6f} s ({lp.pieces} pieces)")
+    hint = "; try more solver.seeds" + (" or another solver.pulses_per_jet" if isinstance(problem, Case2) else "")
+    return "; ".join(parts) + hint
+
+
+def _solution(spec, chosen: Attempt, roots: Roots, paper: Attempt | None, lp) -> Solution:
+    times, levels = chosen.problem.edges(chosen.x)
+    if isinstance(chosen.problem, Case2):
+        pulses = tuple((j, float(a), float(w)) for j, a, w in chosen.problem.pulse_list(chosen.x))
+    elif spec.case == 2:
+        pulses = pulses_of(times, levels)
+    else:
+        pulses = ()
+    bound = None
+    if lp is not None:
+        bound = BoundCheck(tf=lp.tf, infeasible_tf=lp.infeasible_tf, pieces=lp.pieces, lp_solves=lp.lp_solves,
+                           within=within(chosen.tf, lp), tolerance=BOUND_RTOL)
     return Solution(
         case=spec.case,
         actuator=spec.actuator,
         orders=tuple(spec.orders),
-        modes=problem.modes,
+        modes=chosen.problem.modes,
         times=times,
         levels=levels,
-        x=x,
+        x=chosen.x,
         pulses=pulses,
         roots_tf=tuple(roots.tf),
         seeds=roots.seeds,
         converged=roots.converged,
-        checks=checks,
-        certificate=cert,
+        checks=chosen.checks,
+        certificate=chosen.certificate,
         spec_sha256=spec.sha256,
+        structure=StructureInfo(
+            source=chosen.source,
+            edges=int(times.size),
+            paper_tf=None if paper is None else paper.tf,
+            paper_certified=paper is not None and paper.certified,
+        ),
+        bound=bound,
     )
+
+
+def pulses_of(times: np.ndarray, levels: np.ndarray) -> tuple:
+    """((jet, start, width), ...) of every on-interval of each one-sided input, by jet then start."""
+    out = []
+    for j in range(levels.shape[1]):
+        on = levels[:, j] != 0
+        starts = [e for e in range(len(on)) if on[e] and (e == 0 or not on[e - 1])]
+        for e in starts:
+            end = next(k for k in range(e + 1, len(on)) if not on[k])
+            out.append((j, float(times[e]), float(times[end] - times[e])))
+    return tuple(out)

@@ -97,6 +97,8 @@ SCHEMA: dict[str, dict[str, Field]] = {
         "seeds": Field("int", "number of multi-start seeds", default=256, ge=8, le=100000),
         "seed": Field("int", "seed of the deterministic random generator for the seeds", default=0, ge=0, le=2**32 - 1),
         "pulses_per_jet": Field("int", "pulses of each one-sided jet (one-sided-pair); default 1 + sum of robustness orders", ge=1, le=8),
+        "bound": Field("bool", "compute the LP bound on the least time and check the solution against it (off: only when the paper's structure is not certified)", default=True),
+        "bound_pieces": Field("int", "pieces of the LP bound's grid (raised to 32 per period of the fastest constrained mode)", default=800, ge=50, le=16000),
     },
     # --- generation: quantization to timer ticks (docs/quantization.md) ---
     "timing": {
@@ -188,6 +190,8 @@ class Spec:
     jets: Jets | None = None  # [jets]; needed by `generate`
     prefix: str | None = None  # [output].prefix; needed by `generate`
     onboard: Onboard | None = None  # [onboard]; when present `generate` also writes the re-solver
+    bound: bool = True  # [solver].bound: check the solution against the LP bound on the least time
+    bound_pieces: int = 800  # [solver].bound_pieces
 
     def require_generation(self) -> None:
         """Raise SpecError naming the first section `jetshape generate` needs and the spec lacks."""
@@ -227,6 +231,10 @@ def _check_list(path: str, v, f: Field, integer: bool) -> list:
 
 def _check_field(path: str, v, f: Field):
     kind = f.kind
+    if kind == "bool":
+        if not isinstance(v, bool):
+            raise SpecError(path, f"must be true or false (got {v!r})")
+        return v
     if kind == "name":
         return _check_name(path, v)
     if kind == "names":
@@ -532,6 +540,8 @@ def parse(doc: dict, source: str = "<spec>") -> Spec:
         seeds=solver["seeds"],
         seed=solver["seed"],
         pulses_per_jet=solver.get("pulses_per_jet"),
+        bound=solver["bound"],
+        bound_pieces=solver["bound_pieces"],
         sha256=normalised_hash(doc),
         source=source,
         timing=_timing(sections["timing"]) if "timing" in sections else None,

@@ -25,7 +25,10 @@ MERGE_RTOL = 1e-9  # zeros of two inputs' switching functions closer than this *
 KKT_ITERATIONS = 60
 LINE_SEARCH = 30
 CONSTRAINT_TOL = 1e-12  # max |g| of a refined root; each equation's terms are O(1) (problem.Structure)
-STATIONARITY_TOL = 1e-8  # max |grad t_f + J^T mu| of a refined root
+# max |grad t_f + J^T mu| of a refined root, relative to the largest |J^T| |mu|: stationarity
+# only steers toward the optimum; the certificate is what proves it one.
+STATIONARITY_RTOL = 1e-7
+COLLAPSE_RTOL = 1e-3  # an interval that refining shrank below this * t_f is a pulse the structure should not have
 GAP_RTOL = 1e-6  # edges closer than this * t_f are not a valid root (as solve.GAP_RTOL)
 
 
@@ -36,6 +39,7 @@ class Candidate:
     problem: Structure
     x: np.ndarray | None
     reason: str = ""
+    last: np.ndarray | None = None  # the last iterate of a refinement that failed
 
 
 def switching_samples(plant: Plant, modes, orders, grid: lpbound.GridInput, count: int) -> tuple[np.ndarray, np.ndarray]:
@@ -152,10 +156,12 @@ def refine(problem: Structure, x0: np.ndarray, p: np.ndarray | None = None) -> C
         np.concatenate([x, mu]), _ordered, n, KKT_ITERATIONS,
     )
     x, f = z[:n], f / d
-    if not _converged(f, n):
-        return Candidate(problem, None, f"KKT Newton stalled (constraints {np.max(np.abs(f[n:])):.1e}, stationarity {np.max(np.abs(f[:n])):.1e})")
+    size = np.abs(np.array(jg_fun(x, p))).T @ np.abs(w * z[n:])  # |J^T| |mu|
+    if not _converged(f, n, float(np.max(size, initial=1.0))):
+        return Candidate(problem, None, f"KKT Newton stalled (constraints {np.max(np.abs(f[n:])):.1e}, "
+                                        f"stationarity {np.max(np.abs(f[:n])):.1e})", last=x)
     if np.min(np.diff(np.concatenate([[0.0], x]))) <= GAP_RTOL * x[-1]:
-        return Candidate(problem, None, "two edges merged")
+        return Candidate(problem, None, "two edges merged", last=x)
     return Candidate(problem, x)
 
 
@@ -186,21 +192,25 @@ def _without_shortest(problem: Structure, x: np.ndarray) -> tuple[Structure, np.
 
 
 def search(plant: Plant, modes, orders, bounds, bound: lpbound.Bound) -> Candidate:
-    """Refine the structure the bound shows; drop its shortest interval and retry while refining fails."""
+    """Refine the structure the bound shows; while refining collapses an interval, drop it and retry."""
     problem, x0 = from_bound(plant, modes, orders, bounds, bound.grid_input)
     tried = refine(problem, x0)
-    while tried.x is None:
-        smaller = _without_shortest(problem, x0)
+    while tried.x is None and tried.last is not None and _collapsed(tried.last):
+        smaller = _without_shortest(problem, tried.last)
         if smaller is None:
-            return tried
+            break
         problem, x0 = smaller
         tried = refine(problem, x0)
     return tried
+
+
+def _collapsed(x: np.ndarray) -> bool:
+    return bool(np.min(np.diff(np.concatenate([[0.0], x]))) < COLLAPSE_RTOL * x[-1])
 
 
 def _ordered(x) -> bool:
     return bool(np.all(np.isfinite(x)) and x[0] > 0 and np.all(np.diff(x) > 0))
 
 
-def _converged(f, n) -> bool:
-    return bool(np.max(np.abs(f[n:])) <= CONSTRAINT_TOL and np.max(np.abs(f[:n])) <= STATIONARITY_TOL)
+def _converged(f, n, size: float = 1.0) -> bool:
+    return bool(np.max(np.abs(f[n:])) <= CONSTRAINT_TOL and np.max(np.abs(f[:n])) <= STATIONARITY_RTOL * max(size, 1.0))

@@ -80,8 +80,9 @@ def test_index_shows_figures_and_summary(built, capsys):
     # reference numbers of the table (README of the reference)
     for tf in ("4.2179", "5.8660", "5.0499", "7.2713", "9.4928", "6.4393", "2.8284"):
         assert tf in page
-    assert page.count("certified time-optimal") == 2
+    assert page.count("certified time-optimal") == 3  # two summary rows and the least-time table
     assert "5 % width" in page
+    assert "<h2>Least time</h2>" in page and "LP bound" in page and "t_f within it" in page
 
 
 def test_deterministic_output(built, tmp_path):
@@ -179,29 +180,29 @@ MODAL = (
 )
 
 
-def test_uncertified_warns_loudly_and_can_be_required(tmp_path, monkeypatch, capsys):
+def test_uncertified_is_refused_unless_allowed_then_warns_loudly(tmp_path, monkeypatch, capsys):
     def refuse(*args, **kwargs):
         return certify.Certificate(False, -1.0, 0.0, 1.0, 0.0, 1, 4, "forced for the test")
 
     monkeypatch.setattr(certify, "certify", refuse)
     spec_file = tmp_path / "modal.toml"
     spec_file.write_text(MODAL)
-    out = tmp_path / "rep"
-    assert cli.main(["report", str(spec_file), "-o", str(out)]) == 0
-    err = capsys.readouterr().err
-    assert "NOT CERTIFIED" in err and "forced for the test" in err
-    page = (out / "index.html").read_text()
-    assert 'class="warn">WARNING: the solution is NOT CERTIFIED' in page
-    assert "NOT certified" in page  # the summary row
     strict = tmp_path / "strict"
-    assert cli.main(["report", str(spec_file), "-o", str(strict), "--require-certificate"]) == 3
-    assert "NOT CERTIFIED" in capsys.readouterr().err
+    assert cli.main(["report", str(spec_file), "-o", str(strict)]) == 4
+    assert "forced for the test" in capsys.readouterr().err
     assert not strict.exists()
+    out = tmp_path / "rep"
+    assert cli.main(["report", str(spec_file), "-o", str(out), "--allow-uncertified"]) == 0
+    err = capsys.readouterr().err
+    assert "WARNING (--allow-uncertified)" in err and "forced for the test" in err
+    page = (out / "index.html").read_text()
+    assert 'class="warn">WARNING: the solution may not ship: best t_f' in page
+    assert "NOT certified" in page  # the summary row
 
 
 def test_certified_report_is_quiet(tmp_path, capsys):
     spec_file = tmp_path / "modal.toml"
     spec_file.write_text(MODAL)
-    assert cli.main(["report", str(spec_file), "-o", str(tmp_path / "rep"), "--require-certificate"]) == 0
+    assert cli.main(["report", str(spec_file), "-o", str(tmp_path / "rep")]) == 0
     assert "NOT CERTIFIED" not in capsys.readouterr().err
     assert "WARNING" not in (tmp_path / "rep" / "index.html").read_text()

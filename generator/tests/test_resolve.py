@@ -168,3 +168,38 @@ def test_case2_kkt_system_well_conditioned(paper_solutions):
     assert system.condition < 100
     assert np.min(np.array(system.check(system.z0))) > 0
     assert "ordering[9]" in system.note
+
+
+def _newton(system, z, p, iterations=30):
+    for _ in range(iterations):
+        f = np.array(system.residual(z, p)).ravel()
+        if np.max(np.abs(f)) < 1e-13:
+            break
+        z = z - np.linalg.solve(np.array(system.jacobian(z, p)), f)
+    return z
+
+
+@pytest.mark.parametrize("name, scale", [("hub_appendage_robust", 1.05), ("paper_case2", 1.05)])
+def test_structure_kkt_system_follows_the_ground_solution(tmp_path, name, scale):
+    """A structure from the LP bound (hub), and a symmetric one-sided one whose equations repeat (paper case 2):
+    the square system has the nominal solution as root and Newton from it lands on the ground solver's
+    solution of the changed plant."""
+    import dataclasses
+
+    from jetshape.problem import Structure
+    from jetshape.solve import solve
+
+    s = spec.load(EXAMPLES / f"{name}.toml")
+    sol = solve(s)
+    if name == "paper_case2":  # ship the LP structure of the paper's plant: 3 of its 4 vibration equations are independent
+        levels = tuple(tuple(float(v) for v in row) for row in sol.levels)
+        sol = dataclasses.replace(sol, structure=dataclasses.replace(sol.structure, source="lp"), x=sol.times[1:])
+        assert Structure(plant=s.plant, orders=s.orders, modes=sol.modes, levels=levels).n_constraints == 4
+    system = resolve_codegen.square_system(s, sol)
+    assert np.max(np.abs(np.array(system.residual(system.z0, system.p0)))) < 1e-11
+    assert np.isfinite(system.condition) and np.min(np.array(system.check(system.z0))) > 0
+    p = system.p0.copy()
+    p[:-1] *= scale  # every constrained frequency
+    z = _newton(system, system.z0, p)
+    moved = solve(dataclasses.replace(s, plant=s.plant.with_frequency_scale(scale)), bound=False)
+    assert np.allclose(z[: system.n_x], moved.times[1:], rtol=0, atol=1e-9)

@@ -170,38 +170,58 @@ def test_cli_json_schema_and_atomic_output(tmp_path, capsys):
     out = tmp_path / "sol.json"
     assert cli.main(["solve", str(EXAMPLES / "paper_case1.toml"), "--json", "-o", str(out)]) == 0
     doc = json.loads(out.read_text())
-    assert doc["schema"] == "jetshape.solution/1" and doc["case"] == 1
+    assert doc["schema"] == "jetshape.solution/2" and doc["case"] == 1
     assert doc["edges"][-1] == {"t": doc["tf"], "u": [0.0]}
     assert [e["u"] for e in doc["edges"][:-1]] == [[1.0], [-1.0], [1.0], [-1.0]]
     assert doc["certificate"]["certified"] is True
     assert doc["roots"]["distinct"] >= 1
+    assert doc["structure"]["source"] == "paper" and doc["structure"]["edges"] == 5
+    assert doc["bound"]["within"] is True and doc["bound"]["pieces"] >= 800
+    assert 0 <= doc["bound"]["gap"] < 1e-4 and doc["bound"]["lp_bound"] == doc["tf"] + doc["bound"]["gap"]
+    assert doc["shippable"] is True
     assert sorted(p.name for p in tmp_path.iterdir()) == ["sol.json"]
 
 
-def test_uncertified_warns_loudly_and_can_be_required(monkeypatch, capsys):
-    real = certify.certify
+def _refuse(*args, **kwargs):
+    return certify.Certificate(False, -1.0, 0.0, 1.0, 0.0, 1, 4, "forced for the test")
 
-    def refuse(*args, **kwargs):
-        return certify.Certificate(False, -1.0, 0.0, 1.0, 0.0, 1, 4, "forced for the test")
 
-    monkeypatch.setattr(certify, "certify", refuse)
+def test_uncertified_exits_4_naming_time_and_bound_unless_allowed(tmp_path, monkeypatch, capsys):
+    monkeypatch.setattr(certify, "certify", _refuse)
     spec = str(EXAMPLES / "paper_case1.toml")
-    assert cli.main(["solve", spec]) == 0
-    assert "NOT CERTIFIED" in capsys.readouterr().err
-    assert cli.main(["solve", spec, "--require-certificate"]) == 3
-    assert "NOT CERTIFIED" in capsys.readouterr().err
-    monkeypatch.setattr(certify, "certify", real)
+    out = tmp_path / "o.txt"
+    assert cli.main(["solve", spec, "-o", str(out)]) == 4
+    err = capsys.readouterr().err
+    assert "best t_f 4.21786" in err and "forced for the test" in err and "LP bound on the least time 4.2178" in err
+    assert not out.exists()
+    assert cli.main(["solve", spec, "-o", str(out), "--allow-uncertified"]) == 0
+    assert "WARNING (--allow-uncertified)" in capsys.readouterr().err
+    assert "NOT CERTIFIED" in out.read_text()
 
 
-def test_no_valid_root_exits_4(tmp_path, capsys):
-    """One pulse per jet cannot stop a plant whose jets are not placed symmetrically."""
+def test_paper_pulse_count_without_root_is_left_for_the_lp_structure(tmp_path):
+    """One pulse per jet cannot stop a plant whose jets are not placed symmetrically; the LP's structure can."""
+    doc = _doc([1.0, 2.0, 1.0], [1.0, 3.0], "one-sided-pair", [1, 2], solver={"pulses_per_jet": 1, "seeds": 8})
+    spec = spec_mod.parse(doc)
+    sol = solve(spec)
+    assert sol.structure.source == "lp" and sol.structure.paper_tf is None
+    assert sol.shippable
+    assert_shippable(sol, spec.plant)
+    assert max(j for j, _, _ in sol.pulses) == 1 and len(sol.pulses) > 2
+
+
+def test_no_root_anywhere_exits_4(tmp_path, monkeypatch, capsys):
+    from jetshape import structure
+
+    monkeypatch.setattr(structure, "search", lambda *a: structure.Candidate(None, None, "forced for the test"))
     doc = _doc([1.0, 2.0, 1.0], [1.0, 3.0], "one-sided-pair", [1, 2], solver={"pulses_per_jet": 1, "seeds": 8})
     from test_spec import _to_toml
 
     f = tmp_path / "s.toml"
     f.write_text(_to_toml(doc))
     assert cli.main(["solve", str(f), "-o", str(tmp_path / "o.txt")]) == 4
-    assert "no solution" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert "no solution" in err and "LP bound on the least time" in err
     assert not (tmp_path / "o.txt").exists()
 
 
