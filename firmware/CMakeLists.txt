@@ -19,10 +19,10 @@ endif()
 # Explicit source list: no globbing, so a stray file never slips into flight code.
 set(JETSHAPE_RUNTIME_SOURCES
   jet_scheduler.c
-  # --- BEGIN table/crc sources (owned by the table-image work) ---
   jet_crc32.c
+  jet_pulse.c   # the minimum on/off rule, for the validator and the re-solver
+  jet_auth.c    # the MAC hook's constant-time compare (authenticated tables)
   jet_table.c
-  # --- END table/crc sources ---
   jet_resolve.c # on-board re-solve: statuses, integer edge builder (docs/resolve.md)
 )
 list(TRANSFORM JETSHAPE_RUNTIME_SOURCES PREPEND "${CMAKE_CURRENT_SOURCE_DIR}/")
@@ -34,3 +34,21 @@ target_include_directories(jetshape_runtime PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}"
 set_target_properties(jetshape_runtime PROPERTIES
   C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF)
 target_link_libraries(jetshape_runtime PRIVATE jetshape_warnings)
+
+# The mbed TLS adapter of the MAC hook (auth/jet_auth_mbedtls.h), outside the
+# runtime: built where an mbed TLS for this compiler is found (the host's
+# libmbedtls-dev, or a firmware's own build given with
+# -DJETSHAPE_MBEDTLS_INCLUDE_DIR=... -DJETSHAPE_MBEDCRYPTO_LIBRARY=...).
+if(NOT CMAKE_CROSSCOMPILING) # a cross build never links the host's library
+  find_path(JETSHAPE_MBEDTLS_INCLUDE_DIR mbedtls/sha256.h)
+  find_library(JETSHAPE_MBEDCRYPTO_LIBRARY mbedcrypto)
+endif()
+if(JETSHAPE_MBEDTLS_INCLUDE_DIR AND JETSHAPE_MBEDCRYPTO_LIBRARY AND NOT TARGET jetshape_auth_mbedtls)
+  add_library(jetshape_auth_mbedtls STATIC "${CMAKE_CURRENT_SOURCE_DIR}/auth/jet_auth_mbedtls.c")
+  add_library(jetshape::auth_mbedtls ALIAS jetshape_auth_mbedtls)
+  target_include_directories(jetshape_auth_mbedtls PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/auth")
+  target_include_directories(jetshape_auth_mbedtls SYSTEM PRIVATE "${JETSHAPE_MBEDTLS_INCLUDE_DIR}")
+  target_link_libraries(jetshape_auth_mbedtls PUBLIC jetshape_runtime "${JETSHAPE_MBEDCRYPTO_LIBRARY}"
+                                              PRIVATE jetshape_warnings)
+  set_target_properties(jetshape_auth_mbedtls PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF)
+endif()

@@ -1,13 +1,15 @@
 /*
  * jet_resolve.c - statuses and the integer edge builder of the re-solver
  * (jet_resolve.h). Integers only; every loop bounded by
- * JET_RESOLVE_MAX_TRANSITIONS.
+ * JET_RESOLVE_MAX_TRANSITIONS (and the 32 jets of a mask). The minimum
+ * on/off rule is jet_pulse.c's, the one the table validator applies.
  */
 #include "jet_resolve.h"
 
 #include <stddef.h>
 
-#define MAX_TICK 0x7FFFFFFF
+#include "jet_pulse.h"
+#include "jet_scheduler.h"
 
 static const char *const status_name[JET_RESOLVE_STATUS_COUNT] = {
     "OK", "E_NULL", "E_NOT_FINITE", "E_ENVELOPE", "E_ITERATIONS", "E_NO_DESCENT",
@@ -38,15 +40,13 @@ static void sort_by_tick(jet_resolve_transition_t *tr, uint32_t n)
     }
 }
 
-/* The rules of quantize.violation() for one side, on sorted transitions. */
-static jet_resolve_status_t check_side(const jet_resolve_transition_t *tr, uint32_t n, uint8_t side,
-                                       uint32_t min_on, uint32_t min_off)
+/* One side's transitions, sorted: strictly increasing ticks, alternating
+ * open, close, ending closed (quantize.violation()'s "switch twice in one tick"). */
+static jet_resolve_status_t check_side(const jet_resolve_transition_t *tr, uint32_t n, uint8_t side)
 {
     uint32_t i;
     uint8_t expect_open = 1u;
     int64_t last = -1;
-    int64_t last_close = -1;
-    int64_t open_tick = 0;
     for (i = 0u; i < n; ++i) {
         if (tr[i].side != side) {
             continue;
@@ -54,21 +54,25 @@ static jet_resolve_status_t check_side(const jet_resolve_transition_t *tr, uint3
         if (tr[i].tick <= last || tr[i].opens != expect_open) {
             return JET_RESOLVE_E_QUANTIZE;
         }
-        if (tr[i].opens != 0u) {
-            if (last_close >= 0 && tr[i].tick - last_close < (int64_t)min_off) {
-                return JET_RESOLVE_E_QUANTIZE;
-            }
-            open_tick = tr[i].tick;
-        } else {
-            if (tr[i].tick - open_tick < (int64_t)min_on) {
-                return JET_RESOLVE_E_QUANTIZE;
-            }
-            last_close = tr[i].tick;
-        }
         last = tr[i].tick;
         expect_open = (uint8_t)(expect_open == 0u ? 1u : 0u);
     }
     return expect_open != 0u ? JET_RESOLVE_OK : JET_RESOLVE_E_QUANTIZE;
+}
+
+/* The minimum on/off rule (jet_pulse.h) over the built edges. */
+static jet_resolve_status_t check_pulses(const jet_edge_t *edge, uint32_t count, uint32_t min_on,
+                                         uint32_t min_off)
+{
+    jet_pulse_t pulses;
+    uint32_t i;
+    jet_pulse_init(&pulses, JET_TABLE_MAX_JETS, min_on, min_off);
+    for (i = 0u; i < count; ++i) {
+        if (jet_pulse_step(&pulses, edge[i].tick, edge[i].mask, NULL) != JET_PULSE_OK) {
+            return JET_RESOLVE_E_QUANTIZE;
+        }
+    }
+    return JET_RESOLVE_OK;
 }
 
 jet_resolve_status_t jet_resolve_build_edges(jet_resolve_transition_t *tr, uint32_t n,
@@ -89,14 +93,14 @@ jet_resolve_status_t jet_resolve_build_edges(jet_resolve_transition_t *tr, uint3
         return JET_RESOLVE_E_QUANTIZE;
     }
     for (i = 0u; i < n; ++i) {
-        if (tr[i].tick < 0 || tr[i].tick > MAX_TICK || tr[i].side > 1u) {
+        if (tr[i].tick < 0 || tr[i].tick > (int64_t)JET_SCHED_MAX_TICK || tr[i].side > 1u) {
             return JET_RESOLVE_E_QUANTIZE;
         }
     }
     sort_by_tick(tr, n);
-    st = check_side(tr, n, 0u, min_on, min_off);
+    st = check_side(tr, n, 0u);
     if (st == JET_RESOLVE_OK) {
-        st = check_side(tr, n, 1u, min_on, min_off);
+        st = check_side(tr, n, 1u);
     }
     if (st != JET_RESOLVE_OK || tr[0].tick != 0) {
         return JET_RESOLVE_E_QUANTIZE;
@@ -117,7 +121,7 @@ jet_resolve_status_t jet_resolve_build_edges(jet_resolve_transition_t *tr, uint3
         edge[out].mask = mask;
         ++out;
     }
-    if (edge[out - 1u].mask != 0u) {
+    if (edge[out - 1u].mask != 0u || check_pulses(edge, out, min_on, min_off) != JET_RESOLVE_OK) {
         return JET_RESOLVE_E_QUANTIZE;
     }
     *count = out;

@@ -48,8 +48,8 @@ const char *jet_resolve_status_name(jet_resolve_status_t status);
 
 /*
  * Edges from `n` transitions (n <= JET_RESOLVE_MAX_TRANSITIONS): every tick
- * in 0 .. 0x7FFFFFFF, each side's transitions strictly increasing in tick and
- * alternating open, close, pulses at least min_on ticks, gaps at least
+ * in 0 .. JET_SCHED_MAX_TICK (2^30 - 1), each side's transitions strictly
+ * increasing in tick and alternating open, close, pulses at least min_on ticks, gaps at least
  * min_off ticks, the first edge at tick 0, the last closing every jet.
  * Sorts `tr` in place (by tick, stable). Returns E_QUANTIZE when a rule
  * fails, E_NULL for NULL pointers; writes *count edges (<= cap) on success.

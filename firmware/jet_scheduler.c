@@ -137,7 +137,9 @@ uint32_t jet_scheduler_tick(jet_scheduler_t *s, uint32_t now)
     }
     /* Unsigned subtraction is the modulo-2^32 distance, across the wrap. */
     elapsed = now - s->start;
-    if (elapsed <= JET_SCHED_MAX_TICK) {
+    /* Below 2^31: now or later (the last edge plus the lateness slack);
+     * from 2^31 on: before the start. */
+    if (elapsed <= JET_SCHED_MAX_TICK + JET_SCHED_LATE_SLACK) {
         advance(s, elapsed);
     }
     return s->mask;

@@ -19,13 +19,15 @@
  * at once.
  *
  * Time: `now` is an absolute tick of a counter that wraps at 2^32; elapsed
- * time is (now - start) modulo 2^32, so a maneuver may span the wrap. A
- * schedule's duration (its last edge's tick) must be at most
- * JET_SCHED_MAX_TICK, i.e. below 2^31 ticks. An elapsed time of 2^31 or more
- * is read as a `now` from before the start (a late or reordered call), and so
- * is any `now` before the edge in force: such a call changes nothing and
- * returns the mask in force. The scheduler never moves backwards. It must
- * therefore be called at least once every 2^31 ticks while RUNNING.
+ * time is (now - start) modulo 2^32, so a maneuver may span the wrap. An
+ * elapsed time of 2^31 or more is read as a `now` from before the start (a
+ * reordered call), and so is any `now` before the edge in force: such a
+ * call changes nothing and returns the mask in force. The scheduler never
+ * moves backwards. A schedule's duration (its last edge's tick) is at most
+ * JET_SCHED_MAX_TICK = 2^30 - 1, half of that window, so the rest of it is
+ * slack for lateness: a call that reaches the last edge up to
+ * JET_SCHED_LATE_SLACK (2^30) ticks late still ends the maneuver (DONE, jets
+ * closed). Call it at least once every 2^30 ticks while RUNNING.
  *
  * Missed ticks: if calls skip ticks, jet_scheduler_tick still returns what
  * should be in force at `now`, and every edge passed over without having been
@@ -48,10 +50,13 @@
 #define JET_SCHEDULER_H
 
 #include <stdint.h>
+#include "jet_constants.h"
 #include "jet_edge.h"
 
-/* Largest tick a valid schedule's last edge may have (2^31 - 1). */
-#define JET_SCHED_MAX_TICK 0x7FFFFFFFu
+/* Largest tick a valid schedule's last edge may have (2^30 - 1), and how
+ * late a call may reach it (2^30 ticks): both from jet_constants.h. */
+#define JET_SCHED_MAX_TICK JET_MAX_TICK
+#define JET_SCHED_LATE_SLACK JET_LATE_SLACK
 
 typedef enum {
     JET_SCHED_IDLE = 0, /* no maneuver running: a schedule may be loaded */

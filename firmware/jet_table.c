@@ -4,27 +4,18 @@
  *
  * Images are parsed byte by byte, big-endian, never through a cast of the
  * buffer to a struct, and no byte is read before the length has been shown
- * to cover it: the header only after rule 1 (len >= 52), the records only
- * after rules 5 and 6 (len == image length == 52 + 8 * edge count).
+ * to cover it: the header only after rule 1 (len >= 52), the records and the
+ * MAC only after rules 5 and 6 (len == image length == 48 + 8 * edge count
+ * + the trailer of its format).
+ *
+ * The store's writes: staging writes only the slot that is neither active
+ * nor previous, then the staged index; activation writes the floor (hook
+ * first), then the commit word; revert writes the commit word. Each is
+ * followed by FAULT_POINT(), where the fault-injection test cuts the power.
  */
 #include "jet_table.h"
 #include "jet_crc32.h"
-
-/* Header field offsets (docs/table-format.md, "Header"). */
-#define OFF_MAGIC 0u
-#define OFF_MAJOR 4u
-#define OFF_MINOR 6u
-#define OFF_HEADER_LEN 8u
-#define OFF_FLAGS 10u
-#define OFF_IMAGE_LEN 12u
-#define OFF_SPACECRAFT 16u
-#define OFF_TABLE_ID 20u
-#define OFF_VERSION 24u
-#define OFF_THRUSTER_CONFIG 28u
-#define OFF_TICK_RATE 32u
-#define OFF_DURATION 36u
-#define OFF_EDGE_COUNT 40u
-#define OFF_RESERVED 44u
+#include "jet_pulse.h"
 
 #if JET_TABLE_MAX_EDGES < 1u || JET_TABLE_MAX_EDGES > 0x0FFFFFFFu
 #error "JET_TABLE_MAX_EDGES out of range"
@@ -32,42 +23,22 @@
 #if JET_TABLE_MAX_DURATION != JET_SCHED_MAX_TICK
 #error "the table and scheduler disagree on the longest schedule"
 #endif
+#if JET_TABLE_SLOTS >= JET_TABLE_NO_SLOT
+#error "slot indices must fit below JET_TABLE_NO_SLOT"
+#endif
 
+#ifdef JET_TABLE_FAULT_INJECTION
+void jet_table_fault_point(void);
+#define FAULT_POINT() jet_table_fault_point()
+#else
+#define FAULT_POINT() ((void)0)
+#endif
+
+#define NAME_ENTRY_(name) #name,
 static const char *const status_names[JET_TABLE_STATUS_COUNT] = {
-    "OK",
-    "E_NULL",
-    "E_LIMITS",
-    "E_TOO_SHORT",
-    "E_MAGIC",
-    "E_FORMAT_VERSION",
-    "E_HEADER_LENGTH",
-    "E_IMAGE_LENGTH",
-    "E_EDGE_COUNT",
-    "E_CRC",
-    "E_RESERVED",
-    "E_SPACECRAFT",
-    "E_TABLE_ID",
-    "E_THRUSTER_CONFIG",
-    "E_TICK_RATE",
-    "E_VERSION_REPLAY",
-    "E_NO_EDGES",
-    "E_TOO_MANY_EDGES",
-    "E_DURATION",
-    "E_TICK_ORDER",
-    "E_JET_INDEX",
-    "E_OPPOSING_JETS",
-    "E_MASK",
-    "E_MIN_ON",
-    "E_MIN_OFF",
-    "E_JETS_ON_AT_END",
-    "E_DURATION_MISMATCH",
-    "E_NOT_STAGED",
-    "E_BUSY",
-    "E_CORRUPT",
-    "E_NO_PREVIOUS",
-    "E_SCHEDULER",
-    "E_BUFFER",
+    JET_TABLE_STATUS_LIST(NAME_ENTRY_)
 };
+#undef NAME_ENTRY_
 
 const char *jet_table_status_name(jet_table_status_t status)
 {
@@ -104,40 +75,59 @@ static void put_u32(uint8_t *p, uint32_t v)
     p[3] = (uint8_t)(v & 0xFFu);
 }
 
+static int is_v2(const jet_table_header_t *h)
+{
+    return h->format_major == JET_TABLE_FORMAT_V2;
+}
+
+/* Bytes after the records: the MAC (v2) and the CRC. */
+static size_t trailer_len(uint16_t major)
+{
+    return (major == JET_TABLE_FORMAT_V2 ? (size_t)JET_TABLE_MAC_LEN : 0u) + JET_TABLE_CRC_LEN;
+}
+
 static void put_header(uint8_t out[JET_TABLE_HEADER_LEN], const jet_table_header_t *h)
 {
-    put_u32(out + OFF_MAGIC, h->magic);
-    put_u16(out + OFF_MAJOR, h->format_major);
-    put_u16(out + OFF_MINOR, h->format_minor);
-    put_u16(out + OFF_HEADER_LEN, h->header_len);
-    put_u16(out + OFF_FLAGS, h->flags);
-    put_u32(out + OFF_IMAGE_LEN, h->image_len);
-    put_u32(out + OFF_SPACECRAFT, h->spacecraft_id);
-    put_u32(out + OFF_TABLE_ID, h->table_id);
-    put_u32(out + OFF_VERSION, h->version);
-    put_u32(out + OFF_THRUSTER_CONFIG, h->thruster_config_id);
-    put_u32(out + OFF_TICK_RATE, h->tick_rate_hz);
-    put_u32(out + OFF_DURATION, h->duration_ticks);
-    put_u32(out + OFF_EDGE_COUNT, h->edge_count);
-    put_u32(out + OFF_RESERVED, h->reserved);
+    put_u32(out + JET_TABLE_OFF_MAGIC, h->magic);
+    put_u16(out + JET_TABLE_OFF_FORMAT_MAJOR, h->format_major);
+    put_u16(out + JET_TABLE_OFF_FORMAT_MINOR, h->format_minor);
+    put_u16(out + JET_TABLE_OFF_HEADER_LEN, h->header_len);
+    put_u16(out + JET_TABLE_OFF_FLAGS, h->flags);
+    put_u32(out + JET_TABLE_OFF_IMAGE_LEN, h->image_len);
+    put_u32(out + JET_TABLE_OFF_SPACECRAFT_ID, h->spacecraft_id);
+    put_u32(out + JET_TABLE_OFF_TABLE_ID, h->table_id);
+    put_u32(out + JET_TABLE_OFF_VERSION, h->version);
+    put_u32(out + JET_TABLE_OFF_THRUSTER_CONFIG_ID, h->thruster_config_id);
+    put_u32(out + JET_TABLE_OFF_TICK_RATE_HZ, h->tick_rate_hz);
+    put_u32(out + JET_TABLE_OFF_DURATION_TICKS, h->duration_ticks);
+    put_u32(out + JET_TABLE_OFF_EDGE_COUNT, h->edge_count);
+    put_u32(out + JET_TABLE_OFF_KEY_ID, is_v2(h) ? h->key_id : h->reserved);
 }
 
 static void get_header(const uint8_t *p, jet_table_header_t *h)
 {
-    h->magic = get_u32(p + OFF_MAGIC);
-    h->format_major = get_u16(p + OFF_MAJOR);
-    h->format_minor = get_u16(p + OFF_MINOR);
-    h->header_len = get_u16(p + OFF_HEADER_LEN);
-    h->flags = get_u16(p + OFF_FLAGS);
-    h->image_len = get_u32(p + OFF_IMAGE_LEN);
-    h->spacecraft_id = get_u32(p + OFF_SPACECRAFT);
-    h->table_id = get_u32(p + OFF_TABLE_ID);
-    h->version = get_u32(p + OFF_VERSION);
-    h->thruster_config_id = get_u32(p + OFF_THRUSTER_CONFIG);
-    h->tick_rate_hz = get_u32(p + OFF_TICK_RATE);
-    h->duration_ticks = get_u32(p + OFF_DURATION);
-    h->edge_count = get_u32(p + OFF_EDGE_COUNT);
-    h->reserved = get_u32(p + OFF_RESERVED);
+    uint32_t i;
+    uint32_t word44;
+
+    h->magic = get_u32(p + JET_TABLE_OFF_MAGIC);
+    h->format_major = get_u16(p + JET_TABLE_OFF_FORMAT_MAJOR);
+    h->format_minor = get_u16(p + JET_TABLE_OFF_FORMAT_MINOR);
+    h->header_len = get_u16(p + JET_TABLE_OFF_HEADER_LEN);
+    h->flags = get_u16(p + JET_TABLE_OFF_FLAGS);
+    h->image_len = get_u32(p + JET_TABLE_OFF_IMAGE_LEN);
+    h->spacecraft_id = get_u32(p + JET_TABLE_OFF_SPACECRAFT_ID);
+    h->table_id = get_u32(p + JET_TABLE_OFF_TABLE_ID);
+    h->version = get_u32(p + JET_TABLE_OFF_VERSION);
+    h->thruster_config_id = get_u32(p + JET_TABLE_OFF_THRUSTER_CONFIG_ID);
+    h->tick_rate_hz = get_u32(p + JET_TABLE_OFF_TICK_RATE_HZ);
+    h->duration_ticks = get_u32(p + JET_TABLE_OFF_DURATION_TICKS);
+    h->edge_count = get_u32(p + JET_TABLE_OFF_EDGE_COUNT);
+    word44 = get_u32(p + JET_TABLE_OFF_KEY_ID);
+    h->reserved = is_v2(h) ? 0u : word44;
+    h->key_id = is_v2(h) ? word44 : 0u;
+    for (i = 0u; i < JET_TABLE_MAC_LEN; ++i) {
+        h->mac[i] = 0u;
+    }
     h->crc = 0u;
 }
 
@@ -155,6 +145,9 @@ static uint32_t crc_of_decoded(const jet_table_header_t *h, const jet_edge_t *ed
         put_u32(buf, edge[i].tick);
         put_u32(buf + 4u, edge[i].mask);
         c = jet_crc32_update(c, buf, JET_TABLE_RECORD_LEN);
+    }
+    if (is_v2(h)) {
+        c = jet_crc32_update(c, h->mac, JET_TABLE_MAC_LEN);
     }
     return jet_crc32_final(c);
 }
@@ -174,7 +167,8 @@ jet_table_status_t jet_table_check_limits(const jet_table_limits_t *limits)
         limits->jet_count > JET_TABLE_MAX_JETS ||
         limits->max_duration_ticks > JET_TABLE_MAX_DURATION ||
         limits->allowed_mask_count > JET_TABLE_MAX_MASKS ||
-        limits->forbidden_pair_count > JET_TABLE_MAX_PAIRS) {
+        limits->forbidden_pair_count > JET_TABLE_MAX_PAIRS ||
+        limits->require_authentication > 1u) {
         return JET_TABLE_E_LIMITS;
     }
     jets = (limits->jet_count == 32u) ? 0xFFFFFFFFu : ((1u << limits->jet_count) - 1u);
@@ -192,11 +186,13 @@ jet_table_status_t jet_table_check_limits(const jet_table_limits_t *limits)
     return JET_TABLE_OK;
 }
 
-/* Rules 1-8. Fills *h (with the CRC) when they hold. */
+/* Rules 1-8. Fills *h (with the MAC and CRC) when they hold. */
 static jet_table_status_t check_format(const uint8_t *p, size_t len, jet_table_header_t *h)
 {
+    size_t trailer;
     size_t body;
     uint32_t stored;
+    uint32_t i;
 
     if (len < (size_t)JET_TABLE_MIN_IMAGE_LEN) { /* 1 */
         return JET_TABLE_E_TOO_SHORT;
@@ -205,7 +201,7 @@ static jet_table_status_t check_format(const uint8_t *p, size_t len, jet_table_h
     if (h->magic != JET_TABLE_MAGIC) { /* 2 */
         return JET_TABLE_E_MAGIC;
     }
-    if (h->format_major != JET_TABLE_FORMAT_MAJOR ||
+    if ((h->format_major != JET_TABLE_FORMAT_V1 && h->format_major != JET_TABLE_FORMAT_V2) ||
         h->format_minor > JET_TABLE_FORMAT_MINOR) { /* 3 */
         return JET_TABLE_E_FORMAT_VERSION;
     }
@@ -216,7 +212,11 @@ static jet_table_status_t check_format(const uint8_t *p, size_t len, jet_table_h
         return JET_TABLE_E_IMAGE_LENGTH;
     }
     /* 6: no multiplication, so no overflow for any edge count */
-    body = len - (size_t)JET_TABLE_MIN_IMAGE_LEN;
+    trailer = trailer_len(h->format_major);
+    if (len < (size_t)JET_TABLE_HEADER_LEN + trailer) {
+        return JET_TABLE_E_EDGE_COUNT;
+    }
+    body = len - (size_t)JET_TABLE_HEADER_LEN - trailer;
     if ((body % JET_TABLE_RECORD_LEN) != 0u ||
         (body / JET_TABLE_RECORD_LEN) != (size_t)h->edge_count) {
         return JET_TABLE_E_EDGE_COUNT;
@@ -226,10 +226,43 @@ static jet_table_status_t check_format(const uint8_t *p, size_t len, jet_table_h
         return JET_TABLE_E_CRC;
     }
     h->crc = stored;
+    if (is_v2(h)) {
+        const uint8_t *mac = p + (len - trailer);
+        for (i = 0u; i < JET_TABLE_MAC_LEN; ++i) {
+            h->mac[i] = mac[i];
+        }
+    }
     if (h->flags != 0u || h->reserved != 0u) { /* 8 */
         return JET_TABLE_E_RESERVED;
     }
     return JET_TABLE_OK;
+}
+
+/* Rules 9a-9c: the authentication policy and the MAC, for an image that passed 1-8. */
+static jet_table_status_t check_auth(const uint8_t *p, size_t len, const jet_table_limits_t *lim,
+                                     const jet_auth_t *auth, const jet_table_header_t *h)
+{
+    uint8_t mac[JET_AUTH_MAC_LEN];
+    jet_auth_status_t as;
+    int equal;
+    uint32_t i;
+
+    if (!is_v2(h)) {
+        return lim->require_authentication != 0u ? JET_TABLE_E_UNAUTHENTICATED : JET_TABLE_OK; /* 9a */
+    }
+    if (auth == NULL || auth->mac == NULL) { /* 9b: no key at all */
+        return JET_TABLE_E_KEY_UNKNOWN;
+    }
+    /* the MAC covers the header and records: everything before its 32 bytes */
+    as = auth->mac(auth->ctx, h->key_id, p, len - JET_TABLE_MAC_LEN - JET_TABLE_CRC_LEN, mac);
+    if (as == JET_AUTH_E_UNKNOWN_KEY) { /* 9b */
+        return JET_TABLE_E_KEY_UNKNOWN;
+    }
+    equal = as == JET_AUTH_OK && jet_auth_equal(mac, h->mac, JET_TABLE_MAC_LEN);
+    for (i = 0u; i < JET_AUTH_MAC_LEN; ++i) {
+        mac[i] = 0u;
+    }
+    return equal ? JET_TABLE_OK : JET_TABLE_E_MAC; /* 9c; a failing library fails closed */
 }
 
 static int mask_allowed(const jet_table_limits_t *lim, uint32_t mask)
@@ -247,19 +280,16 @@ static int mask_allowed(const jet_table_limits_t *lim, uint32_t mask)
     return 0;
 }
 
-/* Rules 0-19 on the image at p. Fills *h when the format rules hold. */
+/* Rules 0-20 on the image at p. Fills *h when the format rules hold. */
 static jet_table_status_t validate_image(const uint8_t *p, size_t len,
                                          const jet_table_limits_t *lim, uint32_t floor,
-                                         jet_table_header_t *h)
+                                         const jet_auth_t *auth, jet_table_header_t *h)
 {
-    uint32_t on_since[JET_TABLE_MAX_JETS];
-    uint32_t off_since[JET_TABLE_MAX_JETS];
-    uint32_t ever_on = 0u;
+    jet_pulse_t pulses;
     uint32_t prev_tick = 0u;
     uint32_t prev_mask = 0u;
     uint32_t jets;
     uint32_t i;
-    uint32_t j;
     jet_table_status_t st;
 
     if (p == NULL || lim == NULL || h == NULL) {
@@ -273,99 +303,91 @@ static jet_table_status_t validate_image(const uint8_t *p, size_t len,
     if (st != JET_TABLE_OK) {
         return st;
     }
-    if (h->spacecraft_id != lim->spacecraft_id) { /* 9 */
+    st = check_auth(p, len, lim, auth, h); /* 9a-9c */
+    if (st != JET_TABLE_OK) {
+        return st;
+    }
+    if (h->spacecraft_id != lim->spacecraft_id) { /* 10 */
         return JET_TABLE_E_SPACECRAFT;
     }
-    if (h->table_id != lim->table_id) { /* 10 */
+    if (h->table_id != lim->table_id) { /* 11 */
         return JET_TABLE_E_TABLE_ID;
     }
-    if (h->thruster_config_id != lim->thruster_config_id) { /* 11 */
+    if (h->thruster_config_id != lim->thruster_config_id) { /* 12 */
         return JET_TABLE_E_THRUSTER_CONFIG;
     }
-    if (h->tick_rate_hz != lim->tick_rate_hz) { /* 12 */
+    if (h->tick_rate_hz != lim->tick_rate_hz) { /* 13 */
         return JET_TABLE_E_TICK_RATE;
     }
-    if (h->version <= floor) { /* 13 */
+    if (h->version <= floor) { /* 14 */
         return JET_TABLE_E_VERSION_REPLAY;
     }
-    if (h->edge_count == 0u) { /* 14 */
+    if (h->edge_count == 0u) { /* 15 */
         return JET_TABLE_E_NO_EDGES;
     }
-    if (h->edge_count > lim->max_edges) { /* 15; also bounds the loop below */
+    if (h->edge_count > lim->max_edges) { /* 16; also bounds the loop below */
         return JET_TABLE_E_TOO_MANY_EDGES;
     }
-    if (h->duration_ticks > lim->max_duration_ticks) { /* 16 */
+    if (h->duration_ticks > lim->max_duration_ticks) { /* 17 */
         return JET_TABLE_E_DURATION;
     }
     jets = (lim->jet_count == 32u) ? 0xFFFFFFFFu : ((1u << lim->jet_count) - 1u);
-    for (j = 0u; j < JET_TABLE_MAX_JETS; ++j) {
-        on_since[j] = 0u;
-        off_since[j] = 0u;
-    }
-    for (i = 0u; i < h->edge_count; ++i) { /* 17, edge by edge */
-        /* in bounds: 48 + 8 * i + 8 <= 48 + 8 * edge_count = len - 4 */
+    jet_pulse_init(&pulses, lim->jet_count, lim->min_on_ticks, lim->min_off_ticks);
+    for (i = 0u; i < h->edge_count; ++i) { /* 18, edge by edge */
+        /* in bounds: 48 + 8 * i + 8 <= 48 + 8 * edge_count = len - trailer */
         const uint8_t *rec = p + JET_TABLE_HEADER_LEN + (size_t)i * JET_TABLE_RECORD_LEN;
         const uint32_t tick = get_u32(rec);
         const uint32_t mask = get_u32(rec + 4u);
-        uint32_t turned_on;
-        uint32_t turned_off;
+        jet_pulse_status_t ps;
         uint32_t k;
 
-        if (i > 0u && tick <= prev_tick) { /* 17a */
+        if (i > 0u && tick <= prev_tick) { /* 18a */
             return JET_TABLE_E_TICK_ORDER;
         }
-        if ((mask & ~jets) != 0u) { /* 17b */
+        if ((mask & ~jets) != 0u) { /* 18b */
             return JET_TABLE_E_JET_INDEX;
         }
-        for (k = 0u; k < lim->forbidden_pair_count; ++k) { /* 17c */
+        for (k = 0u; k < lim->forbidden_pair_count; ++k) { /* 18c */
             const uint32_t pair = (1u << lim->forbidden_pair[k].a) | (1u << lim->forbidden_pair[k].b);
             if ((mask & pair) == pair) {
                 return JET_TABLE_E_OPPOSING_JETS;
             }
         }
-        if (!mask_allowed(lim, mask)) { /* 17d */
+        if (!mask_allowed(lim, mask)) { /* 18d */
             return JET_TABLE_E_MASK;
         }
-        turned_off = prev_mask & ~mask;
-        turned_on = mask & ~prev_mask;
-        for (j = 0u; j < lim->jet_count; ++j) { /* 17e */
-            if (((turned_off >> j) & 1u) != 0u && tick - on_since[j] < lim->min_on_ticks) {
-                return JET_TABLE_E_MIN_ON;
-            }
+        ps = jet_pulse_step(&pulses, tick, mask, NULL); /* 18e, 18f */
+        if (ps == JET_PULSE_E_MIN_ON) {
+            return JET_TABLE_E_MIN_ON;
         }
-        for (j = 0u; j < lim->jet_count; ++j) { /* 17f */
-            if (((turned_on >> j) & 1u) != 0u && ((ever_on >> j) & 1u) != 0u &&
-                tick - off_since[j] < lim->min_off_ticks) {
-                return JET_TABLE_E_MIN_OFF;
-            }
+        if (ps == JET_PULSE_E_MIN_OFF) {
+            return JET_TABLE_E_MIN_OFF;
         }
-        for (j = 0u; j < lim->jet_count; ++j) {
-            if (((turned_on >> j) & 1u) != 0u) {
-                on_since[j] = tick;
-            }
-            if (((turned_off >> j) & 1u) != 0u) {
-                off_since[j] = tick;
-            }
-        }
-        ever_on |= mask;
         prev_tick = tick;
         prev_mask = mask;
     }
-    if (prev_mask != 0u) { /* 18 */
+    if (prev_mask != 0u) { /* 19 */
         return JET_TABLE_E_JETS_ON_AT_END;
     }
-    if (prev_tick != h->duration_ticks) { /* 19 */
+    if (prev_tick != h->duration_ticks) { /* 20 */
         return JET_TABLE_E_DURATION_MISMATCH;
     }
     return JET_TABLE_OK;
+}
+
+jet_table_status_t jet_table_validate_auth(const uint8_t *image, size_t len,
+                                           const jet_table_limits_t *limits,
+                                           uint32_t version_floor, const jet_auth_t *auth)
+{
+    jet_table_header_t h;
+    return validate_image(image, len, limits, version_floor, auth, &h);
 }
 
 jet_table_status_t jet_table_validate(const uint8_t *image, size_t len,
                                       const jet_table_limits_t *limits,
                                       uint32_t version_floor)
 {
-    jet_table_header_t h;
-    return validate_image(image, len, limits, version_floor, &h);
+    return jet_table_validate_auth(image, len, limits, version_floor, NULL);
 }
 
 jet_table_status_t jet_table_read_header(const uint8_t *image, size_t len,
@@ -406,7 +428,7 @@ jet_table_status_t jet_table_encode(const jet_table_info_t *info, jet_edges_t ed
     }
     need = (size_t)JET_TABLE_MIN_IMAGE_LEN + (size_t)edges.count * JET_TABLE_RECORD_LEN;
     h.magic = JET_TABLE_MAGIC;
-    h.format_major = (uint16_t)JET_TABLE_FORMAT_MAJOR;
+    h.format_major = (uint16_t)JET_TABLE_FORMAT_V1;
     h.format_minor = (uint16_t)JET_TABLE_FORMAT_MINOR;
     h.header_len = (uint16_t)JET_TABLE_HEADER_LEN;
     h.flags = 0u;
@@ -419,7 +441,7 @@ jet_table_status_t jet_table_encode(const jet_table_info_t *info, jet_edges_t ed
     h.duration_ticks = info->duration_ticks;
     h.edge_count = edges.count;
     h.reserved = 0u;
-    h.crc = 0u;
+    h.key_id = 0u;
     put_header(out, &h);
     off = JET_TABLE_HEADER_LEN;
     for (i = 0u; i < edges.count; ++i) {
@@ -432,6 +454,43 @@ jet_table_status_t jet_table_encode(const jet_table_info_t *info, jet_edges_t ed
     return JET_TABLE_OK;
 }
 
+jet_table_status_t jet_table_sign(const jet_auth_t *auth, uint32_t key_id, uint8_t *image,
+                                  size_t len, size_t cap, size_t *out_len)
+{
+    jet_table_header_t h;
+    jet_auth_status_t as;
+    jet_table_status_t st;
+    size_t body;
+
+    if (auth == NULL || auth->mac == NULL || image == NULL || out_len == NULL) {
+        return JET_TABLE_E_NULL;
+    }
+    *out_len = 0u;
+    st = check_format(image, len, &h);
+    if (st != JET_TABLE_OK) {
+        return st;
+    }
+    if (is_v2(&h)) {
+        return JET_TABLE_E_FORMAT_VERSION; /* already authenticated */
+    }
+    if (cap < len || cap - len < (size_t)JET_TABLE_MAC_LEN ||
+        len > (size_t)(0xFFFFFFFFu - JET_TABLE_MAC_LEN)) {
+        return JET_TABLE_E_BUFFER;
+    }
+    body = len - JET_TABLE_CRC_LEN; /* header and records */
+    h.format_major = (uint16_t)JET_TABLE_FORMAT_V2;
+    h.image_len = (uint32_t)(len + JET_TABLE_MAC_LEN); /* fits: checked above */
+    h.key_id = key_id;
+    put_header(image, &h);
+    as = auth->mac(auth->ctx, key_id, image, body, image + body);
+    if (as != JET_AUTH_OK) {
+        return as == JET_AUTH_E_UNKNOWN_KEY ? JET_TABLE_E_KEY_UNKNOWN : JET_TABLE_E_MAC;
+    }
+    put_u32(image + body + JET_TABLE_MAC_LEN, jet_crc32(image, body + JET_TABLE_MAC_LEN));
+    *out_len = len + JET_TABLE_MAC_LEN;
+    return JET_TABLE_OK;
+}
+
 /* ---- the store --------------------------------------------------------- */
 
 static int slot_ok(uint8_t index)
@@ -439,12 +498,33 @@ static int slot_ok(uint8_t index)
     return index < JET_TABLE_SLOTS;
 }
 
-static jet_table_slot_t *slot_at(jet_table_store_t *s, uint8_t index)
+/* The commit word passes its check and names distinct slots (or none). */
+static int commit_valid(uint32_t c)
 {
-    return slot_ok(index) ? &s->slot[index] : NULL;
+    const uint8_t a = JET_TABLE_COMMIT_ACTIVE(c);
+    const uint8_t b = JET_TABLE_COMMIT_PREVIOUS(c);
+    return c == JET_TABLE_COMMIT(a, b) && (slot_ok(a) || a == JET_TABLE_NO_SLOT) &&
+           (slot_ok(b) || b == JET_TABLE_NO_SLOT) && (a != b || a == JET_TABLE_NO_SLOT);
 }
 
-static const jet_table_slot_t *slot_at_c(const jet_table_store_t *s, uint8_t index)
+static uint8_t active_index(const jet_table_store_t *s)
+{
+    return commit_valid(s->commit) ? JET_TABLE_COMMIT_ACTIVE(s->commit) : JET_TABLE_NO_SLOT;
+}
+
+static uint8_t previous_index(const jet_table_store_t *s)
+{
+    return commit_valid(s->commit) ? JET_TABLE_COMMIT_PREVIOUS(s->commit) : JET_TABLE_NO_SLOT;
+}
+
+/* The staged slot, when it is one the committed state does not use. */
+static uint8_t staged_index(const jet_table_store_t *s)
+{
+    const uint8_t i = s->staged;
+    return (slot_ok(i) && i != active_index(s) && i != previous_index(s)) ? i : JET_TABLE_NO_SLOT;
+}
+
+static const jet_table_slot_t *slot_at(const jet_table_store_t *s, uint8_t index)
 {
     return slot_ok(index) ? &s->slot[index] : NULL;
 }
@@ -464,22 +544,28 @@ static jet_edges_t slot_edges(const jet_table_slot_t *sl)
     return e;
 }
 
-static void slot_free(jet_table_store_t *s, uint8_t *index)
+static void set_commit(jet_table_store_t *s, uint8_t active, uint8_t previous)
 {
-    jet_table_slot_t *sl = slot_at(s, *index);
-    if (sl != NULL) {
-        sl->role = JET_TABLE_SLOT_FREE;
-    }
-    *index = JET_TABLE_NO_SLOT;
+    s->commit = JET_TABLE_COMMIT(active, previous); /* the one word that commits */
+    FAULT_POINT();
 }
 
-jet_table_status_t jet_table_store_init(jet_table_store_t *store,
-                                        const jet_table_limits_t *limits)
+static void set_staged(jet_table_store_t *s, uint8_t index)
 {
-    uint32_t i;
+    s->staged = index;
+    FAULT_POINT();
+}
+
+/* Limits, hooks and an empty store's bookkeeping; the hooks are checked first. */
+static jet_table_status_t configure(jet_table_store_t *store, const jet_table_limits_t *limits,
+                                    const jet_table_hooks_t *hooks)
+{
     jet_table_status_t st;
 
     if (store == NULL || limits == NULL) {
+        return JET_TABLE_E_NULL;
+    }
+    if (hooks != NULL && (hooks->floor_read == NULL) != (hooks->floor_write == NULL)) {
         return JET_TABLE_E_NULL;
     }
     st = jet_table_check_limits(limits);
@@ -487,16 +573,110 @@ jet_table_status_t jet_table_store_init(jet_table_store_t *store,
         return st;
     }
     store->limits = *limits;
+    if (hooks != NULL) {
+        store->hooks = *hooks;
+    } else {
+        store->hooks.auth.mac = NULL;
+        store->hooks.auth.ctx = NULL;
+        store->hooks.auth.sign_key_id = 0u;
+        store->hooks.floor_read = NULL;
+        store->hooks.floor_write = NULL;
+        store->hooks.floor_ctx = NULL;
+    }
+    FAULT_POINT();
+    return JET_TABLE_OK;
+}
+
+/* The floor after init or recovery: the hook's, never below `at_least`. */
+static jet_table_status_t load_floor(jet_table_store_t *store, uint32_t at_least)
+{
+    uint32_t floor = at_least;
+    jet_table_status_t st = JET_TABLE_OK;
+
+    if (store->hooks.floor_read != NULL) {
+        uint32_t persisted = 0u;
+        if (store->hooks.floor_read(store->hooks.floor_ctx, &persisted) != 0) {
+            persisted = 0xFFFFFFFFu; /* fail closed: nothing can be staged */
+            st = JET_TABLE_E_PERSIST;
+        }
+        floor = persisted > floor ? persisted : floor;
+    }
+    store->version_floor = floor;
+    FAULT_POINT();
+    return st;
+}
+
+jet_table_status_t jet_table_store_init_hooks(jet_table_store_t *store,
+                                              const jet_table_limits_t *limits,
+                                              const jet_table_hooks_t *hooks)
+{
+    uint32_t i;
+    jet_table_status_t st = configure(store, limits, hooks);
+
+    if (st != JET_TABLE_OK) {
+        return st;
+    }
     for (i = 0u; i < JET_TABLE_SLOTS; ++i) {
-        store->slot[i].role = JET_TABLE_SLOT_FREE;
         store->slot[i].header.edge_count = 0u;
         store->slot[i].header.version = 0u;
     }
-    store->version_floor = 0u;
-    store->active = JET_TABLE_NO_SLOT;
-    store->previous = JET_TABLE_NO_SLOT;
-    store->staged = JET_TABLE_NO_SLOT;
-    return JET_TABLE_OK;
+    set_staged(store, JET_TABLE_NO_SLOT);
+    set_commit(store, JET_TABLE_NO_SLOT, JET_TABLE_NO_SLOT);
+    return load_floor(store, 0u);
+}
+
+jet_table_status_t jet_table_store_init(jet_table_store_t *store,
+                                        const jet_table_limits_t *limits)
+{
+    return jet_table_store_init_hooks(store, limits, NULL);
+}
+
+jet_table_status_t jet_table_store_recover(jet_table_store_t *store,
+                                           const jet_table_limits_t *limits,
+                                           const jet_table_hooks_t *hooks)
+{
+    jet_table_status_t st = configure(store, limits, hooks);
+    jet_table_status_t fst;
+    uint8_t active;
+    uint8_t previous;
+    uint32_t kept = 0u;
+    const jet_table_slot_t *sl;
+
+    if (st != JET_TABLE_OK) {
+        return st;
+    }
+    set_staged(store, JET_TABLE_NO_SLOT);
+    if (!commit_valid(store->commit)) {
+        set_commit(store, JET_TABLE_NO_SLOT, JET_TABLE_NO_SLOT);
+        st = JET_TABLE_E_CORRUPT;
+    }
+    active = active_index(store);
+    previous = previous_index(store);
+    sl = slot_at(store, active);
+    if (sl != NULL && !slot_intact(sl)) {
+        active = JET_TABLE_NO_SLOT;
+        st = JET_TABLE_E_CORRUPT;
+    }
+    sl = slot_at(store, previous);
+    if (sl != NULL && !slot_intact(sl)) {
+        previous = JET_TABLE_NO_SLOT;
+        st = JET_TABLE_E_CORRUPT;
+    }
+    if (active != active_index(store) || previous != previous_index(store)) {
+        set_commit(store, active, previous);
+    }
+    /* The floor is at least every kept table's version (and the retained floor). */
+    kept = store->version_floor;
+    sl = slot_at(store, active);
+    if (sl != NULL && sl->header.version > kept) {
+        kept = sl->header.version;
+    }
+    sl = slot_at(store, previous);
+    if (sl != NULL && sl->header.version > kept) {
+        kept = sl->header.version;
+    }
+    fst = load_floor(store, kept);
+    return st != JET_TABLE_OK ? st : fst;
 }
 
 jet_table_status_t jet_table_stage(jet_table_store_t *store, const uint8_t *image, size_t len)
@@ -511,46 +691,41 @@ jet_table_status_t jet_table_stage(jet_table_store_t *store, const uint8_t *imag
     if (store == NULL || image == NULL) {
         return JET_TABLE_E_NULL;
     }
-    st = validate_image(image, len, &store->limits, store->version_floor, &h);
+    st = validate_image(image, len, &store->limits, store->version_floor, &store->hooks.auth, &h);
     if (st != JET_TABLE_OK) {
         return st; /* nothing touched */
     }
     /* The slot that is neither active nor previous: the staged one, or a free one. */
-    if (slot_ok(store->staged)) {
-        target = store->staged;
-    } else {
-        for (i = 0u; i < JET_TABLE_SLOTS; ++i) {
-            if (i != store->active && i != store->previous) {
-                target = i;
-                break;
-            }
+    for (i = 0u; i < JET_TABLE_SLOTS && target == JET_TABLE_NO_SLOT; ++i) {
+        if (i != active_index(store) && i != previous_index(store)) {
+            target = i;
         }
     }
-    sl = slot_at(store, target);
-    if (sl == NULL) {
+    if (!slot_ok(target)) {
         return JET_TABLE_E_CORRUPT; /* store bookkeeping damaged: refuse */
     }
-    store->staged = JET_TABLE_NO_SLOT;
-    sl->role = JET_TABLE_SLOT_FREE;
+    sl = &store->slot[target];
+    set_staged(store, JET_TABLE_NO_SLOT); /* the old staged table is overwritten now */
     sl->header = h;
+    FAULT_POINT();
     for (k = 0u; k < h.edge_count; ++k) { /* edge_count <= max_edges <= capacity */
         const uint8_t *rec = image + JET_TABLE_HEADER_LEN + (size_t)k * JET_TABLE_RECORD_LEN;
         sl->edge[k].tick = get_u32(rec);
         sl->edge[k].mask = get_u32(rec + 4u);
+        FAULT_POINT();
     }
     /* The copy must be what was validated (the image may have changed meanwhile). */
     if (!slot_intact(sl)) {
         return JET_TABLE_E_CORRUPT;
     }
-    sl->role = JET_TABLE_SLOT_STAGED;
-    store->staged = target;
+    set_staged(store, target);
     return JET_TABLE_OK;
 }
 
 void jet_table_discard_staged(jet_table_store_t *store)
 {
     if (store != NULL) {
-        slot_free(store, &store->staged);
+        set_staged(store, JET_TABLE_NO_SLOT);
     }
 }
 
@@ -563,37 +738,56 @@ static jet_table_status_t load_or_restore(jet_table_store_t *store, jet_schedule
     if (jet_scheduler_load(sched, slot_edges(sl)) == JET_SCHED_OK) {
         return JET_TABLE_OK;
     }
-    act = slot_at_c(store, store->active);
+    act = slot_at(store, active_index(store));
     if (act != NULL) {
         (void)jet_scheduler_load(sched, slot_edges(act));
     }
     return JET_TABLE_E_SCHEDULER;
 }
 
+/* Raise the floor: durable through the hook first, then in the store. */
+static jet_table_status_t raise_floor(jet_table_store_t *store, uint32_t floor)
+{
+    if (store->hooks.floor_write != NULL &&
+        store->hooks.floor_write(store->hooks.floor_ctx, floor) != 0) {
+        return JET_TABLE_E_PERSIST;
+    }
+    store->version_floor = floor;
+    FAULT_POINT();
+    return JET_TABLE_OK;
+}
+
 static jet_table_status_t activate(jet_table_store_t *store, jet_scheduler_t *sched,
                                    int abort_running)
 {
-    jet_table_slot_t *sl;
+    const jet_table_slot_t *sl;
     jet_table_status_t st;
-    uint8_t old_active;
+    uint8_t staged;
 
     if (store == NULL || sched == NULL) {
         return JET_TABLE_E_NULL;
     }
-    sl = slot_at(store, store->staged);
-    if (sl == NULL || sl->role != JET_TABLE_SLOT_STAGED) {
+    staged = staged_index(store);
+    sl = slot_at(store, staged);
+    if (sl == NULL) {
         return JET_TABLE_E_NOT_STAGED;
     }
     if (!abort_running && jet_scheduler_state(sched) == JET_SCHED_RUNNING) {
         return JET_TABLE_E_BUSY;
     }
     if (!slot_intact(sl)) {
-        slot_free(store, &store->staged);
+        set_staged(store, JET_TABLE_NO_SLOT);
         return JET_TABLE_E_CORRUPT;
     }
     if (sl->header.version <= store->version_floor) {
-        slot_free(store, &store->staged);
+        set_staged(store, JET_TABLE_NO_SLOT);
         return JET_TABLE_E_VERSION_REPLAY;
+    }
+    /* The floor is durable before the new version can become active, so a
+     * reset from here on cannot bring an older version back. */
+    st = raise_floor(store, sl->header.version);
+    if (st != JET_TABLE_OK) {
+        return st;
     }
     if (jet_scheduler_state(sched) == JET_SCHED_RUNNING) {
         jet_scheduler_abort(sched); /* only reached with abort_running */
@@ -602,17 +796,10 @@ static jet_table_status_t activate(jet_table_store_t *store, jet_scheduler_t *sc
     if (st != JET_TABLE_OK) {
         return st;
     }
-    /* The swap: from here on nothing can fail. */
-    old_active = store->active;
-    slot_free(store, &store->previous);
-    if (slot_ok(old_active)) {
-        store->slot[old_active].role = JET_TABLE_SLOT_PREVIOUS;
-        store->previous = old_active;
-    }
-    sl->role = JET_TABLE_SLOT_ACTIVE;
-    store->active = store->staged;
-    store->staged = JET_TABLE_NO_SLOT;
-    store->version_floor = sl->header.version;
+    /* The commit: from here on nothing can fail. The old previous slot is
+     * simply no longer named, so it is free. */
+    set_commit(store, staged, active_index(store));
+    set_staged(store, JET_TABLE_NO_SLOT);
     return JET_TABLE_OK;
 }
 
@@ -626,38 +813,69 @@ jet_table_status_t jet_table_activate_abort(jet_table_store_t *store, jet_schedu
     return activate(store, sched, 1);
 }
 
-jet_table_status_t jet_table_revert(jet_table_store_t *store, jet_scheduler_t *sched)
+jet_table_status_t jet_table_start(jet_table_store_t *store, jet_scheduler_t *sched, uint32_t now)
 {
-    jet_table_slot_t *prev;
-    jet_table_status_t st;
-    uint8_t old_active;
+    const jet_table_slot_t *act;
 
     if (store == NULL || sched == NULL) {
         return JET_TABLE_E_NULL;
     }
-    prev = slot_at(store, store->previous);
-    if (prev == NULL || prev->role != JET_TABLE_SLOT_PREVIOUS) {
+    if (jet_scheduler_state(sched) == JET_SCHED_RUNNING) {
+        jet_scheduler_abort(sched); /* as jet_scheduler_start: the caller lost track */
+        return JET_TABLE_E_BUSY;
+    }
+    act = slot_at(store, active_index(store));
+    if (act == NULL) {
+        jet_scheduler_abort(sched);
+        return JET_TABLE_E_NOT_STAGED;
+    }
+    if (!slot_intact(act)) {
+        jet_scheduler_abort(sched); /* mask 0; nothing is started */
+        return JET_TABLE_E_CORRUPT;
+    }
+    if (jet_scheduler_load(sched, slot_edges(act)) != JET_SCHED_OK ||
+        jet_scheduler_start(sched, now) != JET_SCHED_OK) {
+        return JET_TABLE_E_SCHEDULER;
+    }
+    return JET_TABLE_OK;
+}
+
+jet_table_status_t jet_table_scrub(const jet_table_store_t *store, jet_scheduler_t *sched)
+{
+    const jet_table_status_t st = jet_table_check_active(store);
+
+    if (st == JET_TABLE_E_CORRUPT) {
+        jet_scheduler_abort(sched); /* NULL-safe; RUNNING becomes ABORTED, jets closed */
+    }
+    return st;
+}
+
+jet_table_status_t jet_table_revert(jet_table_store_t *store, jet_scheduler_t *sched)
+{
+    const jet_table_slot_t *prev;
+    jet_table_status_t st;
+    uint8_t previous;
+
+    if (store == NULL || sched == NULL) {
+        return JET_TABLE_E_NULL;
+    }
+    previous = previous_index(store);
+    prev = slot_at(store, previous);
+    if (prev == NULL) {
         return JET_TABLE_E_NO_PREVIOUS;
     }
     if (jet_scheduler_state(sched) == JET_SCHED_RUNNING) {
         return JET_TABLE_E_BUSY;
     }
     if (!slot_intact(prev)) {
-        slot_free(store, &store->previous);
+        set_commit(store, active_index(store), JET_TABLE_NO_SLOT);
         return JET_TABLE_E_CORRUPT;
     }
     st = load_or_restore(store, sched, prev);
     if (st != JET_TABLE_OK) {
         return st;
     }
-    old_active = store->active;
-    prev->role = JET_TABLE_SLOT_ACTIVE;
-    store->active = store->previous;
-    store->previous = JET_TABLE_NO_SLOT;
-    if (slot_ok(old_active)) {
-        store->slot[old_active].role = JET_TABLE_SLOT_PREVIOUS;
-        store->previous = old_active;
-    }
+    set_commit(store, previous, active_index(store));
     return JET_TABLE_OK;
 }
 
@@ -668,7 +886,7 @@ jet_table_status_t jet_table_check_active(const jet_table_store_t *store)
     if (store == NULL) {
         return JET_TABLE_E_NULL;
     }
-    sl = slot_at_c(store, store->active);
+    sl = slot_at(store, active_index(store));
     if (sl == NULL) {
         return JET_TABLE_E_NOT_STAGED;
     }
@@ -678,7 +896,7 @@ jet_table_status_t jet_table_check_active(const jet_table_store_t *store)
 jet_edges_t jet_table_active_edges(const jet_table_store_t *store)
 {
     jet_edges_t none;
-    const jet_table_slot_t *sl = (store != NULL) ? slot_at_c(store, store->active) : NULL;
+    const jet_table_slot_t *sl = (store != NULL) ? slot_at(store, active_index(store)) : NULL;
 
     if (sl != NULL) {
         return slot_edges(sl);
@@ -690,33 +908,29 @@ jet_edges_t jet_table_active_edges(const jet_table_store_t *store)
 
 const jet_table_header_t *jet_table_active_header(const jet_table_store_t *store)
 {
-    const jet_table_slot_t *sl = (store != NULL) ? slot_at_c(store, store->active) : NULL;
+    const jet_table_slot_t *sl = (store != NULL) ? slot_at(store, active_index(store)) : NULL;
     return (sl != NULL) ? &sl->header : NULL;
 }
 
-static uint32_t version_at(const jet_table_store_t *store, int which)
+static uint32_t version_in(const jet_table_store_t *store, uint8_t index)
 {
-    const jet_table_slot_t *sl;
-    if (store == NULL) {
-        return 0u;
-    }
-    sl = slot_at_c(store, which == 0 ? store->active : (which == 1 ? store->previous : store->staged));
+    const jet_table_slot_t *sl = slot_at(store, index);
     return (sl != NULL) ? sl->header.version : 0u;
 }
 
 uint32_t jet_table_active_version(const jet_table_store_t *store)
 {
-    return version_at(store, 0);
+    return (store != NULL) ? version_in(store, active_index(store)) : 0u;
 }
 
 uint32_t jet_table_previous_version(const jet_table_store_t *store)
 {
-    return version_at(store, 1);
+    return (store != NULL) ? version_in(store, previous_index(store)) : 0u;
 }
 
 uint32_t jet_table_staged_version(const jet_table_store_t *store)
 {
-    return version_at(store, 2);
+    return (store != NULL) ? version_in(store, staged_index(store)) : 0u;
 }
 
 uint32_t jet_table_version_floor(const jet_table_store_t *store)

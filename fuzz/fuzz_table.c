@@ -3,22 +3,25 @@
  *
  * Built and run by fuzz/run (clang -fsanitize=fuzzer,address,undefined),
  * seeded with the shared vectors of `python -m jetshape.vectors`; the
- * limits are the vectors' (jet_table_vectors.h).
+ * limits and the (public) test key are the vectors' (jet_table_vectors.h),
+ * the MAC is computed through the mbed TLS adapter (firmware/auth).
  *
- * Each input is used twice:
- *   1. as is: exercises the format rules (most random bytes fail the CRC);
- *   2. "repaired": an exact-size copy whose image-length field and CRC
- *      trailer are rewritten to be consistent, so that mutations reach the
- *      rules behind the CRC (identity, version, edges, pulses).
- * For both, it checks properties and aborts (a finding) when one fails:
- *   - the validator returns one of its own statuses, the same with the
- *     header-only reader for the format rules;
+ * Each input is used as is and "repaired": an exact-size copy whose
+ * image-length field is rewritten to its size and, for a format-2 header,
+ * its MAC recomputed with the test key, then its CRC trailer, so that
+ * mutations reach the rules behind the CRC and the MAC (identity, version,
+ * edges, pulses). Each is checked against the plain limits and against the
+ * limits that require authentication. Properties, any failure aborts (a
+ * finding):
+ *   - the validator returns one of its own statuses; the header-only reader
+ *     agrees with it on the format rules; without a key an image that passes
+ *     them is refused at its key id (v2) or judged as with the key (v1);
  *   - staging returns what the validator returns, and a rejected image
  *     leaves the active table, the previous table and the scheduler as
  *     they were;
- *   - an accepted image re-encodes (jet_table_encode) to exactly its bytes,
- *     activates, and the scheduler then plays exactly its edges; revert
- *     then brings back the base table.
+ *   - an accepted image re-encodes (jet_table_encode, and jet_table_sign
+ *     for v2) to exactly its bytes, activates, starts, and the scheduler
+ *     then plays exactly its edges; revert then brings back the base table.
  * Every buffer handed to the module is exactly as long as the image, so
  * AddressSanitizer reports any read past it.
  */
@@ -26,6 +29,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "jet_auth_mbedtls.h"
 #include "jet_crc32.h"
 #include "jet_scheduler.h"
 #include "jet_table.h"
@@ -37,6 +41,10 @@ static jet_table_store_t store;
 static jet_scheduler_t sched;
 static uint8_t reencoded[JET_TABLE_IMAGE_MAX];
 
+static const jet_auth_key_t keys[1] = {
+    { JET_VECTOR_KEY_ID, jet_vector_key_secret, sizeof jet_vector_key_secret } };
+static const jet_auth_keyring_t ring = { keys, 1u };
+
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
 
 static void check(int ok)
@@ -46,25 +54,41 @@ static void check(int ok)
     }
 }
 
-static const jet_vector_t *base_vector(void)
+static jet_table_hooks_t hooks(void)
+{
+    jet_table_hooks_t h;
+    memset(&h, 0, sizeof h);
+    h.auth.mac = jet_auth_mbedtls_hmac;
+    h.auth.ctx = (void *)&ring;
+    h.auth.sign_key_id = JET_VECTOR_KEY_ID;
+    return h;
+}
+
+static const jet_vector_t *vector(const char *name)
 {
     uint32_t i;
     for (i = 0u; i < JET_VECTOR_COUNT; ++i) {
-        if (strcmp(jet_vectors[i].name, "base_v4") == 0) {
+        if (strcmp(jet_vectors[i].name, name) == 0) {
             return &jet_vectors[i];
         }
     }
     abort();
 }
 
-/* A store with base_v4 active and the scheduler loaded with it. */
-static void fresh_store(void)
+/* A store for `limits` holding the key; with a base table active unless floor is 0. */
+static void fresh_store(const jet_table_limits_t *limits, uint32_t floor)
 {
-    const jet_vector_t *b = base_vector();
+    const jet_table_hooks_t h = hooks();
+    const jet_vector_t *b = vector(limits->require_authentication ? "auth_valid" : "base_v4");
+
     check(jet_scheduler_init(&sched) == JET_SCHED_OK);
-    check(jet_table_store_init(&store, &jet_vector_limits) == JET_TABLE_OK);
-    check(jet_table_stage(&store, b->bytes, b->len) == JET_TABLE_OK);
-    check(jet_table_activate(&store, &sched) == JET_TABLE_OK);
+    check(jet_table_store_init_hooks(&store, limits, &h) == JET_TABLE_OK);
+    if (floor != 0u) {
+        /* the base table sets the floor: base_v4 (v1) or, where v1 is refused, auth_valid (v5) */
+        check(jet_table_stage(&store, b->bytes, b->len) == JET_TABLE_OK);
+        check(jet_table_activate(&store, &sched) == JET_TABLE_OK);
+        check(jet_table_version_floor(&store) == floor);
+    }
 }
 
 static uint32_t get_u32(const uint8_t *p)
@@ -72,46 +96,55 @@ static uint32_t get_u32(const uint8_t *p)
     return ((uint32_t)p[0] << 24) | ((uint32_t)p[1] << 16) | ((uint32_t)p[2] << 8) | (uint32_t)p[3];
 }
 
-static void exercise(const uint8_t *img, size_t len, uint32_t floor)
+static void put_u32(uint8_t *p, uint32_t v)
 {
-    const jet_table_status_t st = jet_table_validate(img, len, &jet_vector_limits, floor);
-    jet_table_header_t h;
-    const jet_table_status_t hs = jet_table_read_header(img, len, &h);
+    p[0] = (uint8_t)(v >> 24);
+    p[1] = (uint8_t)(v >> 16);
+    p[2] = (uint8_t)(v >> 8);
+    p[3] = (uint8_t)v;
+}
+
+static void exercise(const uint8_t *img, size_t len, const jet_table_limits_t *limits, uint32_t floor)
+{
+    const jet_table_hooks_t h = hooks();
+    const jet_table_status_t st = jet_table_validate_auth(img, len, limits, floor, &h.auth);
+    const jet_table_status_t keyless = jet_table_validate(img, len, limits, floor);
+    jet_table_header_t hd;
+    const jet_table_status_t hs = jet_table_read_header(img, len, &hd);
     jet_edges_t before;
     jet_scheduler_t sched_before;
-    jet_table_status_t staged;
+    uint32_t active_before;
 
     check((unsigned)st <= (unsigned)JET_TABLE_E_DURATION_MISMATCH && st != JET_TABLE_E_NULL &&
           st != JET_TABLE_E_LIMITS);
     /* the format rules come first: both readers agree up to rule 8 */
-    if ((unsigned)hs <= (unsigned)JET_TABLE_E_RESERVED && hs != JET_TABLE_OK) {
-        check(st == hs);
+    if (hs != JET_TABLE_OK) {
+        check((unsigned)hs <= (unsigned)JET_TABLE_E_RESERVED && st == hs && keyless == hs);
     } else {
-        check(hs == JET_TABLE_OK);
         check((unsigned)st == 0u || (unsigned)st > (unsigned)JET_TABLE_E_RESERVED);
-        check(h.image_len == len && h.edge_count == (len - JET_TABLE_MIN_IMAGE_LEN) / 8u);
+        check(hd.image_len == len);
+        if (hd.format_major == JET_TABLE_FORMAT_V2) {
+            check(hd.edge_count == (len - JET_TABLE_MIN_IMAGE_LEN - JET_TABLE_MAC_LEN) / 8u);
+            check(keyless == JET_TABLE_E_KEY_UNKNOWN); /* nothing behind the MAC without the key */
+        } else {
+            check(hd.edge_count == (len - JET_TABLE_MIN_IMAGE_LEN) / 8u);
+            check(keyless == st);
+        }
     }
 
-    if (floor == 0u) {
-        /* an empty store: the floor is 0 */
-        check(jet_scheduler_init(&sched) == JET_SCHED_OK);
-        check(jet_table_store_init(&store, &jet_vector_limits) == JET_TABLE_OK);
-    } else {
-        fresh_store();
-    }
+    fresh_store(limits, floor);
     before = jet_table_active_edges(&store);
+    active_before = jet_table_active_version(&store);
     sched_before = sched;
-    staged = jet_table_stage(&store, img, len);
-    check(staged == st);
+    check(jet_table_stage(&store, img, len) == st);
     if (st != JET_TABLE_OK) {
         jet_edges_t after = jet_table_active_edges(&store);
         check(after.edge == before.edge && after.count == before.count);
-        check(jet_table_active_version(&store) == (floor == 0u ? 0u : JET_VECTOR_BASE_VERSION));
+        check(jet_table_active_version(&store) == active_before);
         check(jet_table_staged_version(&store) == 0u);
         check(memcmp(&sched, &sched_before, sizeof sched) == 0);
         check(jet_table_activate(&store, &sched) == JET_TABLE_E_NOT_STAGED);
-        check(jet_table_check_active(&store) ==
-              (floor == 0u ? JET_TABLE_E_NOT_STAGED : JET_TABLE_OK));
+        check(jet_table_check_active(&store) == (floor == 0u ? JET_TABLE_E_NOT_STAGED : JET_TABLE_OK));
         return;
     }
 
@@ -123,37 +156,53 @@ static void exercise(const uint8_t *img, size_t len, uint32_t floor)
         uint32_t i;
         const uint32_t t0 = get_u32(img + len - 4u); /* any start tick: use the CRC */
 
-        check(hs == JET_TABLE_OK);
-        info.spacecraft_id = h.spacecraft_id;
-        info.table_id = h.table_id;
-        info.version = h.version;
-        info.thruster_config_id = h.thruster_config_id;
-        info.tick_rate_hz = h.tick_rate_hz;
-        info.duration_ticks = h.duration_ticks;
+        info.spacecraft_id = hd.spacecraft_id;
+        info.table_id = hd.table_id;
+        info.version = hd.version;
+        info.thruster_config_id = hd.thruster_config_id;
+        info.tick_rate_hz = hd.tick_rate_hz;
+        info.duration_ticks = hd.duration_ticks;
         check(jet_table_activate(&store, &sched) == JET_TABLE_OK);
         e = jet_table_active_edges(&store);
-        check(e.count == h.edge_count);
+        check(e.count == hd.edge_count);
         check(jet_table_encode(&info, e, reencoded, sizeof reencoded, &n) == JET_TABLE_OK);
+        if (hd.format_major == JET_TABLE_FORMAT_V2) {
+            check(jet_table_sign(&h.auth, hd.key_id, reencoded, n, sizeof reencoded, &n) == JET_TABLE_OK);
+        }
         check(n == len && memcmp(reencoded, img, len) == 0);
-        check(jet_table_version_floor(&store) == h.version);
+        check(jet_table_version_floor(&store) == hd.version);
 
         /* the scheduler plays exactly these edges */
-        check(jet_scheduler_start(&sched, t0) == JET_SCHED_OK);
+        check(jet_table_start(&store, &sched, t0) == JET_TABLE_OK);
         for (i = 0u; i + 1u < e.count; ++i) {
             check(jet_scheduler_tick(&sched, t0 + e.edge[i].tick) == e.edge[i].mask);
         }
-        check(jet_scheduler_tick(&sched, t0 + h.duration_ticks) == 0u);
+        check(jet_scheduler_tick(&sched, t0 + hd.duration_ticks) == 0u);
         check(jet_scheduler_state(&sched) == JET_SCHED_DONE);
 
         /* the same image cannot be staged again (replay) */
         check(jet_table_stage(&store, img, len) == JET_TABLE_E_VERSION_REPLAY);
         if (floor != 0u) {
             check(jet_table_revert(&store, &sched) == JET_TABLE_OK);
-            check(jet_table_active_version(&store) == JET_VECTOR_BASE_VERSION);
+            check(jet_table_active_version(&store) == floor);
         } else {
             check(jet_table_revert(&store, &sched) == JET_TABLE_E_NO_PREVIOUS);
         }
     }
+}
+
+/* Lengths, MAC (format-2 header) and CRC made consistent with the bytes. */
+static void repair(uint8_t *copy, size_t size)
+{
+    const int v2 = copy[4] == 0u && copy[5] == JET_TABLE_FORMAT_V2;
+    put_u32(copy + JET_TABLE_OFF_IMAGE_LEN, (uint32_t)size);
+    if (v2 && size >= (size_t)JET_TABLE_MIN_IMAGE_LEN + JET_TABLE_MAC_LEN) {
+        const size_t body = size - JET_TABLE_MAC_LEN - JET_TABLE_CRC_LEN;
+        /* the key id may be one the ring lacks: then the old MAC bytes stay */
+        (void)jet_auth_mbedtls_hmac((void *)&ring, get_u32(copy + JET_TABLE_OFF_KEY_ID), copy, body,
+                                    copy + body);
+    }
+    put_u32(copy + size - JET_TABLE_CRC_LEN, jet_crc32(copy, size - JET_TABLE_CRC_LEN));
 }
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
@@ -164,7 +213,8 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         return 0;
     }
     /* libFuzzer's buffer is exactly `size` bytes */
-    exercise(data, size, JET_VECTOR_BASE_VERSION);
+    exercise(data, size, &jet_vector_limits, JET_VECTOR_BASE_VERSION);
+    exercise(data, size, &jet_vector_limits_auth, vector("auth_valid")->info.version);
 
     if (size < JET_TABLE_MIN_IMAGE_LEN) {
         return 0;
@@ -174,20 +224,11 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         return 0;
     }
     memcpy(copy, data, size);
-    copy[12] = (uint8_t)(size >> 24);
-    copy[13] = (uint8_t)(size >> 16);
-    copy[14] = (uint8_t)(size >> 8);
-    copy[15] = (uint8_t)size;
-    {
-        const uint32_t crc = jet_crc32(copy, size - 4u);
-        copy[size - 4u] = (uint8_t)(crc >> 24);
-        copy[size - 3u] = (uint8_t)(crc >> 16);
-        copy[size - 2u] = (uint8_t)(crc >> 8);
-        copy[size - 1u] = (uint8_t)crc;
-    }
-    /* into an empty store and into one with base_v4 active */
-    exercise(copy, size, 0u);
-    exercise(copy, size, JET_VECTOR_BASE_VERSION);
+    repair(copy, size);
+    /* into an empty store and into one with a base table active */
+    exercise(copy, size, &jet_vector_limits, 0u);
+    exercise(copy, size, &jet_vector_limits, JET_VECTOR_BASE_VERSION);
+    exercise(copy, size, &jet_vector_limits_auth, 0u);
     free(copy);
     return 0;
 }

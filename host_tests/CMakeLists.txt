@@ -182,18 +182,43 @@ add_custom_command(
   COMMAND "${CMAKE_COMMAND}" -E env "PYTHONPATH=${_jet_generator}"
           "${_jet_vec_python}" -m jetshape.vectors "${JETSHAPE_TABLE_VECTORS_DIR}"
   DEPENDS "${_jet_generator}/jetshape/table.py" "${_jet_generator}/jetshape/vectors.py"
+          "${_jet_generator}/jetshape/constants.py" "${_jet_generator}/jetshape/pulses.py"
   COMMENT "jetshape: writing table-image test vectors"
   VERBATIM)
 jet_add_unity_test(NAME test_table
   SOURCES test_table.c "${JETSHAPE_TABLE_VECTORS_DIR}/jet_table_vectors.h"
   INCLUDE_DIRS "${JETSHAPE_TABLE_VECTORS_DIR}"
   LABELS table)
+# Power loss at every write of the store: jet_table.c compiled in with its
+# fault hook (it then defines every jet_table_* symbol, so the runtime's own
+# jet_table.o is not linked).
+jet_add_unity_test(NAME test_store_faults
+  SOURCES test_store_faults.c "${CMAKE_CURRENT_SOURCE_DIR}/../firmware/jet_table.c"
+          "${JETSHAPE_TABLE_VECTORS_DIR}/jet_table_vectors.h"
+  INCLUDE_DIRS "${JETSHAPE_TABLE_VECTORS_DIR}"
+  LABELS table)
+target_compile_definitions(test_store_faults PRIVATE JET_TABLE_FAULT_INJECTION)
+# Authenticated images through the mbed TLS adapter (libmbedtls-dev).
+if(TARGET jetshape_auth_mbedtls)
+  jet_add_unity_test(NAME test_auth
+    SOURCES test_auth.c "${JETSHAPE_TABLE_VECTORS_DIR}/jet_table_vectors.h"
+    INCLUDE_DIRS "${JETSHAPE_TABLE_VECTORS_DIR}"
+    LIBRARIES jetshape_auth_mbedtls
+    LABELS table auth)
+else()
+  message(WARNING "jetshape: mbed TLS not found (apt-get install libmbedtls-dev): "
+                  "test_auth is not built, and authenticated tables are not tested")
+endif()
 # The command-line driver generator/tests/test_table.py uses (it compiles its
 # own copy); built here too so it is held to the project's warning flags.
 add_executable(test_table_tool test_table_tool.c "${JETSHAPE_TABLE_VECTORS_DIR}/jet_table_vectors.h")
 set_target_properties(test_table_tool PROPERTIES C_STANDARD 99 C_EXTENSIONS OFF)
 target_include_directories(test_table_tool PRIVATE "${JETSHAPE_TABLE_VECTORS_DIR}")
 target_link_libraries(test_table_tool PRIVATE jetshape_runtime jetshape_warnings)
+if(TARGET jetshape_auth_mbedtls)
+  target_compile_definitions(test_table_tool PRIVATE JET_TOOL_AUTH)
+  target_link_libraries(test_table_tool PRIVATE jetshape_auth_mbedtls)
+endif()
 # --- END table/crc tests ---
 
 # Generated-table tests (issue 3, generator side): host_tests/generated/.

@@ -277,6 +277,48 @@ static void test_stale_now_changes_nothing(void)
     TEST_ASSERT_EQUAL_UINT32(2u, jet_scheduler_missed(&sched));
 }
 
+/*
+ * The last edge reached late: a schedule of the longest duration, whose end
+ * is passed by one call 1, 256, ... ticks late, up to the documented slack
+ * (2^30), and from a start just before the counter wraps. Every such call
+ * ends the maneuver: DONE, jets closed, never RUNNING with jets open.
+ */
+static void test_last_edge_reached_late_ends_the_maneuver(void)
+{
+    static const jet_edge_t longest[] = {{0u, 0x1u}, {JET_SCHED_MAX_TICK, 0u}};
+    static const uint32_t late[] = {0u, 1u, 256u, 65536u, 0x10000000u, JET_SCHED_LATE_SLACK};
+    static const uint32_t starts[] = {0u, 1000u, 0xFFFFFF00u, 0x80000000u};
+    uint32_t i;
+    uint32_t k;
+
+    TEST_ASSERT_EQUAL_UINT32(0x3FFFFFFFu, JET_SCHED_MAX_TICK); /* 2^30 - 1 */
+    TEST_ASSERT_EQUAL_UINT32(0x40000000u, JET_SCHED_LATE_SLACK);
+    for (k = 0u; k < ARRAY_LEN(starts); ++k) {
+        for (i = 0u; i < ARRAY_LEN(late); ++i) {
+            char msg[64];
+            snprintf(msg, sizeof msg, "start %lu, %lu ticks late", (unsigned long)starts[k],
+                     (unsigned long)late[i]);
+            load_and_start(longest, ARRAY_LEN(longest), starts[k]);
+            TEST_ASSERT_EQUAL_HEX32_MESSAGE(0x1u, jet_scheduler_tick(&sched, starts[k]), msg);
+            TEST_ASSERT_EQUAL_HEX32_MESSAGE(0u, jet_scheduler_tick(&sched, starts[k] + JET_SCHED_MAX_TICK + late[i]), msg);
+            TEST_ASSERT_EQUAL_INT_MESSAGE(JET_SCHED_DONE, jet_scheduler_state(&sched), msg);
+            TEST_ASSERT_EQUAL_HEX32_MESSAGE(0u, jet_scheduler_tick(&sched, starts[k] + 5u), msg);
+        }
+    }
+}
+
+/* The schedule of the defect report: its duration leaves no slack, so it is refused. */
+static void test_schedule_without_slack_for_lateness_is_refused(void)
+{
+    static const jet_edge_t no_slack[] = {{0u, 0x1u}, {0x7FFFFF00u, 0u}};
+    static const jet_edge_t just_over[] = {{0u, 0x1u}, {JET_SCHED_MAX_TICK + 1u, 0u}};
+
+    TEST_ASSERT_EQUAL_INT(JET_SCHED_E_BAD_EDGES, jet_scheduler_load(&sched, view(no_slack, 2u)));
+    TEST_ASSERT_EQUAL_INT(JET_SCHED_E_BAD_EDGES, jet_scheduler_load(&sched, view(just_over, 2u)));
+    TEST_ASSERT_EQUAL_INT(JET_SCHED_E_NOT_LOADED, jet_scheduler_start(&sched, 0u));
+    TEST_ASSERT_EQUAL_HEX32(0u, jet_scheduler_tick(&sched, 0x7FFFFF00u + 256u));
+}
+
 static void test_bad_edge_lists_rejected(void)
 {
     static const jet_edge_t equal_ticks[] = {{0u, 1u}, {4u, 2u}, {4u, 0u}};
@@ -635,6 +677,8 @@ int main(void)
     RUN_TEST(test_missed_ticks_output_what_is_in_force_now);
     RUN_TEST(test_whole_maneuver_missed_in_one_call);
     RUN_TEST(test_stale_now_changes_nothing);
+    RUN_TEST(test_last_edge_reached_late_ends_the_maneuver);
+    RUN_TEST(test_schedule_without_slack_for_lateness_is_refused);
     RUN_TEST(test_bad_edge_lists_rejected);
     RUN_TEST(test_rejected_load_leaves_nothing_loaded);
     RUN_TEST(test_start_without_load_refused);

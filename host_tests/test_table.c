@@ -47,6 +47,28 @@ static const char *status_msg(jet_table_status_t expected, jet_table_status_t ac
 #define ASSERT_SAME_STRING(expected, actual, what) \
     TEST_ASSERT_TRUE_MESSAGE(strcmp((expected), (actual)) == 0, what)
 
+/* The limits a vector is checked against, and what validation without a key gives. */
+static const jet_table_limits_t *limits_of(const jet_vector_t *v)
+{
+    return v->require_auth ? &jet_vector_limits_auth : &jet_vector_limits;
+}
+
+static jet_table_status_t keyless_status(const jet_vector_t *v)
+{
+    return v->needs_key ? JET_TABLE_E_KEY_UNKNOWN : v->status;
+}
+
+/* A slot of the store, for simulating RAM upsets. */
+static jet_table_slot_t *active_slot(void)
+{
+    return &store.slot[JET_TABLE_COMMIT_ACTIVE(store.commit)];
+}
+
+static jet_table_slot_t *previous_slot(void)
+{
+    return &store.slot[JET_TABLE_COMMIT_PREVIOUS(store.commit)];
+}
+
 static const jet_vector_t *vector(const char *name)
 {
     uint32_t i;
@@ -186,9 +208,10 @@ static void test_vectors_validate_to_their_status(void)
     uint32_t i;
     for (i = 0u; i < JET_VECTOR_COUNT; ++i) {
         const jet_vector_t *v = &jet_vectors[i];
-        jet_table_status_t st = jet_table_validate(v->bytes, v->len, &jet_vector_limits, v->floor);
+        jet_table_status_t st = jet_table_validate(v->bytes, v->len, limits_of(v), v->floor);
         ASSERT_SAME_STRING(v->status_name, jet_table_status_name(v->status), v->name);
-        ASSERT_STATUS_MSG(v->status, st, v->name);
+        /* no key on board: an authenticated image goes no further than its key id */
+        ASSERT_STATUS_MSG(keyless_status(v), st, v->name);
     }
 }
 
@@ -214,14 +237,16 @@ static void test_vectors_through_store_leave_active_unchanged(void)
         const jet_vector_t *v = &jet_vectors[i];
         jet_table_status_t st;
         setUp();
+        ASSERT_STATUS(JET_TABLE_OK, jet_table_store_init(&store, limits_of(v)));
         if (v->floor == JET_VECTOR_BASE_VERSION) {
+            TEST_ASSERT_FALSE_MESSAGE(v->require_auth, v->name); /* base_v4 is unauthenticated */
             activate_base();
         } else {
             TEST_ASSERT_EQUAL_UINT32_MESSAGE(0u, v->floor, v->name);
         }
         take_snapshot();
         st = jet_table_stage(&store, v->bytes, v->len);
-        ASSERT_STATUS_MSG(v->status, st, v->name);
+        ASSERT_STATUS_MSG(keyless_status(v), st, v->name);
         if (st != JET_TABLE_OK) {
             assert_unchanged(v->name);
             TEST_ASSERT_EQUAL_UINT32_MESSAGE(0u, jet_table_staged_version(&store), v->name);
@@ -247,7 +272,7 @@ static void test_c_encoder_matches_python_bytes(void)
         const jet_vector_t *v = &jet_vectors[i];
         jet_edges_t e;
         size_t n = 0u;
-        if (!v->has_table) {
+        if (!v->has_table || v->sign) { /* signed ones: test_auth.c */
             continue;
         }
         e.edge = v->edges;
@@ -607,7 +632,7 @@ static void test_revert_with_corrupt_previous_is_refused(void)
     activate_base();
     stage_ok("valid");
     ASSERT_STATUS(JET_TABLE_OK, jet_table_activate(&store, &sched));
-    store.slot[store.previous].edge[1].tick += 1u;
+    previous_slot()->edge[1].tick += 1u;
     take_snapshot();
     ASSERT_STATUS(JET_TABLE_E_CORRUPT, jet_table_revert(&store, &sched));
     snap.previous_version = 0u; /* the corrupt previous table is dropped */
@@ -620,8 +645,292 @@ static void test_check_active_detects_corruption(void)
     ASSERT_STATUS(JET_TABLE_E_NOT_STAGED, jet_table_check_active(&store));
     activate_base();
     ASSERT_STATUS(JET_TABLE_OK, jet_table_check_active(&store));
-    store.slot[store.active].edge[2].mask ^= 0x8u;
+    active_slot()->edge[2].mask ^= 0x8u;
     ASSERT_STATUS(JET_TABLE_E_CORRUPT, jet_table_check_active(&store));
+}
+
+/* ---- starting and scrubbing ------------------------------------------- */
+
+static void test_start_plays_the_checked_active_table(void)
+{
+    const jet_vector_t *v = vector("base_v4");
+    ASSERT_STATUS(JET_TABLE_E_NOT_STAGED, jet_table_start(&store, &sched, 0u));
+    TEST_ASSERT_EQUAL_INT(JET_SCHED_IDLE, jet_scheduler_state(&sched));
+    activate_base();
+    ASSERT_STATUS(JET_TABLE_OK, jet_table_start(&store, &sched, 100u));
+    TEST_ASSERT_EQUAL_INT(JET_SCHED_RUNNING, jet_scheduler_state(&sched));
+    TEST_ASSERT_EQUAL_HEX32(v->edges[0].mask, jet_scheduler_tick(&sched, 100u));
+    /* a start while running is refused and, as jet_scheduler_start, aborts */
+    ASSERT_STATUS(JET_TABLE_E_BUSY, jet_table_start(&store, &sched, 101u));
+    TEST_ASSERT_EQUAL_INT(JET_SCHED_ABORTED, jet_scheduler_state(&sched));
+    TEST_ASSERT_EQUAL_HEX32(0u, jet_scheduler_mask(&sched));
+    /* and a restart replays it from its first edge */
+    ASSERT_STATUS(JET_TABLE_OK, jet_table_start(&store, &sched, 500u));
+    TEST_ASSERT_EQUAL_HEX32(v->edges[0].mask, jet_scheduler_tick(&sched, 500u));
+    ASSERT_STATUS(JET_TABLE_E_NULL, jet_table_start(NULL, &sched, 0u));
+    ASSERT_STATUS(JET_TABLE_E_NULL, jet_table_start(&store, NULL, 0u));
+}
+
+/* A RAM upset turns the active table's first mask into 0xF: all four jets,
+ * both opposing pairs. Starting must refuse it and command every jet closed. */
+static void test_start_refuses_a_corrupted_active_table(void)
+{
+    uint32_t t;
+    activate_base();
+    active_slot()->edge[0].mask = 0xFu;
+    ASSERT_STATUS(JET_TABLE_E_CORRUPT, jet_table_check_active(&store));
+    ASSERT_STATUS(JET_TABLE_E_CORRUPT, jet_table_start(&store, &sched, 0u));
+    TEST_ASSERT_TRUE(jet_scheduler_state(&sched) != JET_SCHED_RUNNING);
+    for (t = 0u; t < 500u; t += 7u) {
+        TEST_ASSERT_EQUAL_HEX32(0u, jet_scheduler_tick(&sched, t));
+    }
+    /* the previous table is still there to revert to */
+    stage_ok("valid");
+    ASSERT_STATUS(JET_TABLE_OK, jet_table_activate(&store, &sched));
+    ASSERT_STATUS(JET_TABLE_OK, jet_table_start(&store, &sched, 0u));
+}
+
+static void test_scrub_aborts_a_maneuver_whose_table_is_corrupted(void)
+{
+    activate_base();
+    ASSERT_STATUS(JET_TABLE_OK, jet_table_start(&store, &sched, 0u));
+    TEST_ASSERT_EQUAL_HEX32(0x5u, jet_scheduler_tick(&sched, 10u));
+    ASSERT_STATUS(JET_TABLE_OK, jet_table_scrub(&store, &sched));
+    TEST_ASSERT_EQUAL_INT(JET_SCHED_RUNNING, jet_scheduler_state(&sched));
+    TEST_ASSERT_EQUAL_HEX32(0x5u, jet_scheduler_tick(&sched, 11u));
+    active_slot()->edge[1].mask = 0xFu; /* the edge the scheduler plays next */
+    ASSERT_STATUS(JET_TABLE_E_CORRUPT, jet_table_scrub(&store, &sched));
+    TEST_ASSERT_EQUAL_INT(JET_SCHED_ABORTED, jet_scheduler_state(&sched));
+    TEST_ASSERT_EQUAL_HEX32(0u, jet_scheduler_mask(&sched));
+    TEST_ASSERT_EQUAL_HEX32(0u, jet_scheduler_tick(&sched, 200u));
+    ASSERT_STATUS(JET_TABLE_E_CORRUPT, jet_table_start(&store, &sched, 300u));
+    TEST_ASSERT_EQUAL_HEX32(0u, jet_scheduler_tick(&sched, 300u));
+    setUp();
+    ASSERT_STATUS(JET_TABLE_E_NOT_STAGED, jet_table_scrub(&store, &sched));
+    ASSERT_STATUS(JET_TABLE_E_NULL, jet_table_scrub(NULL, &sched));
+}
+
+/* ---- limits that fit every thruster configuration --------------------- */
+
+static void test_twenty_opposing_pairs_fit(void)
+{
+    /* 5 positive jets (bits 0, 2, 4, 6, 8) against 4 negative (1, 3, 5, 7) */
+    jet_table_limits_t lim = jet_vector_limits;
+    uint8_t img[JET_TABLE_IMAGE_MAX];
+    jet_edge_t e[3];
+    jet_edges_t view;
+    jet_table_info_t info = vector("valid")->info;
+    size_t n = 0u;
+    uint32_t a;
+    uint32_t b;
+
+    TEST_ASSERT_TRUE(JET_TABLE_MAX_PAIRS >= 256u);
+    lim.jet_count = 9u;
+    lim.allowed_mask[0] = 0x155u;
+    lim.allowed_mask[1] = 0x0AAu;
+    lim.allowed_mask_count = 2u;
+    lim.forbidden_pair_count = 0u;
+    for (a = 0u; a <= 8u; a += 2u) {
+        for (b = 1u; b <= 7u; b += 2u) {
+            lim.forbidden_pair[lim.forbidden_pair_count].a = (uint8_t)a;
+            lim.forbidden_pair[lim.forbidden_pair_count].b = (uint8_t)b;
+            ++lim.forbidden_pair_count;
+        }
+    }
+    TEST_ASSERT_EQUAL_UINT32(20u, lim.forbidden_pair_count);
+    ASSERT_STATUS(JET_TABLE_OK, jet_table_check_limits(&lim));
+    ASSERT_STATUS(JET_TABLE_OK, jet_table_store_init(&store, &lim));
+    e[0].tick = 0u;   e[0].mask = 0x155u;
+    e[1].tick = 50u;  e[1].mask = 0x0AAu;
+    e[2].tick = 100u; e[2].mask = 0u;
+    view.edge = e;
+    view.count = 3u;
+    info.duration_ticks = 100u;
+    ASSERT_STATUS(JET_TABLE_OK, jet_table_encode(&info, view, img, sizeof img, &n));
+    ASSERT_STATUS(JET_TABLE_OK, jet_table_stage(&store, img, n));
+    e[1].mask = 0x0ABu | 0x100u; /* jet 8 with jet 7: the last pair */
+    jet_table_discard_staged(&store);
+    ASSERT_STATUS(JET_TABLE_OK, jet_table_encode(&info, view, img, sizeof img, &n));
+    ASSERT_STATUS(JET_TABLE_E_OPPOSING_JETS, jet_table_validate(img, n, &lim, 0u));
+}
+
+/* ---- the version floor in non-volatile memory ------------------------- */
+
+typedef struct {
+    uint32_t nvm;        /* the persisted floor */
+    int fail_read;
+    int fail_write;
+    uint32_t writes;
+    uint32_t active_at_write; /* the active version when the floor was written */
+} floor_nvm_t;
+
+static floor_nvm_t nvm;
+
+static int nvm_read(void *ctx, uint32_t *floor)
+{
+    floor_nvm_t *m = (floor_nvm_t *)ctx;
+    if (m->fail_read) {
+        return -1;
+    }
+    *floor = m->nvm;
+    return 0;
+}
+
+static int nvm_write(void *ctx, uint32_t floor)
+{
+    floor_nvm_t *m = (floor_nvm_t *)ctx;
+    if (m->fail_write) {
+        return -1;
+    }
+    m->active_at_write = jet_table_active_version(&store);
+    m->nvm = floor;
+    ++m->writes;
+    return 0;
+}
+
+static jet_table_hooks_t nvm_hooks(void)
+{
+    jet_table_hooks_t h;
+    memset(&h, 0, sizeof h);
+    h.floor_read = nvm_read;
+    h.floor_write = nvm_write;
+    h.floor_ctx = &nvm;
+    return h;
+}
+
+static void test_floor_is_written_before_activation_and_survives_reset(void)
+{
+    const jet_table_hooks_t hooks = nvm_hooks();
+    memset(&nvm, 0, sizeof nvm);
+    ASSERT_STATUS(JET_TABLE_OK, jet_table_store_init_hooks(&store, &jet_vector_limits, &hooks));
+    activate_base();
+    TEST_ASSERT_EQUAL_UINT32(4u, nvm.nvm);
+    TEST_ASSERT_EQUAL_UINT32(0u, nvm.active_at_write); /* written before v4 was active */
+    stage_ok("valid");
+    ASSERT_STATUS(JET_TABLE_OK, jet_table_activate(&store, &sched));
+    TEST_ASSERT_EQUAL_UINT32(5u, nvm.nvm);
+    TEST_ASSERT_EQUAL_UINT32(4u, nvm.active_at_write);
+    ASSERT_STATUS(JET_TABLE_OK, jet_table_revert(&store, &sched));
+    TEST_ASSERT_EQUAL_UINT32(2u, nvm.writes); /* a revert writes nothing */
+
+    /* A reset that loses the store (volatile RAM): the floor comes back from NVM. */
+    memset(&store, 0xA5, sizeof store);
+    TEST_ASSERT_EQUAL_INT(JET_SCHED_OK, jet_scheduler_init(&sched));
+    ASSERT_STATUS(JET_TABLE_OK, jet_table_store_init_hooks(&store, &jet_vector_limits, &hooks));
+    TEST_ASSERT_EQUAL_UINT32(5u, jet_table_version_floor(&store));
+    TEST_ASSERT_EQUAL_UINT32(0u, jet_table_active_version(&store));
+    ASSERT_STATUS(JET_TABLE_E_VERSION_REPLAY,
+                  jet_table_stage(&store, vector("base_v4")->bytes, vector("base_v4")->len));
+    ASSERT_STATUS(JET_TABLE_E_VERSION_REPLAY,
+                  jet_table_stage(&store, vector("valid")->bytes, vector("valid")->len));
+    /* Without the hooks the same reset would have rolled the floor back to 0. */
+    ASSERT_STATUS(JET_TABLE_OK, jet_table_store_init(&store, &jet_vector_limits));
+    stage_ok("base_v4");
+}
+
+static void test_floor_write_failure_refuses_activation(void)
+{
+    const jet_table_hooks_t hooks = nvm_hooks();
+    memset(&nvm, 0, sizeof nvm);
+    ASSERT_STATUS(JET_TABLE_OK, jet_table_store_init_hooks(&store, &jet_vector_limits, &hooks));
+    activate_base();
+    ASSERT_STATUS(JET_TABLE_OK, jet_table_start(&store, &sched, 0u));
+    stage_ok("valid");
+    nvm.fail_write = 1;
+    take_snapshot();
+    ASSERT_STATUS(JET_TABLE_E_PERSIST, jet_table_activate_abort(&store, &sched));
+    assert_unchanged("floor write failed"); /* the maneuver runs on */
+    TEST_ASSERT_EQUAL_INT(JET_SCHED_RUNNING, jet_scheduler_state(&sched));
+    TEST_ASSERT_EQUAL_UINT32(5u, jet_table_staged_version(&store));
+    nvm.fail_write = 0;
+    ASSERT_STATUS(JET_TABLE_OK, jet_table_activate_abort(&store, &sched));
+    TEST_ASSERT_EQUAL_UINT32(5u, nvm.nvm);
+}
+
+static void test_floor_read_failure_fails_closed(void)
+{
+    const jet_table_hooks_t hooks = nvm_hooks();
+    jet_table_hooks_t half = hooks;
+    memset(&nvm, 0, sizeof nvm);
+    nvm.fail_read = 1;
+    ASSERT_STATUS(JET_TABLE_E_PERSIST, jet_table_store_init_hooks(&store, &jet_vector_limits, &hooks));
+    TEST_ASSERT_EQUAL_UINT32(0xFFFFFFFFu, jet_table_version_floor(&store));
+    ASSERT_STATUS(JET_TABLE_E_VERSION_REPLAY,
+                  jet_table_stage(&store, vector("valid")->bytes, vector("valid")->len));
+    half.floor_write = NULL;
+    ASSERT_STATUS(JET_TABLE_E_NULL, jet_table_store_init_hooks(&store, &jet_vector_limits, &half));
+}
+
+/* ---- recovery of a store in retained memory --------------------------- */
+
+static void test_recover_keeps_the_committed_tables(void)
+{
+    const jet_table_hooks_t hooks = nvm_hooks();
+    memset(&nvm, 0, sizeof nvm);
+    ASSERT_STATUS(JET_TABLE_OK, jet_table_store_init_hooks(&store, &jet_vector_limits, &hooks));
+    activate_base();
+    stage_ok("valid");
+    ASSERT_STATUS(JET_TABLE_OK, jet_table_activate(&store, &sched));
+    {
+        /* version 6, staged only: a reset drops it */
+        uint8_t img[JET_TABLE_IMAGE_MAX];
+        size_t n = 0u;
+        jet_table_info_t info = vector("valid")->info;
+        jet_edges_t e;
+        info.version = 6u;
+        e.edge = vector("valid")->edges;
+        e.count = vector("valid")->edge_count;
+        ASSERT_STATUS(JET_TABLE_OK, jet_table_encode(&info, e, img, sizeof img, &n));
+        ASSERT_STATUS(JET_TABLE_OK, jet_table_stage(&store, img, n));
+        TEST_ASSERT_EQUAL_UINT32(6u, jet_table_staged_version(&store));
+    }
+    /* reset: the scheduler (ordinary RAM) is lost, the store is retained */
+    memset(&sched, 0xA5, sizeof sched);
+    TEST_ASSERT_EQUAL_INT(JET_SCHED_OK, jet_scheduler_init(&sched));
+    ASSERT_STATUS(JET_TABLE_OK, jet_table_store_recover(&store, &jet_vector_limits, &hooks));
+    TEST_ASSERT_EQUAL_UINT32(5u, jet_table_active_version(&store));
+    TEST_ASSERT_EQUAL_UINT32(4u, jet_table_previous_version(&store));
+    TEST_ASSERT_EQUAL_UINT32(0u, jet_table_staged_version(&store));
+    TEST_ASSERT_EQUAL_UINT32(5u, jet_table_version_floor(&store));
+    ASSERT_STATUS(JET_TABLE_OK, jet_table_start(&store, &sched, 0u));
+    TEST_ASSERT_EQUAL_HEX32(vector("valid")->edges[0].mask, jet_scheduler_tick(&sched, 0u));
+    jet_scheduler_abort(&sched);
+    ASSERT_STATUS(JET_TABLE_OK, jet_table_revert(&store, &sched));
+    TEST_ASSERT_EQUAL_UINT32(4u, jet_table_active_version(&store));
+    /* recovering twice gives the same */
+    ASSERT_STATUS(JET_TABLE_OK, jet_table_store_recover(&store, &jet_vector_limits, &hooks));
+    TEST_ASSERT_EQUAL_UINT32(4u, jet_table_active_version(&store));
+    TEST_ASSERT_EQUAL_UINT32(5u, jet_table_previous_version(&store));
+}
+
+static void test_recover_drops_what_is_corrupted(void)
+{
+    activate_base();
+    stage_ok("valid");
+    ASSERT_STATUS(JET_TABLE_OK, jet_table_activate(&store, &sched));
+    active_slot()->edge[0].tick ^= 0x40u;
+    ASSERT_STATUS(JET_TABLE_E_CORRUPT, jet_table_store_recover(&store, &jet_vector_limits, NULL));
+    TEST_ASSERT_EQUAL_UINT32(0u, jet_table_active_version(&store));
+    TEST_ASSERT_EQUAL_UINT32(4u, jet_table_previous_version(&store));
+    TEST_ASSERT_EQUAL_UINT32(5u, jet_table_version_floor(&store)); /* kept: no replay of v5 */
+    ASSERT_STATUS(JET_TABLE_E_NOT_STAGED, jet_table_start(&store, &sched, 0u));
+    ASSERT_STATUS(JET_TABLE_OK, jet_table_revert(&store, &sched));
+    TEST_ASSERT_EQUAL_UINT32(4u, jet_table_active_version(&store));
+    /* a damaged commit word names no table at all */
+    store.commit ^= 0x00010000u;
+    ASSERT_STATUS(JET_TABLE_E_CORRUPT, jet_table_store_recover(&store, &jet_vector_limits, NULL));
+    TEST_ASSERT_EQUAL_UINT32(0u, jet_table_active_version(&store));
+    TEST_ASSERT_EQUAL_UINT32(0u, jet_table_previous_version(&store));
+}
+
+static void test_recover_refuses_bad_limits(void)
+{
+    jet_table_limits_t bad = jet_vector_limits;
+    activate_base();
+    bad.jet_count = 0u;
+    take_snapshot();
+    ASSERT_STATUS(JET_TABLE_E_LIMITS, jet_table_store_recover(&store, &bad, NULL));
+    assert_unchanged("recover with bad limits");
 }
 
 int main(void)
@@ -654,5 +963,15 @@ int main(void)
     RUN_TEST(test_staging_keeps_the_previous_table);
     RUN_TEST(test_revert_with_corrupt_previous_is_refused);
     RUN_TEST(test_check_active_detects_corruption);
+    RUN_TEST(test_start_plays_the_checked_active_table);
+    RUN_TEST(test_start_refuses_a_corrupted_active_table);
+    RUN_TEST(test_scrub_aborts_a_maneuver_whose_table_is_corrupted);
+    RUN_TEST(test_twenty_opposing_pairs_fit);
+    RUN_TEST(test_floor_is_written_before_activation_and_survives_reset);
+    RUN_TEST(test_floor_write_failure_refuses_activation);
+    RUN_TEST(test_floor_read_failure_fails_closed);
+    RUN_TEST(test_recover_keeps_the_committed_tables);
+    RUN_TEST(test_recover_drops_what_is_corrupted);
+    RUN_TEST(test_recover_refuses_bad_limits);
     return UNITY_END();
 }

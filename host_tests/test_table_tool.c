@@ -5,12 +5,17 @@
  *
  *   test_table_tool encode OUT SC TABLE VERSION CONFIG RATE DURATION [TICK:MASK]...
  *       jet_table_encode() the table and write the image to OUT.
- *   test_table_tool validate FLOOR FILE...
+ *   test_table_tool sign IN OUT
+ *       jet_table_sign() the v1 image IN with the vectors' test key into OUT.
+ *   test_table_tool validate FLOOR [--require-auth] FILE...
  *       print, one line per FILE, jet_table_status_name() of
- *       jet_table_validate(FILE's bytes, jet_vector_limits, FLOOR).
+ *       jet_table_validate_auth(FILE's bytes, jet_vector_limits (or
+ *       jet_vector_limits_auth), FLOOR, the test key).
  *
  * Needs jet_table_vectors.h (python -m jetshape.vectors DIR) on the include
- * path for the limits. Exit code 0, or 2 on a usage or I/O error.
+ * path for the limits and the key. Built with -DJET_TOOL_AUTH the key is held
+ * through the mbed TLS adapter (firmware/auth); without it there is no key
+ * on board, and `sign` is refused. Exit code 0, or 2 on a usage or I/O error.
  */
 #include <stdio.h>
 #include <stdlib.h>
@@ -18,11 +23,46 @@
 
 #include "jet_table.h"
 #include "jet_table_vectors.h"
+#ifdef JET_TOOL_AUTH
+#include "jet_auth_mbedtls.h"
+#endif
 
 #define TOOL_MAX_FILE (JET_TABLE_IMAGE_MAX * 4u)
 
 static uint8_t image[TOOL_MAX_FILE];
 static jet_edge_t edges[JET_TABLE_MAX_EDGES];
+
+#ifdef JET_TOOL_AUTH
+static const jet_auth_key_t tool_keys[1] = {
+    { JET_VECTOR_KEY_ID, jet_vector_key_secret, sizeof jet_vector_key_secret } };
+static const jet_auth_keyring_t tool_ring = { tool_keys, 1u };
+static const jet_auth_t tool_auth = { jet_auth_mbedtls_hmac, (void *)&tool_ring, JET_VECTOR_KEY_ID };
+#define TOOL_AUTH (&tool_auth)
+#define TOOL_CAN_SIGN 1
+#else
+#define TOOL_AUTH ((const jet_auth_t *)NULL)
+#define TOOL_CAN_SIGN 0
+#endif
+
+static int read_file(const char *path, size_t *n)
+{
+    FILE *f = fopen(path, "rb");
+    if (f == NULL) {
+        return 0;
+    }
+    *n = fread(image, 1u, sizeof image, f);
+    (void)fclose(f);
+    return 1;
+}
+
+static int write_file(const char *path, size_t n)
+{
+    FILE *f = fopen(path, "wb");
+    if (f == NULL || fwrite(image, 1u, n, f) != n) {
+        return 0;
+    }
+    return fclose(f) == 0;
+}
 
 static int parse_u32(const char *s, uint32_t *out)
 {
@@ -42,7 +82,6 @@ static int do_encode(int argc, char **argv)
     size_t n = 0u;
     uint32_t count = 0u;
     int i;
-    FILE *f;
 
     if (argc < 9 || !parse_u32(argv[3], &info.spacecraft_id) || !parse_u32(argv[4], &info.table_id) ||
         !parse_u32(argv[5], &info.version) || !parse_u32(argv[6], &info.thruster_config_id) ||
@@ -68,30 +107,40 @@ static int do_encode(int argc, char **argv)
     if (jet_table_encode(&info, e, image, sizeof image, &n) != JET_TABLE_OK) {
         return 2;
     }
-    f = fopen(argv[2], "wb");
-    if (f == NULL || fwrite(image, 1u, n, f) != n) {
+    return write_file(argv[2], n) ? 0 : 2;
+}
+
+static int do_sign(int argc, char **argv)
+{
+    size_t n = 0u;
+    size_t signed_len = 0u;
+
+    if (argc != 4 || !TOOL_CAN_SIGN || !read_file(argv[2], &n) ||
+        jet_table_sign(TOOL_AUTH, JET_VECTOR_KEY_ID, image, n, sizeof image, &signed_len) != JET_TABLE_OK) {
         return 2;
     }
-    return fclose(f) == 0 ? 0 : 2;
+    return write_file(argv[3], signed_len) ? 0 : 2;
 }
 
 static int do_validate(int argc, char **argv)
 {
+    const jet_table_limits_t *limits = &jet_vector_limits;
     uint32_t floor;
-    int i;
+    int i = 3;
 
     if (argc < 3 || !parse_u32(argv[2], &floor)) {
         return 2;
     }
-    for (i = 3; i < argc; ++i) {
-        size_t n;
-        FILE *f = fopen(argv[i], "rb");
-        if (f == NULL) {
+    if (argc > 3 && strcmp(argv[3], "--require-auth") == 0) {
+        limits = &jet_vector_limits_auth;
+        ++i;
+    }
+    for (; i < argc; ++i) {
+        size_t n = 0u;
+        if (!read_file(argv[i], &n)) {
             return 2;
         }
-        n = fread(image, 1u, sizeof image, f);
-        (void)fclose(f);
-        printf("%s\n", jet_table_status_name(jet_table_validate(image, n, &jet_vector_limits, floor)));
+        printf("%s\n", jet_table_status_name(jet_table_validate_auth(image, n, limits, floor, TOOL_AUTH)));
     }
     return 0;
 }
@@ -101,10 +150,13 @@ int main(int argc, char **argv)
     if (argc >= 2 && strcmp(argv[1], "encode") == 0) {
         return do_encode(argc, argv);
     }
+    if (argc >= 2 && strcmp(argv[1], "sign") == 0) {
+        return do_sign(argc, argv);
+    }
     if (argc >= 2 && strcmp(argv[1], "validate") == 0) {
         return do_validate(argc, argv);
     }
     fprintf(stderr, "usage: test_table_tool encode OUT SC TABLE VERSION CONFIG RATE DURATION "
-                    "[TICK:MASK]... | validate FLOOR FILE...\n");
+                    "[TICK:MASK]... | sign IN OUT | validate FLOOR [--require-auth] FILE...\n");
     return 2;
 }

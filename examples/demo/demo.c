@@ -1,14 +1,19 @@
 /*
  * demo.c - play the schedule generated for examples/paper_case1_robust.toml
- * through the jetshape scheduler, one call per tick as a periodic ISR would,
- * and print the jet timeline: every tick at which the valve mask changes.
+ * through the jetshape table store and scheduler, one call per tick as a
+ * periodic ISR would, and print the jet timeline: every tick at which the
+ * valve mask changes.
  *
  * Built by `make demo` against build/demo/pc1r_table.c (prefix "pc1r" is
- * [output].prefix of that spec).
+ * [output].prefix of that spec). The table goes through the store first
+ * (examples/example_store.h): validated, activated, and started with
+ * jet_table_start(), which refuses a table whose CRC no longer matches.
  */
 #include <stdint.h>
 #include <stdio.h>
+#include "example_store.h"
 #include "jet_scheduler.h"
+#include "jet_table.h"
 #include "pc1r_config.h"
 #include "pc1r_table.h"
 
@@ -27,13 +32,20 @@ static void print_jets(uint32_t mask)
 
 int main(void)
 {
+    static jet_table_store_t store;
     jet_scheduler_t s;
+    jet_table_status_t st = JET_TABLE_E_SCHEDULER;
     uint32_t k;
     uint32_t last = 0xFFFFFFFFu;
 
-    if (jet_scheduler_init(&s) != JET_SCHED_OK || jet_scheduler_load(&s, pc1r_edges) != JET_SCHED_OK ||
-        jet_scheduler_start(&s, 0u) != JET_SCHED_OK) {
-        fprintf(stderr, "demo: the scheduler refused the table\n");
+    if (jet_scheduler_init(&s) == JET_SCHED_OK) {
+        st = example_store_load(&store, &s);
+    }
+    if (st == JET_TABLE_OK) {
+        st = jet_table_start(&store, &s, 0u);
+    }
+    if (st != JET_TABLE_OK) {
+        fprintf(stderr, "demo: the table was refused: %s\n", jet_table_status_name(st));
         return 1;
     }
     printf("jet timeline at %u Hz (tick 0 = first valve command)\n", (unsigned)PC1R_TICK_RATE_HZ);

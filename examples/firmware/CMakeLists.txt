@@ -42,5 +42,7 @@ set_target_properties(fw PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTEN
 # Generates <build>/jetshape/pc1r/{pc1r_table.c,pc1r_table.h,pc1r_config.h,manifest.json}
 # at build time, compiles the table into fw, links jetshape_runtime.
 jetshape_add_table(fw SPEC ../paper_case1_robust.toml)
+# examples/example_store.h: the table through the store, shared with the demo.
+target_include_directories(fw PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/..")
 target_link_libraries(fw PRIVATE jetshape_target_mps2_an386 jetshape_warnings)
 target_compile_options(fw PRIVATE -Wdouble-promotion)

@@ -5,6 +5,11 @@
  * Plays the schedule that jetshape_add_table() generates at build time from
  * examples/paper_case1_robust.toml (prefix "pc1r", its [output] prefix):
  *
+ *   - the table goes through the table store first (examples/example_store.h):
+ *     encoded, validated against the on-board limits, activated, and started
+ *     with jet_table_start(), which refuses a table whose CRC no longer
+ *     matches; main() scrubs it (jet_table_scrub) after every interrupt,
+ *     which would abort the maneuver, jets closed, if its RAM were corrupted;
  *   - SysTick interrupts at the table's tick rate (PC1R_TICK_RATE_HZ), clocked
  *     from the core clock (fw_board.h);
  *   - its handler calls jet_scheduler_tick() once per interrupt with a tick
@@ -16,18 +21,21 @@
  *     (I/O stays out of the interrupt handler), then a summary line;
  *   - main()'s return value is QEMU's exit status (firmware/target):
  *         0  maneuver DONE, no missed edge, every edge reported
- *         1  the scheduler refused the table, or SysTick cannot make the rate
+ *         1  the store or the scheduler refused the table
  *         2  edges missed (jet_scheduler_missed() > 0)
  *         3  not DONE within one second (of ticks) after the duration
  *         4  the edge queue overflowed, or the edge count is not the table's
+ *         5  the scrub found the active table corrupted (maneuver aborted)
  *
  * The tick path is integer-only; no heap (printf's own buffer aside, newlib).
  */
 #include <stdint.h>
 #include <stdio.h>
 
+#include "example_store.h"
 #include "fw_board.h"
 #include "jet_scheduler.h"
+#include "jet_table.h"
 #include "pc1r_config.h"
 #include "pc1r_table.h"
 
@@ -54,6 +62,9 @@ typedef struct {
 } fw_event_t;
 
 static jet_scheduler_t fw_sched;
+/* On a real board the store sits in memory that survives a reset, and the
+ * boot calls jet_table_store_recover() on it (docs/table-format.md). */
+static jet_table_store_t fw_store;
 static volatile fw_event_t fw_queue[FW_QUEUE_SIZE];
 static volatile uint32_t fw_head;     /* events written (handler) */
 static volatile uint32_t fw_tail;     /* events printed (main) */
@@ -69,8 +80,10 @@ void jet_target_systick_handler(void)
 {
     const uint32_t now = fw_now;
     uint32_t at = 0u;
+    /* the edge is due when `now` is at or after it: within the scheduler's
+     * "now or later" window (JET_SCHED_MAX_TICK + JET_SCHED_LATE_SLACK) */
     const int edge_due = jet_scheduler_next_edge(&fw_sched, &at) == JET_SCHED_OK &&
-                         (uint32_t)(now - at) < 0x80000000u;
+                         (uint32_t)(now - at) <= JET_SCHED_MAX_TICK + JET_SCHED_LATE_SLACK;
 
     fw_valves = jet_scheduler_tick(&fw_sched, now);
     if (edge_due) {
@@ -121,6 +134,8 @@ int main(void)
     uint32_t reported = 0u;
     uint32_t missed;
     jet_sched_state_t state;
+    jet_table_status_t st = JET_TABLE_E_SCHEDULER;
+    int corrupted = 0;
     int status;
 
     printf("jetshape example firmware: pc1r, %lu edges, %lu ticks at %lu Hz; "
@@ -133,10 +148,14 @@ int main(void)
      * takes effect one tick period after SysTick is enabled. */
     fw_now = 0u;
     fw_start = 0u;
-    if (jet_scheduler_init(&fw_sched) != JET_SCHED_OK ||
-        jet_scheduler_load(&fw_sched, pc1r_edges) != JET_SCHED_OK ||
-        jet_scheduler_start(&fw_sched, fw_start) != JET_SCHED_OK) {
-        printf("error: the scheduler refused the table\n");
+    if (jet_scheduler_init(&fw_sched) == JET_SCHED_OK) {
+        st = example_store_load(&fw_store, &fw_sched);
+    }
+    if (st == JET_TABLE_OK) {
+        st = jet_table_start(&fw_store, &fw_sched, fw_start);
+    }
+    if (st != JET_TABLE_OK) {
+        printf("error: the table was refused: %s\n", jet_table_status_name(st));
         return 1;
     }
     systick_start();
@@ -147,6 +166,12 @@ int main(void)
     while (jet_scheduler_state(&fw_sched) == JET_SCHED_RUNNING && fw_now <= FW_TIMEOUT_TICKS) {
         __asm__ volatile("wfi" ::: "memory");
         reported += drain();
+        /* Outside the interrupt: a corrupted table is never played on. The
+         * handler may preempt this; its tick then sees ABORTED at the latest
+         * on its next call, and commands the jets closed. */
+        if (jet_table_scrub(&fw_store, &fw_sched) == JET_TABLE_E_CORRUPT) {
+            corrupted = 1;
+        }
     }
     systick_stop();
     if (jet_scheduler_state(&fw_sched) == JET_SCHED_RUNNING) {
@@ -157,7 +182,9 @@ int main(void)
 
     state = jet_scheduler_state(&fw_sched);
     missed = jet_scheduler_missed(&fw_sched);
-    if (state != JET_SCHED_DONE) {
+    if (corrupted) {
+        status = 5;
+    } else if (state != JET_SCHED_DONE) {
         status = 3;
     } else if (missed != 0u) {
         status = 2;

@@ -34,11 +34,11 @@ from fractions import Fraction
 import numpy as np
 
 from . import response
+from .constants import MAX_TICK
 from .plant import Plant
+from .pulses import PulseTracker
 from .spec import Jets, Spec, SpecError, Timing
 
-# The scheduler's bound on a schedule's duration (firmware/jet_scheduler.h).
-MAX_TICK = 0x7FFFFFFF
 # Local-search bound: each accepted move strictly lowers the cost, so the
 # search ends anyway; this only caps the work on pathological inputs.
 MAX_ROUNDS = 200
@@ -215,12 +215,9 @@ def _transition_ticks(trans, var_of, var_ticks, two_sided: bool) -> list[int]:
 # --------------------------------------------------------------- feasibility
 
 
-def _pulses(trans, ticks, side):
-    """[(open tick, close tick)] of one side, in time order."""
-    seq = sorted((ticks[i], tr.opens) for i, tr in enumerate(trans) if tr.side == side)
-    opens = [k for k, o in seq if o]
-    closes = [k for k, o in seq if not o]
-    return list(zip(opens, closes)), seq
+def _side_sequence(trans, ticks, side) -> list[tuple[int, bool]]:
+    """(tick, opens) of one side's transitions, in time order."""
+    return sorted((ticks[i], tr.opens) for i, tr in enumerate(trans) if tr.side == side)
 
 
 def violation(trans, ticks, jets: Jets, timing: Timing) -> SpecError | None:
@@ -234,23 +231,26 @@ def violation(trans, ticks, jets: Jets, timing: Timing) -> SpecError | None:
     for side in (1, -1):
         names = ", ".join(j.name for j in jets.jets if j.side == side)
         what = f"{SIDE_NAMES[side]} jets ({names})"
-        pulses, seq = _pulses(trans, ticks, side)
-        if any(b[0] <= a[0] for a, b in zip(seq, seq[1:])) or [o for _, o in seq] != [True, False] * len(pulses):
+        seq = _side_sequence(trans, ticks, side)
+        if any(b[0] <= a[0] for a, b in zip(seq, seq[1:])) or [o for _, o in seq] != [True, False] * (len(seq) // 2):
             return SpecError("timing.tick_rate", f"the {what} switch twice in one tick: the tick is too coarse for this schedule")
-        for n, (a, b) in enumerate(pulses, 1):
-            if b - a < min_on:
-                return SpecError(
-                    "timing.min_on_time",
-                    f"pulse {n} of the {what}, commanded at tick {a}, lasts {b - a} ticks ({(b - a) / rate:.6g} s): "
-                    f"{min_on - (b - a)} ticks ({(min_on - (b - a)) / rate:.6g} s) short of {timing.min_on_time:g} s ({min_on} ticks)",
-                )
-        for n, ((_, b), (c, _)) in enumerate(zip(pulses, pulses[1:]), 1):
-            if c - b < min_off:
-                return SpecError(
-                    "timing.min_off_time",
-                    f"the gap after pulse {n} of the {what}, from tick {b}, lasts {c - b} ticks ({(c - b) / rate:.6g} s): "
-                    f"{min_off - (c - b)} ticks ({(min_off - (c - b)) / rate:.6g} s) short of {timing.min_off_time:g} s ({min_off} ticks)",
-                )
+        # One side's jets switch together: the side is one jet to the valve rule.
+        tracker = PulseTracker(1, min_on, min_off)
+        fault = next(filter(None, (tracker.step(k, int(opens)) for k, opens in seq)), None)
+        if fault is None:
+            continue
+        short = fault.minimum - fault.ticks
+        if fault.rule == "E_MIN_ON":
+            return SpecError(
+                "timing.min_on_time",
+                f"pulse {fault.pulse} of the {what}, commanded at tick {fault.start}, lasts {fault.ticks} ticks ({fault.ticks / rate:.6g} s): "
+                f"{short} ticks ({short / rate:.6g} s) short of {timing.min_on_time:g} s ({min_on} ticks)",
+            )
+        return SpecError(
+            "timing.min_off_time",
+            f"the gap after pulse {fault.pulse} of the {what}, from tick {fault.start}, lasts {fault.ticks} ticks ({fault.ticks / rate:.6g} s): "
+            f"{short} ticks ({short / rate:.6g} s) short of {timing.min_off_time:g} s ({min_off} ticks)",
+        )
     return None
 
 

@@ -5,21 +5,29 @@ Writes into OUTDIR:
 * ``<name>.bin``       -- one image per vector: the valid ones and one per
                           kind of fault, each built by :mod:`jetshape.table`;
 * ``index.txt``        -- one line per vector: name, expected status,
-                          version floor, file, description (``#`` comments);
-* ``limits.json``      -- the on-board limits every vector is checked against
+                          version floor, limits file, file, description
+                          (``#`` comments);
+* ``limits.json``      -- the on-board limits most vectors are checked against
                           (usable with ``jetshape inspect --limits``);
+* ``limits_auth.json`` -- the same, requiring authentication (the vectors of
+                          the policy rule 9a);
+* ``key.toml``         -- the key file of :data:`KEY`, the public test key the
+                          authenticated (v2) vectors are signed with;
 * ``jet_table_vectors.h`` -- the same vectors as C data (bytes, expected
                           status enum and name, floor, and for the images the
-                          C encoder can produce, the table content), included
-                          by ``host_tests/test_table.c`` and ``fuzz/fuzz_table.c``.
+                          C encoder (and signer) can produce, the table
+                          content), included by the C table tests and
+                          ``fuzz/fuzz_table.c``.
 
 Every vector's expected status is what :func:`jetshape.table.validate`
-returns for it; :func:`build_vectors` asserts that, so Python and C are held
-to one list. The output is deterministic (no timestamps).
+returns for it with :data:`KEY` as the on-board key; :func:`build_vectors`
+asserts that, so Python and C are held to one list. The output is
+deterministic (no timestamps).
 """
 
 from __future__ import annotations
 
+import hashlib
 import json
 import sys
 from dataclasses import dataclass, replace
@@ -42,6 +50,16 @@ LIMITS = T.OnboardLimits(
     min_off_ticks=5,
     max_duration_ticks=60000,
 )
+LIMITS_AUTH = replace(LIMITS, require_authentication=True)
+
+# The key the authenticated vectors are signed with. Derived from a public
+# phrase and published here on purpose, like the keys of RFC 4231: a test
+# key, never a flight key (those live in key files outside any repository).
+KEY = T.TableKey(9, hashlib.sha256(b"jetshape public test key - never a flight key").digest())
+# A key the spacecraft does not hold, and the right id with the wrong secret.
+OTHER_KEY = T.TableKey(10, hashlib.sha256(b"jetshape public test key 10").digest())
+WRONG_SECRET = T.TableKey(KEY.key_id, hashlib.sha256(b"jetshape wrong secret").digest())
+
 BASE_VERSION = 4  # the table the C tests make active before checking the others
 FLOOR = BASE_VERSION  # the version floor most vectors are checked against
 
@@ -62,6 +80,10 @@ def _recrc(data: bytes) -> bytes:
     return data[:-4] + T.crc32(data[:-4]).to_bytes(4, "big")
 
 
+def _signed(key: T.TableKey = KEY, **kw) -> T.TableImage:
+    return replace(_table(**kw), format_major=T.FORMAT_V2, key_id=key.key_id)
+
+
 def _flip(data: bytes, byte: int, bit: int = 0) -> bytes:
     b = bytearray(data)
     b[byte] ^= 1 << bit
@@ -75,7 +97,18 @@ class Vector:
     data: bytes
     description: str
     floor: int = FLOOR
-    table: T.TableImage | None = None  # set when the C encoder produces exactly `data`
+    table: T.TableImage | None = None  # set when the C encoder (and signer) produce exactly `data`
+    require_auth: bool = False  # checked against LIMITS_AUTH instead of LIMITS
+
+    @property
+    def limits(self) -> T.OnboardLimits:
+        return LIMITS_AUTH if self.require_auth else LIMITS
+
+    @property
+    def needs_key(self) -> bool:
+        """The validator reaches the MAC: without the key the status is E_KEY_UNKNOWN."""
+        status, _, header = T._check_format(self.data)
+        return status == "OK" and header.major == T.FORMAT_V2
 
 
 def build_vectors() -> list[Vector]:
@@ -83,15 +116,15 @@ def build_vectors() -> list[Vector]:
     valid_bytes = T.encode(valid)
     v: list[Vector] = []
 
-    def add(name, status, data, description, floor=FLOOR, table=None):
-        v.append(Vector(name, status, bytes(data), description, floor, table))
+    def add(name, status, data, description, floor=FLOOR, table=None, require_auth=False):
+        v.append(Vector(name, status, bytes(data), description, floor, table, require_auth))
 
-    def canon(name, status, tbl, description, floor=FLOOR):
-        add(name, status, T.encode(tbl), description, floor, tbl)
+    def canon(name, status, tbl, description, floor=FLOOR, require_auth=False):
+        add(name, status, T.encode(tbl, KEY), description, floor, tbl, require_auth)
 
-    def fault(name, status, tbl, description, floor=FLOOR):
-        # header fields overridden: not something the C encoder writes
-        add(name, status, T.encode(tbl), description, floor)
+    def fault(name, status, tbl, description, floor=FLOOR, key=KEY):
+        # header fields overridden, or a key the C signer does not hold
+        add(name, status, T.encode(tbl, key), description, floor)
 
     canon("base_v4", "OK", _table(version=BASE_VERSION), "the table made active first (version 4)", 0)
     canon("valid", "OK", valid, "a valid two-axis bang-bang table, version 5")
@@ -111,8 +144,8 @@ def build_vectors() -> list[Vector]:
     fault("bad_magic", "E_MAGIC", replace(valid, magic=0x4A455454), "magic 'JETT'")
     fault("magic_byte_swapped", "E_MAGIC", replace(valid, magic=0x5354454A),
           "magic written little-endian")
-    fault("format_major_2", "E_FORMAT_VERSION", replace(valid, format_major=2),
-          "unsupported major version 2")
+    fault("format_major_3", "E_FORMAT_VERSION", replace(valid, format_major=3),
+          "unsupported major version 3")
     fault("format_major_0", "E_FORMAT_VERSION", replace(valid, format_major=0), "major version 0")
     fault("format_minor_1", "E_FORMAT_VERSION", replace(valid, format_minor=1),
           "minor version newer than the reader")
@@ -188,8 +221,47 @@ def build_vectors() -> list[Vector]:
     canon("duration_too_short", "E_DURATION_MISMATCH", replace(valid, duration_ticks=419),
           "duration field 419, last edge at 420")
 
+    # authentication: format v2 (rules 3-9)
+    signed = _signed()
+    signed_bytes = T.encode(signed, KEY)
+    mac_at = len(signed_bytes) - T.MAC_LEN - T.CRC_LEN
+    canon("auth_valid", "OK", signed, "the valid table, authenticated with the test key (v2)")
+    canon("auth_valid_required", "OK", signed, "the same where authentication is required, empty store",
+          0, require_auth=True)
+    add("unauthenticated_refused", "E_UNAUTHENTICATED", valid_bytes,
+        "the valid v1 table where authentication is required, empty store", 0, require_auth=True)
+    canon("auth_single_edge", "OK", _signed(edges=((0, 0),)), "v2 with one edge")
+    add("auth_mac_flipped", "E_MAC", _recrc(_flip(signed_bytes, mac_at + 31, 7)),
+        "one MAC bit flipped, CRC made consistent")
+    add("auth_record_tampered", "E_MAC", _recrc(_flip(signed_bytes, T.HEADER_LEN + 7, 3)),
+        "a mask bit flipped after signing, CRC made consistent")
+    add("auth_version_tampered", "E_MAC", _recrc(_flip(signed_bytes, T.OFF_VERSION + 3, 1)),
+        "the version raised after signing, CRC made consistent")
+    fault("auth_unknown_key", "E_KEY_UNKNOWN", _signed(key=OTHER_KEY),
+          "signed with key id 10, which the spacecraft does not hold", key=OTHER_KEY)
+    fault("auth_wrong_secret", "E_MAC", signed, "key id 9 with another secret", key=WRONG_SECRET)
+    add("auth_crc_flipped", "E_CRC", _flip(signed_bytes, len(signed_bytes) - 1),
+        "CRC trailer bit 0 flipped (the CRC is checked before the MAC)")
+    no_mac = signed_bytes[:mac_at] + signed_bytes[-T.CRC_LEN:]
+    no_mac = no_mac[:T.OFF_IMAGE_LEN] + len(no_mac).to_bytes(4, "big") + no_mac[T.OFF_IMAGE_LEN + 4:]
+    add("auth_mac_missing", "E_EDGE_COUNT", _recrc(no_mac),
+        "v2 header, the MAC cut out, lengths and CRC consistent")
+    v1_as_v2 = valid_bytes[:T.OFF_MAJOR] + b"\x00\x02" + valid_bytes[T.OFF_MAJOR + 2:]
+    add("v1_labelled_v2", "E_EDGE_COUNT", _recrc(v1_as_v2), "a v1 image relabelled format 2")
+    stripped = no_mac[:T.OFF_MAJOR] + b"\x00\x01" + no_mac[T.OFF_MAJOR + 2:]
+    add("auth_stripped_to_v1", "E_RESERVED", _recrc(stripped),
+        "MAC removed and relabelled v1: the key id is left in the reserved field")
+    fault("auth_flags_nonzero", "E_RESERVED", replace(signed, flags=0x0001), "v2 with flags 0x0001")
+    fault("auth_format_minor_1", "E_FORMAT_VERSION", replace(signed, format_minor=1), "format 2.1")
+    canon("auth_wrong_spacecraft", "E_SPACECRAFT", replace(signed, spacecraft_id=43),
+          "authentic, but for spacecraft 43")
+    canon("auth_opposing_jets", "E_OPPOSING_JETS", _signed(edges=((0, 0x1), (100, 0x3), (200, 0))),
+          "authentic, but opens jets 0 and 1 together")
+    canon("auth_replay", "E_VERSION_REPLAY", _signed(version=BASE_VERSION),
+          "authentic, but the active version again")
+
     for vec in v:
-        got = T.validate(vec.data, LIMITS, vec.floor)
+        got = T.validate(vec.data, vec.limits, vec.floor, KEY)
         assert got == vec.status, f"vector {vec.name}: validate() gives {got}, listed {vec.status}"
         assert len({x.name for x in v}) == len(v)
     return v
@@ -215,8 +287,28 @@ def _c_u32(x: int) -> str:
     return f"0x{x:08X}u"
 
 
+def _c_limits(name: str, L: T.OnboardLimits) -> list[str]:
+    return [
+        f"static const jet_table_limits_t {name} = {{",
+        f"    {_c_u32(L.spacecraft_id)}, /* spacecraft_id */",
+        f"    {_c_u32(L.table_id)}, /* table_id */",
+        f"    {_c_u32(L.thruster_config_id)}, /* thruster_config_id */",
+        f"    {_c_u32(L.tick_rate_hz)}, /* tick_rate_hz */",
+        f"    {L.max_edges}u, /* max_edges */",
+        f"    {L.jet_count}u, /* jet_count */",
+        "    { " + ", ".join(_c_u32(m) for m in L.allowed_masks) + " }, /* allowed_mask */",
+        f"    {len(L.allowed_masks)}u, /* allowed_mask_count */",
+        "    { " + ", ".join(f"{{ {a}u, {b}u }}" for a, b in L.forbidden_pairs) + " }, /* forbidden_pair */",
+        f"    {len(L.forbidden_pairs)}u, /* forbidden_pair_count */",
+        f"    {L.min_on_ticks}u, /* min_on_ticks */",
+        f"    {L.min_off_ticks}u, /* min_off_ticks */",
+        f"    {L.max_duration_ticks}u, /* max_duration_ticks */",
+        f"    {int(L.require_authentication)}u /* require_authentication */",
+        "};",
+    ]
+
+
 def render_c_header(vectors: list[Vector]) -> str:
-    L = LIMITS
     out = [
         f"/* jet_table_vectors.h - {_BANNER}. */",
         "#ifndef JET_TABLE_VECTORS_H",
@@ -232,11 +324,14 @@ def render_c_header(vectors: list[Vector]) -> str:
         "typedef struct {",
         "    const char *name;",
         "    const char *status_name;   /* jet_table_status_name() of the expected status */",
-        "    jet_table_status_t status; /* what jet_table_validate() must return */",
+        "    jet_table_status_t status; /* what jet_table_validate_auth() must return with the test key */",
         "    uint32_t floor;            /* version floor passed to the validator */",
+        "    int require_auth;          /* 1: checked against jet_vector_limits_auth */",
+        "    int needs_key;             /* 1: without the key the validator returns E_KEY_UNKNOWN */",
         "    const uint8_t *bytes;",
         "    uint32_t len;",
-        "    int has_table;             /* 1: jet_table_encode(info, edges) gives exactly bytes */",
+        "    int has_table;             /* 1: jet_table_encode(info, edges) gives exactly bytes ... */",
+        "    int sign;                  /* ... then jet_table_sign() with the test key */",
         "    jet_table_info_t info;",
         "    const jet_edge_t *edges;",
         "    uint32_t edge_count;",
@@ -249,22 +344,15 @@ def render_c_header(vectors: list[Vector]) -> str:
         *[f'    "{n}",' for n in (*T.VALIDATION_STATUSES, *T.STORE_STATUSES)],
         "};",
         "",
-        "/* The on-board limits every vector is checked against. */",
-        "static const jet_table_limits_t jet_vector_limits = {",
-        f"    {_c_u32(L.spacecraft_id)}, /* spacecraft_id */",
-        f"    {_c_u32(L.table_id)}, /* table_id */",
-        f"    {_c_u32(L.thruster_config_id)}, /* thruster_config_id */",
-        f"    {_c_u32(L.tick_rate_hz)}, /* tick_rate_hz */",
-        f"    {L.max_edges}u, /* max_edges */",
-        f"    {L.jet_count}u, /* jet_count */",
-        "    { " + ", ".join(_c_u32(m) for m in L.allowed_masks) + " }, /* allowed_mask */",
-        f"    {len(L.allowed_masks)}u, /* allowed_mask_count */",
-        "    { " + ", ".join(f"{{ {a}u, {b}u }}" for a, b in L.forbidden_pairs) + " }, /* forbidden_pair */",
-        f"    {len(L.forbidden_pairs)}u, /* forbidden_pair_count */",
-        f"    {L.min_on_ticks}u, /* min_on_ticks */",
-        f"    {L.min_off_ticks}u, /* min_off_ticks */",
-        f"    {L.max_duration_ticks}u /* max_duration_ticks */",
+        "/* The public test key the authenticated vectors are signed with (never a flight key). */",
+        f"#define JET_VECTOR_KEY_ID {KEY.key_id}u",
+        f"static const uint8_t jet_vector_key_secret[{len(KEY.secret)}] = {{",
+        _c_bytes(KEY.secret),
         "};",
+        "",
+        "/* The on-board limits the vectors are checked against. */",
+        *_c_limits("jet_vector_limits", LIMITS),
+        *_c_limits("jet_vector_limits_auth", LIMITS_AUTH),
         "",
     ]
     for i, vec in enumerate(vectors):
@@ -289,9 +377,11 @@ def render_c_header(vectors: list[Vector]) -> str:
             n = len(t.edges)
         else:
             info, edges, n = "{ 0u, 0u, 0u, 0u, 0u, 0u }", "(const jet_edge_t *)0", 0
+        sign = int(t is not None and t.format_major == T.FORMAT_V2)
         desc = vec.description.replace("\\", "\\\\").replace('"', '\\"')
-        out.append(f'    {{ "{vec.name}", "{vec.status}", JET_TABLE_{vec.status}, {vec.floor}u,')
-        out.append(f"      jet_vector_{i}_bytes, {len(vec.data)}u, {1 if t is not None else 0}, {info},")
+        out.append(f'    {{ "{vec.name}", "{vec.status}", JET_TABLE_{vec.status}, {vec.floor}u, '
+                   f"{int(vec.require_auth)}, {int(vec.needs_key)},")
+        out.append(f"      jet_vector_{i}_bytes, {len(vec.data)}u, {1 if t is not None else 0}, {sign}, {info},")
         out.append(f'      {edges}, {n}u, "{desc}" }},')
     out.append("};")
     out.append("")
@@ -299,12 +389,16 @@ def render_c_header(vectors: list[Vector]) -> str:
     return "\n".join(out) + "\n"
 
 
+def _limits_file(vec: Vector) -> str:
+    return "limits_auth.json" if vec.require_auth else "limits.json"
+
+
 def render_index(vectors: list[Vector]) -> str:
     lines = [f"# jetshape table-image test vectors; {_BANNER}.",
-             "# Checked against limits.json. Columns (tab-separated):",
-             "# name\texpected_status\tversion_floor\tfile\tdescription"]
+             "# Authenticated (v2) vectors are checked with the key of key.toml. Columns (tab-separated):",
+             "# name\texpected_status\tversion_floor\tlimits\tfile\tdescription"]
     for vec in vectors:
-        lines.append(f"{vec.name}\t{vec.status}\t{vec.floor}\t{vec.name}.bin\t{vec.description}")
+        lines.append(f"{vec.name}\t{vec.status}\t{vec.floor}\t{_limits_file(vec)}\t{vec.name}.bin\t{vec.description}")
     return "\n".join(lines) + "\n"
 
 
@@ -324,8 +418,11 @@ def write_vectors(outdir: str | Path) -> list[Vector]:
     for vec in vectors:
         _write_if_changed(outdir / f"{vec.name}.bin", vec.data)
     _write_if_changed(outdir / "index.txt", render_index(vectors).encode())
-    _write_if_changed(outdir / "limits.json",
-                      (json.dumps(LIMITS.to_dict(), indent=2) + "\n").encode())
+    for name, limits in (("limits.json", LIMITS), ("limits_auth.json", LIMITS_AUTH)):
+        _write_if_changed(outdir / name, (json.dumps(limits.to_dict(), indent=2) + "\n").encode())
+    key_file = outdir / "key.toml"
+    if not key_file.exists() or T.load_key(key_file) != KEY:
+        T.write_key(key_file, KEY)
     _write_if_changed(outdir / "jet_table_vectors.h", render_c_header(vectors).encode())
     return vectors
 

@@ -1,4 +1,4 @@
-"""Table image format v1: encoder, decoder, on-board rules, vectors, tools.
+"""Table image formats v1 and v2: encoder, decoder, on-board rules, keys, vectors, tools.
 
 The C half (firmware/jet_table.c) is compiled here with the host C compiler
 when one is available, so that the two implementations are held to the same
@@ -8,6 +8,8 @@ host_tests/test_table.c check the other direction on the shared vectors).
 
 from __future__ import annotations
 
+import hashlib
+import hmac
 import json
 import os
 import random
@@ -99,7 +101,7 @@ def test_round_trip_vectors():
     for v in VECTORS:
         if v.table is not None and T._format_status(v.data)[0] == "OK":
             assert T.decode(v.data) == v.table, v.name
-            assert T.encode(T.decode(v.data)) == v.data, v.name
+            assert T.encode(T.decode(v.data), V.KEY) == v.data, v.name
 
 
 def test_round_trip_random_tables():
@@ -126,13 +128,16 @@ def test_round_trip_random_tables():
 
 @pytest.mark.parametrize("vec", VECTORS, ids=[v.name for v in VECTORS])
 def test_vector_has_its_status(vec):
-    assert T.validate(vec.data, V.LIMITS, vec.floor) == vec.status
-    status, reason = T.validation_result(vec.data, V.LIMITS, vec.floor)
+    assert T.validate(vec.data, vec.limits, vec.floor, V.KEY) == vec.status
+    status, reason = T.validation_result(vec.data, vec.limits, vec.floor, V.KEY)
     assert status == vec.status and reason
+    if vec.needs_key:  # without the key nothing behind the MAC is trusted
+        assert T.validate(vec.data, vec.limits, vec.floor) == "E_KEY_UNKNOWN"
 
 
 FORMAT_STATUSES = ["E_TOO_SHORT", "E_MAGIC", "E_FORMAT_VERSION", "E_HEADER_LENGTH",
                    "E_IMAGE_LENGTH", "E_EDGE_COUNT", "E_CRC", "E_RESERVED"]
+assert FORMAT_STATUSES == list(T.VALIDATION_STATUSES[3:11])
 
 
 @pytest.mark.parametrize("vec", [v for v in VECTORS if v.status in FORMAT_STATUSES],
@@ -161,7 +166,7 @@ def test_issue_fault_list_is_covered():
     wanted = {
         "empty": "E_TOO_SHORT", "one_byte_short": "E_IMAGE_LENGTH",
         "one_byte_long": "E_IMAGE_LENGTH", "bad_magic": "E_MAGIC",
-        "format_major_2": "E_FORMAT_VERSION", "wrong_spacecraft": "E_SPACECRAFT",
+        "format_major_3": "E_FORMAT_VERSION", "wrong_spacecraft": "E_SPACECRAFT",
         "wrong_table_id": "E_TABLE_ID", "wrong_thruster_config": "E_THRUSTER_CONFIG",
         "version_equal": "E_VERSION_REPLAY", "version_older": "E_VERSION_REPLAY",
         "edge_count_ffffffff": "E_EDGE_COUNT", "jet_index_4": "E_JET_INDEX",
@@ -229,10 +234,11 @@ BAD_LIMITS = {
     "mask_outside_jets": dict(allowed_masks=(0x10,)),
     "pair_outside_jets": dict(forbidden_pairs=((0, 4),)),
     "pair_same_jet": dict(forbidden_pairs=((2, 2),)),
-    "duration_2_31": dict(max_duration_ticks=2**31),
+    "duration_over_max_tick": dict(max_duration_ticks=T.CAP_MAX_DURATION + 1),
+    "require_auth_not_bool": dict(require_authentication=1),
     "tick_rate_0": dict(tick_rate_hz=0),
     "too_many_masks": dict(allowed_masks=tuple(range(1, T.CAP_MAX_MASKS + 2))),
-    "too_many_pairs": dict(jet_count=32, forbidden_pairs=tuple((0, j) for j in range(1, 18))),
+    "too_many_pairs": dict(jet_count=32, forbidden_pairs=tuple((a, b) for a in range(32) for b in range(a + 1, 32))[:T.CAP_MAX_PAIRS + 1]),
     "negative_id": dict(spacecraft_id=-1),
 }
 
@@ -247,8 +253,70 @@ def test_invalid_limits(name):
 
 def test_limits_round_trip_dict():
     assert T.OnboardLimits.from_dict(V.LIMITS.to_dict()) == V.LIMITS
+    assert T.OnboardLimits.from_dict(V.LIMITS_AUTH.to_dict()) == V.LIMITS_AUTH
     with pytest.raises(ValueError, match="unknown"):
         T.OnboardLimits.from_dict({**V.LIMITS.to_dict(), "jets": 3})
+
+
+LIMITS_JSON = json.dumps(V.LIMITS.to_dict())
+
+
+@pytest.mark.parametrize("change, field", [
+    ('"allowed_masks": [Infinity]', "allowed_masks[0]"),
+    ('"allowed_masks": [1.5]', "allowed_masks[0]"),
+    ('"allowed_masks": ["3"]', "allowed_masks[0]"),
+    ('"allowed_masks": [true]', "allowed_masks[0]"),
+    ('"allowed_masks": [4294967296]', "allowed_masks[0]"),
+    ('"allowed_masks": 5', "allowed_masks"),
+    ('"jet_count": true', "jet_count"),
+    ('"jet_count": 4.0', "jet_count"),
+    ('"jet_count": 33', "jet_count"),
+    ('"max_edges": Infinity', "max_edges"),
+    ('"min_on_ticks": NaN', "min_on_ticks"),
+    ('"min_off_ticks": -1', "min_off_ticks"),
+    ('"spacecraft_id": "42"', "spacecraft_id"),
+    ('"max_duration_ticks": 1073741824', "max_duration_ticks"),
+    ('"forbidden_pairs": [[0, 1.5]]', "forbidden_pairs[0]"),
+    ('"forbidden_pairs": [[0]]', "forbidden_pairs[0]"),
+    ('"forbidden_pairs": [[0, 9]]', "forbidden_pairs[0]"),
+    ('"forbidden_pairs": "01"', "forbidden_pairs"),
+    ('"require_authentication": 1', "require_authentication"),
+])
+def test_bad_limits_file_names_the_field_and_range(tmp_path, change, field):
+    """A limits file is refused with a ValueError naming the field, never truncated or a traceback."""
+    key = change.split(":", 1)[0].strip('"')
+    doc = json.loads(LIMITS_JSON)
+    doc.pop(key)
+    path = tmp_path / "limits.json"
+    path.write_text(json.dumps(doc)[:-1] + ", " + change + "}")
+    with pytest.raises(T.LimitsError) as e:
+        T.load_limits(path)
+    assert e.value.field == field
+    assert key in str(e.value)
+    assert any(word in str(e.value) for word in ("0..", "1..", "true or false", "list", "at most"))
+
+
+@pytest.mark.parametrize("text, field", [
+    ("[1, 2]", "limits"),
+    ("[" * 100000 + "]" * 100000, "file"),
+    ("{not json", "file"),
+    ('{"spacecraft_id": 1}', "table_id"),
+])
+def test_unusable_limits_files(tmp_path, text, field):
+    path = tmp_path / "limits.json"
+    path.write_text(text)
+    with pytest.raises(T.LimitsError) as e:
+        T.load_limits(path)
+    assert e.value.field == field
+
+
+def test_toml_limits_are_held_to_the_same_types(tmp_path):
+    path = tmp_path / "limits.toml"
+    lines = [f"{k} = {json.dumps(v)}" for k, v in V.LIMITS.to_dict().items() if k != "jet_count"]
+    path.write_text("[onboard_limits]\njet_count = true\n" + "\n".join(lines) + "\n")
+    with pytest.raises(T.LimitsError) as e:
+        T.load_limits(path)
+    assert e.value.field == "jet_count"
 
 
 # --------------------------------------------------------------------------
@@ -263,7 +331,7 @@ def test_every_single_bit_flip_is_rejected(vec):
         for bit in range(8):
             flipped = bytearray(vec.data)
             flipped[byte] ^= 1 << bit
-            assert T.validate(bytes(flipped), V.LIMITS, vec.floor) != "OK", (byte, bit)
+            assert T.validate(bytes(flipped), vec.limits, vec.floor, V.KEY) != "OK", (byte, bit)
             with pytest.raises(T.TableImageError):
                 T.decode(bytes(flipped))
             flips += 1
@@ -273,13 +341,13 @@ def test_every_single_bit_flip_is_rejected(vec):
 @pytest.mark.parametrize("vec", OK_VECTORS, ids=lambda v: v.name)
 def test_every_truncation_is_rejected(vec):
     for n in range(len(vec.data)):
-        status = T.validate(vec.data[:n], V.LIMITS, vec.floor)
+        status = T.validate(vec.data[:n], vec.limits, vec.floor, V.KEY)
         assert status in ("E_TOO_SHORT", "E_IMAGE_LENGTH"), (n, status)
         with pytest.raises(T.TableImageError):
             T.decode(vec.data[:n])
     # and every extension
     for extra in (b"\x00", b"\x00" * 4, b"\x00" * 8, VALID.data[-4:]):
-        assert T.validate(vec.data + extra, V.LIMITS, vec.floor) == "E_IMAGE_LENGTH"
+        assert T.validate(vec.data + extra, vec.limits, vec.floor, V.KEY) == "E_IMAGE_LENGTH"
 
 
 @pytest.mark.parametrize("records", [0, 1, 9, 100])
@@ -297,6 +365,25 @@ def test_huge_edge_count_is_rejected_without_reading_or_allocating(records):
         tracemalloc.stop()
     assert status == "E_EDGE_COUNT" and e.value.status == "E_EDGE_COUNT"
     assert peak < 256 * 1024  # nothing sized by the edge count was built
+
+
+def test_huge_consistent_image_is_rejected_before_its_records_are_read():
+    """An image whose length, edge count and CRC agree, with far more edges than
+    max_edges: rule 16 refuses it from the header, as on board, without
+    decoding (or allocating per) record."""
+    n = 400_000  # 3.2 MB of records
+    header = bytearray(T.encode(table(edges=(), edge_count=n, image_len=52 + 8 * n))[:48])
+    data = bytes(header) + bytes(8 * n)
+    data += T.crc32(data).to_bytes(4, "big")
+    assert T._format_status(data) == ("OK", "format valid")
+    tracemalloc.start()
+    try:
+        status, reason = T.validation_result(data, V.LIMITS, 4)
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert status == "E_TOO_MANY_EDGES" and f"{n} edges" in reason
+    assert peak < 256 * 1024  # decoding the records would take tens of MB
 
 
 def test_huge_lengths_in_header():
@@ -320,13 +407,16 @@ def test_vectors_written_and_deterministic(tmp_path):
     lines = [l for l in (tmp_path / "a" / "index.txt").read_text().splitlines()
              if l and not l.startswith("#")]
     assert len(lines) == len(VECTORS)
-    limits = T.load_limits(tmp_path / "a" / "limits.json")
-    assert limits == V.LIMITS
+    assert T.load_limits(tmp_path / "a" / "limits.json") == V.LIMITS
+    assert T.load_limits(tmp_path / "a" / "limits_auth.json") == V.LIMITS_AUTH
+    key = T.load_key(tmp_path / "a" / "key.toml")
+    assert key == V.KEY
     for line in lines:
-        name, status, floor, file, _desc = line.split("\t")
+        name, status, floor, limits_file, file, _desc = line.split("\t")
         data = (tmp_path / "a" / file).read_bytes()
         assert data == BY_NAME[name].data
-        assert T.validate(data, limits, int(floor)) == status
+        limits = T.load_limits(tmp_path / "a" / limits_file)
+        assert T.validate(data, limits, int(floor), key) == status
     header = (tmp_path / "a" / "jet_table_vectors.h").read_text()
     for v in VECTORS:
         assert f'"{v.name}", "{v.status}", JET_TABLE_{v.status},' in header
@@ -391,7 +481,11 @@ def test_inspect_valid(vecdir, capsys):
     assert "0x0000000a  1,3" in out  # edge 3 opens jets 1 and 3
 
 
-@pytest.mark.parametrize("vec", [v for v in VECTORS if v.status != "OK"], ids=lambda v: v.name)
+# inspect has no key and checks against limits.json: the vectors that need neither
+PLAIN_INVALID = [v for v in VECTORS if v.status != "OK" and not v.needs_key and not v.require_auth]
+
+
+@pytest.mark.parametrize("vec", PLAIN_INVALID, ids=lambda v: v.name)
 def test_inspect_invalid_exits_3_with_reason(vec, vecdir, capsys):
     rc = T.inspect_main([str(vecdir / f"{vec.name}.bin"), "--limits",
                          str(vecdir / "limits.json"), "--active-version", str(vec.floor), "--json"])
@@ -442,6 +536,17 @@ def test_inspect_usage_errors(vecdir, tmp_path, capsys):
 # --------------------------------------------------------------------------
 
 
+class CTool:
+    """host_tests/test_table_tool.c, compiled here; `auth`: built with the mbed TLS adapter."""
+
+    def __init__(self, exe: Path, auth: bool):
+        self.exe, self.auth = exe, auth
+
+    def run(self, *args) -> str:
+        return subprocess.run([str(self.exe), *map(str, args)], check=True, capture_output=True,
+                              text=True).stdout
+
+
 @pytest.fixture(scope="module")
 def c_tool(tmp_path_factory):
     cc = os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc") or shutil.which("clang")
@@ -450,19 +555,33 @@ def c_tool(tmp_path_factory):
     d = tmp_path_factory.mktemp("ctool")
     V.write_vectors(d)
     exe = d / "test_table_tool"
+    runtime = [FIRMWARE / f for f in ("jet_table.c", "jet_crc32.c", "jet_scheduler.c", "jet_pulse.c", "jet_auth.c")]
     cmd = [cc, "-std=c99", "-Wall", "-Wextra", "-Wpedantic", "-Wconversion", "-Wshadow", "-Werror",
-           "-O1", f"-I{FIRMWARE}", f"-I{d}", str(HOST_TESTS / "test_table_tool.c"),
-           str(FIRMWARE / "jet_table.c"), str(FIRMWARE / "jet_crc32.c"),
-           str(FIRMWARE / "jet_scheduler.c"), "-o", str(exe)]
-    subprocess.run(cmd, check=True, capture_output=True, text=True)
-    return exe
+           "-O1", f"-I{FIRMWARE}", f"-I{FIRMWARE / 'auth'}", f"-I{d}", str(HOST_TESTS / "test_table_tool.c"),
+           *map(str, runtime), "-o", str(exe)]
+    if _has_mbedtls(cc, d):
+        cmd = cmd[:-2] + ["-DJET_TOOL_AUTH", str(FIRMWARE / "auth" / "jet_auth_mbedtls.c"),
+                          "-o", str(exe), "-lmbedcrypto"]
+    run = subprocess.run(cmd, capture_output=True, text=True)
+    assert run.returncode == 0, run.stderr
+    return CTool(exe, "-DJET_TOOL_AUTH" in cmd)
 
 
-def _c_encode(tool, out, img: T.TableImage) -> bytes:
-    args = [str(tool), "encode", str(out), str(img.spacecraft_id), str(img.table_id),
-            str(img.version), str(img.thruster_config_id), str(img.tick_rate_hz),
-            str(img.duration_ticks)] + [f"{t}:{m}" for t, m in img.edges]
-    subprocess.run(args, check=True)
+def _has_mbedtls(cc: str, d: Path) -> bool:
+    """mbed TLS's SHA-256 compiles and links here (Debian: libmbedtls-dev)."""
+    probe = d / "probe.c"
+    probe.write_text('#include "mbedtls/sha256.h"\nint main(void) { mbedtls_sha256_context c; '
+                     'mbedtls_sha256_init(&c); mbedtls_sha256_free(&c); return 0; }\n')
+    return subprocess.run([cc, str(probe), "-o", str(d / "probe"), "-lmbedcrypto"],
+                          capture_output=True).returncode == 0
+
+
+def _c_encode(tool: CTool, out, img: T.TableImage) -> bytes:
+    tool.run("encode", out, img.spacecraft_id, img.table_id, img.version, img.thruster_config_id,
+             img.tick_rate_hz, img.duration_ticks, *[f"{t}:{m}" for t, m in img.edges])
+    if img.format_major == T.FORMAT_V2:
+        assert img.key_id == V.KEY.key_id
+        tool.run("sign", out, out)
     return out.read_bytes()
 
 
@@ -476,15 +595,19 @@ def test_c_encoder_is_byte_identical(c_tool, tmp_path):
             spacecraft_id=rng.randrange(2**32), table_id=rng.randrange(2**32),
             version=rng.randrange(2**32), thruster_config_id=rng.randrange(2**32),
             tick_rate_hz=rng.randrange(2**32), edges=tuple((t, rng.randrange(2**32)) for t in ticks),
-            duration_ticks=rng.randrange(2**32)))
+            duration_ticks=rng.randrange(2**32),
+            **(dict(format_major=T.FORMAT_V2, key_id=V.KEY.key_id) if rng.random() < 0.5 else {})))
+    if not c_tool.auth:
+        cases = [c for c in cases if c.format_major == T.FORMAT_V1]
+    assert sum(c.format_major == T.FORMAT_V2 for c in cases) >= (20 if c_tool.auth else 0)
     for i, img in enumerate(cases):
         c_bytes = _c_encode(c_tool, tmp_path / f"c{i}.bin", img)
-        assert c_bytes == T.encode(img), i
+        assert c_bytes == T.encode(img, V.KEY), i
         assert T.decode(c_bytes) == img
 
 
-def _random_table(rng: random.Random) -> bytes:
-    """A CRC-correct image that breaks any of rules 9-19, or none."""
+def _random_table(rng: random.Random, auth: bool) -> bytes:
+    """A CRC-correct image that breaks any of rules 9-20, or none; v2 (mostly with the test key) if auth."""
     masks = [0, 0, 0x1, 0x2, 0x4, 0x8, 0x5, 0xA, 0x3, 0xC, 0x9, 0x10, 0x80000000]
     n = rng.choice([0, 1, 2, 3, 5, 8, 16, 17])
     tick, edges = rng.randrange(0, 3), []
@@ -503,7 +626,16 @@ def _random_table(rng: random.Random) -> bytes:
                 tick_rate_hz=rng.choice([1000] * 20 + [999]))
     if rng.random() < 0.1:
         img = replace(img, duration_ticks=img.duration_ticks + rng.choice([-1, 1]) if img.duration_ticks else 1)
+    if auth and rng.random() < 0.5:
+        key = rng.choice([V.KEY] * 8 + [V.OTHER_KEY, V.WRONG_SECRET])
+        return T.encode(replace(img, format_major=T.FORMAT_V2, key_id=key.key_id), key)
     return T.encode(img)
+
+
+def _resign(data: bytes) -> bytes:
+    """A v2 image's MAC (with the test key) and CRC made consistent with its bytes."""
+    body = data[:-T.MAC_LEN - T.CRC_LEN]
+    return V._recrc(body + V.KEY.mac(body) + data[-T.CRC_LEN:])
 
 
 def _mutate(rng: random.Random, data: bytes) -> bytes:
@@ -526,14 +658,19 @@ def _mutate(rng: random.Random, data: bytes) -> bytes:
         b = bytearray(V._recrc(bytes(b)))
     elif kind == 4:
         b = bytearray(rng.randbytes(rng.randrange(0, 80)))
+    elif kind == 5 and len(b) > 88 and b[4:6] == b"\x00\x02":  # v2 record byte set, MAC and CRC fixed
+        i = rng.randrange(48, len(b) - 36)
+        b[i] = rng.randrange(256)
+        b = bytearray(_resign(bytes(b)))
     return bytes(b)
 
 
 def test_c_and_python_validators_agree(c_tool, tmp_path):
     rng = random.Random(2024)
+    key = V.KEY if c_tool.auth else None  # what the C tool holds
     images = [v.data for v in VECTORS]
     for _ in range(1500):
-        images.append(_random_table(rng))
+        images.append(_random_table(rng, c_tool.auth))
     for _ in range(1500):
         images.append(_mutate(rng, rng.choice(images[:len(VECTORS)] + images[-50:])))
     files = []
@@ -542,17 +679,16 @@ def test_c_and_python_validators_agree(c_tool, tmp_path):
         p.write_bytes(data)
         files.append(p)
     seen = set()
-    for floor in (0, 4):
-        out = subprocess.run([str(c_tool), "validate", str(floor), *map(str, files)],
-                             check=True, capture_output=True, text=True).stdout.split()
+    for floor, limits, flag in ((0, V.LIMITS, ()), (4, V.LIMITS, ()), (4, V.LIMITS_AUTH, ("--require-auth",))):
+        out = c_tool.run("validate", floor, *flag, *files).split()
         assert len(out) == len(images)
-        py = [T.validate(d, V.LIMITS, floor) for d in images]
+        py = [T.validate(d, limits, floor, key) for d in images]
         mismatches = [(i, c, p) for i, (c, p) in enumerate(zip(out, py)) if c != p]
         assert not mismatches, mismatches[:10]
         seen |= set(py)
-    # the random images reach every rule
-    assert set(T.VALIDATION_STATUSES) - {"E_NULL", "E_LIMITS"} <= seen, \
-        set(T.VALIDATION_STATUSES) - seen
+    # the random images reach every rule (the MAC rule only where the C tool holds the key)
+    expected = set(T.VALIDATION_STATUSES) - {"E_NULL", "E_LIMITS"} - (set() if c_tool.auth else {"E_MAC"})
+    assert expected <= seen, expected - seen
 
 
 def test_documented_example_bytes():

@@ -71,3 +71,31 @@ def test_uplink_needs_the_generation_sections(tmp_path, capsys):
     assert cli.main(["uplink", str(spec_file), "-o", str(tmp_path / "t.bin"), *IDS]) == 2
     assert "section is required" in capsys.readouterr().err
     assert sorted(p.name for p in tmp_path.iterdir()) == ["s.toml"]
+
+
+def test_many_opposing_jets_fit_the_on_board_limits(tmp_path):
+    """5 positive x 4 negative jets make 20 opposing pairs; the store holds up to 16 x 16."""
+    from jetshape.uplink import limits_for
+
+    text = (EXAMPLES / "paper_case1_robust.toml").read_text()
+    jets = text[text.index("[jets]"):text.index("[output]")]
+    text = text.replace(jets, "[jets]\n"
+                        'positive = ["p0", "p1", "p2", "p3", "p4"]\n'
+                        'negative = ["n0", "n1", "n2", "n3"]\n'
+                        "positive_bits = [0, 2, 4, 6, 8]\n"
+                        "negative_bits = [1, 3, 5, 7]\n\n")
+    spec_file = tmp_path / "nine_jets.toml"
+    spec_file.write_text(text)
+    spec = spec_mod.load(spec_file)
+    schedule = quantize(spec, solve(spec))
+    limits = limits_for(spec, schedule, 7, 1, 0x22)
+    assert len(limits.forbidden_pairs) == 20 and limits.problems() == []
+    image = tmp_path / "t.bin"
+    table.write_image(image, zip(schedule.ticks, schedule.masks), spacecraft_id=7, table_id=1, version=3,
+                      thruster_config_id=0x22, tick_rate_hz=schedule.tick_rate, limits=limits)
+    assert table.validate(image.read_bytes(), limits, 2) == "OK"
+    # the worst two-sided case, 16 x 16 jets, fits as well
+    widest = table.OnboardLimits(spacecraft_id=7, table_id=1, thruster_config_id=0x22, tick_rate_hz=1000,
+                                 max_edges=16, jet_count=32, allowed_masks=(0x5555_5555, 0xAAAA_AAAA),
+                                 forbidden_pairs=tuple((a, b) for a in range(0, 32, 2) for b in range(1, 32, 2)))
+    assert len(widest.forbidden_pairs) == 256 and widest.problems() == []

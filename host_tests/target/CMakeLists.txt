@@ -110,6 +110,10 @@ endfunction()
 #   test_table.c      - runtime + the table-image vectors, which Python writes
 #                       at build time as a C header and the test compiles in:
 #                       no file I/O on the target
+#   test_store_faults.c - the same vectors, jet_table.c compiled in with its
+#                       fault hook: power loss at every write of the store
+#   test_auth.c       - host only: needs mbed TLS, which a firmware builds and
+#                       links itself (the target here has none)
 #   test_table_tool.c - a host command-line tool (files, argv), not a Unity
 #                       test: not built here
 # ---------------------------------------------------------------------------
@@ -131,12 +135,19 @@ if(_jet_vec_python)
     COMMAND "${CMAKE_COMMAND}" -E env "PYTHONPATH=${_jet_generator}"
             "${_jet_vec_python}" -m jetshape.vectors "${_jet_vec_dir}"
     DEPENDS "${_jet_generator}/jetshape/table.py" "${_jet_generator}/jetshape/vectors.py"
+            "${_jet_generator}/jetshape/constants.py" "${_jet_generator}/jetshape/pulses.py"
     COMMENT "jetshape: writing table-image test vectors"
     VERBATIM)
   jet_add_target_test(NAME target_test_table
     SOURCES "${_jet_host_tests}/test_table.c" "${_jet_vec_dir}/jet_table_vectors.h"
     INCLUDE_DIRS "${_jet_vec_dir}"
     LABELS table)
+  jet_add_target_test(NAME target_test_store_faults
+    SOURCES "${_jet_host_tests}/test_store_faults.c" "${_jet_root}/firmware/jet_table.c"
+            "${_jet_vec_dir}/jet_table_vectors.h"
+    INCLUDE_DIRS "${_jet_vec_dir}"
+    LABELS table)
+  target_compile_definitions(target_test_store_faults PRIVATE JET_TABLE_FAULT_INJECTION)
 else()
   message(WARNING "jetshape: no Python 3.11 for the table-image vectors; "
                   "target_test_table is not built (give -DJETSHAPE_PYTHON=...)")

@@ -1,0 +1,114 @@
+/*
+ * jet_auth_mbedtls.c - see jet_auth_mbedtls.h. HMAC per RFC 2104:
+ *     MAC = H((K0 ^ opad) || H((K0 ^ ipad) || data))
+ * with H = SHA-256 (block 64 bytes), K0 the key padded with zeros to a block
+ * (or H(key) padded, for a key longer than a block).
+ */
+#include "jet_auth_mbedtls.h"
+
+#include "mbedtls/platform_util.h"
+#include "mbedtls/sha256.h"
+#include "mbedtls/version.h"
+
+#if MBEDTLS_VERSION_MAJOR >= 3
+#define SHA256_STARTS mbedtls_sha256_starts
+#define SHA256_UPDATE mbedtls_sha256_update
+#define SHA256_FINISH mbedtls_sha256_finish
+#else
+#define SHA256_STARTS mbedtls_sha256_starts_ret
+#define SHA256_UPDATE mbedtls_sha256_update_ret
+#define SHA256_FINISH mbedtls_sha256_finish_ret
+#endif
+
+#define BLOCK 64u
+
+/* H(a || b); 0 on success. */
+static int sha256_two(const uint8_t *a, size_t alen, const uint8_t *b, size_t blen,
+                      uint8_t out[JET_AUTH_MAC_LEN])
+{
+    mbedtls_sha256_context c;
+    int rc;
+
+    mbedtls_sha256_init(&c);
+    rc = SHA256_STARTS(&c, 0);
+    if (rc == 0) {
+        rc = SHA256_UPDATE(&c, a, alen);
+    }
+    if (rc == 0 && blen > 0u) {
+        rc = SHA256_UPDATE(&c, b, blen);
+    }
+    if (rc == 0) {
+        rc = SHA256_FINISH(&c, out);
+    }
+    mbedtls_sha256_free(&c);
+    return rc;
+}
+
+static const jet_auth_key_t *find_key(const jet_auth_keyring_t *ring, uint32_t key_id)
+{
+    uint32_t i;
+
+    for (i = 0u; i < ring->count; ++i) {
+        if (ring->key[i].key_id == key_id) {
+            return &ring->key[i];
+        }
+    }
+    return NULL;
+}
+
+jet_auth_status_t jet_auth_mbedtls_hmac(void *ctx, uint32_t key_id, const uint8_t *data, size_t len,
+                                        uint8_t mac[JET_AUTH_MAC_LEN])
+{
+    const jet_auth_keyring_t *ring = (const jet_auth_keyring_t *)ctx;
+    const jet_auth_key_t *key;
+    uint8_t k0[BLOCK];
+    uint8_t pad[BLOCK];
+    uint8_t inner[JET_AUTH_MAC_LEN];
+    jet_auth_status_t st = JET_AUTH_OK;
+    uint32_t i;
+
+    if (ring == NULL || mac == NULL || (data == NULL && len > 0u) ||
+        (ring->key == NULL && ring->count > 0u)) {
+        return JET_AUTH_E_FAILED;
+    }
+    key = find_key(ring, key_id);
+    if (key == NULL) {
+        return JET_AUTH_E_UNKNOWN_KEY;
+    }
+    if (key->secret == NULL) {
+        return JET_AUTH_E_FAILED;
+    }
+    for (i = 0u; i < BLOCK; ++i) {
+        k0[i] = 0u;
+    }
+    if (key->secret_len > BLOCK) {
+        if (sha256_two(key->secret, key->secret_len, NULL, 0u, k0) != 0) {
+            st = JET_AUTH_E_FAILED;
+        }
+    } else {
+        for (i = 0u; i < key->secret_len; ++i) {
+            k0[i] = key->secret[i];
+        }
+    }
+    if (st == JET_AUTH_OK) {
+        for (i = 0u; i < BLOCK; ++i) {
+            pad[i] = (uint8_t)(k0[i] ^ 0x36u);
+        }
+        if (sha256_two(pad, BLOCK, data, len, inner) != 0) {
+            st = JET_AUTH_E_FAILED;
+        }
+    }
+    if (st == JET_AUTH_OK) {
+        for (i = 0u; i < BLOCK; ++i) {
+            pad[i] = (uint8_t)(k0[i] ^ 0x5Cu);
+        }
+        if (sha256_two(pad, BLOCK, inner, sizeof inner, mac) != 0) {
+            st = JET_AUTH_E_FAILED;
+        }
+    }
+    /* Key material must not outlive the call on the stack. */
+    mbedtls_platform_zeroize(k0, sizeof k0);
+    mbedtls_platform_zeroize(pad, sizeof pad);
+    mbedtls_platform_zeroize(inner, sizeof inner);
+    return st;
+}

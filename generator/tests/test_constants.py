@@ -1,0 +1,52 @@
+"""One source for the format's numbers: jetshape.constants, and the C header rendered from it."""
+import re
+from pathlib import Path
+
+from jetshape import constants as C
+from jetshape import quantize, table
+
+ROOT = Path(__file__).resolve().parents[2]
+HEADER = ROOT / "firmware" / "jet_constants.h"
+
+
+def test_committed_c_header_is_what_the_module_renders():
+    assert HEADER.read_text() == C.c_header(), (
+        "firmware/jet_constants.h is stale: run "
+        "`PYTHONPATH=generator python -m jetshape.constants firmware/jet_constants.h`")
+
+
+def test_c_header_defines_every_number():
+    defines = dict(re.findall(r"#define (JET_\w+) (0x[0-9A-F]+|\d+)u", HEADER.read_text()))
+    value = {k: int(v, 0) for k, v in defines.items()}
+    assert value["JET_MAX_TICK"] == C.MAX_TICK == 2**30 - 1
+    assert value["JET_MAX_TICK"] + value["JET_LATE_SLACK"] == 2**31 - 1
+    assert value["JET_TABLE_MAGIC"] == int.from_bytes(b"JETS", "big")
+    for name, off, _ in C.HEADER_FIELDS:
+        assert value[f"JET_TABLE_OFF_{name.upper()}"] == off
+    assert value["JET_TABLE_DEFAULT_MAX_PAIRS"] == 16 * 16
+    names = re.findall(r"^\s+X\((\w+)\)", HEADER.read_text(), re.M)
+    assert tuple(names) == C.STATUS_NAMES
+
+
+def test_header_fields_tile_the_header():
+    at = 0
+    for _, off, size in C.HEADER_FIELDS:
+        assert off == at
+        at += size
+    assert at == C.HEADER_LEN == 48
+
+
+def test_python_users_take_the_constants():
+    assert quantize.MAX_TICK == table.CAP_MAX_DURATION == C.MAX_TICK
+    assert table.CAP_MAX_PAIRS == C.CAP_MAX_PAIRS
+    assert table.VALIDATION_STATUSES + table.STORE_STATUSES == C.STATUS_NAMES
+
+
+def test_no_other_source_writes_the_tick_bound():
+    """The bound, old or new, appears as a literal only in its one definition."""
+    literal = re.compile(r"0x7FFFFFFF|2147483647|2147483648|0x3FFFFFFF|1073741823|1073741824|2\*\*3[01]", re.I)
+    sources = [*ROOT.glob("firmware/**/*.[ch]"), *ROOT.glob("templates/*.j2"),
+               *ROOT.glob("generator/jetshape/*.py"), *ROOT.glob("examples/**/*.c")]
+    offenders = [str(p.relative_to(ROOT)) for p in sources
+                 if p not in (HEADER, ROOT / "generator/jetshape/constants.py") and literal.search(p.read_text())]
+    assert not offenders
