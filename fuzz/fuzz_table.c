@@ -66,13 +66,9 @@ static jet_table_hooks_t hooks(void)
 
 static const jet_vector_t *vector(const char *name)
 {
-    uint32_t i;
-    for (i = 0u; i < JET_VECTOR_COUNT; ++i) {
-        if (strcmp(jet_vectors[i].name, name) == 0) {
-            return &jet_vectors[i];
-        }
-    }
-    abort();
+    const jet_vector_t *v = jet_vector_named(name);
+    check(v != NULL);
+    return v;
 }
 
 /* A store for `limits` holding the key; with a base table active unless floor is 0. */

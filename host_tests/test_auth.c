@@ -57,19 +57,9 @@ static const char *named(const char *what, jet_table_status_t expected, jet_tabl
 
 static const jet_vector_t *vector(const char *name)
 {
-    uint32_t i;
-    for (i = 0u; i < JET_VECTOR_COUNT; ++i) {
-        if (strcmp(jet_vectors[i].name, name) == 0) {
-            return &jet_vectors[i];
-        }
-    }
-    TEST_FAIL_MESSAGE(name);
-    return NULL;
-}
-
-static const jet_table_limits_t *limits_of(const jet_vector_t *v)
-{
-    return v->require_auth ? &jet_vector_limits_auth : &jet_vector_limits;
+    const jet_vector_t *v = jet_vector_named(name);
+    TEST_ASSERT_NOT_NULL_MESSAGE(v, name);
+    return v;
 }
 
 static void fix_crc(uint8_t *img, size_t len)
@@ -219,11 +209,11 @@ static void test_every_vector_gets_its_status_with_the_key(void)
     for (i = 0u; i < JET_VECTOR_COUNT; ++i) {
         const jet_vector_t *v = &jet_vectors[i];
         jet_table_status_t st;
-        ASSERT_STATUS_MSG(v->status, jet_table_validate_auth(v->bytes, v->len, limits_of(v), v->floor, &auth),
+        ASSERT_STATUS_MSG(v->status, jet_table_validate_auth(v->bytes, v->len, jet_vector_limits_of(v), v->floor, &auth),
                           v->name);
         /* through a store holding the key, base_v4 active where the floor says so */
         setUp();
-        ASSERT_STATUS(JET_TABLE_OK, jet_table_store_init_hooks(&store, limits_of(v), &hooks));
+        ASSERT_STATUS(JET_TABLE_OK, jet_table_store_init_hooks(&store, jet_vector_limits_of(v), &hooks));
         if (v->floor != 0u) {
             const jet_vector_t *b = vector("base_v4");
             ASSERT_STATUS(JET_TABLE_OK, jet_table_stage(&store, b->bytes, b->len));

@@ -66,28 +66,9 @@ static jet_table_hooks_t hooks;
 
 static const jet_vector_t *vector(const char *name)
 {
-    uint32_t i;
-    for (i = 0u; i < JET_VECTOR_COUNT; ++i) {
-        if (strcmp(jet_vectors[i].name, name) == 0) {
-            return &jet_vectors[i];
-        }
-    }
-    TEST_FAIL_MESSAGE(name);
-    return NULL;
-}
-
-/* The valid table's edges under another version (and its first mask). */
-static size_t image_of_version(uint32_t version, uint8_t *img, size_t cap)
-{
-    const jet_vector_t *v = vector("valid");
-    jet_table_info_t info = v->info;
-    jet_edges_t e;
-    size_t n = 0u;
-    info.version = version;
-    e.edge = v->edges;
-    e.count = v->edge_count;
-    TEST_ASSERT_EQUAL_INT(JET_TABLE_OK, jet_table_encode(&info, e, img, cap, &n));
-    return n;
+    const jet_vector_t *v = jet_vector_named(name);
+    TEST_ASSERT_NOT_NULL_MESSAGE(v, name);
+    return v;
 }
 
 static uint8_t img_new[JET_TABLE_IMAGE_MAX];
@@ -159,8 +140,8 @@ static uint32_t check_after_reset(uint32_t old_version, uint32_t new_version, co
 /* Power cut at the k-th write of `seq`, for every k; optionally a second cut in the recovery. */
 static void cut_everywhere(sequence_t seq, int cut_recovery_too)
 {
-    const size_t n_new = image_of_version(5u, img_new, sizeof img_new);
-    const size_t n_next = image_of_version(9u, img_next, sizeof img_next);
+    const size_t n_new = jet_vector_valid_as(5u, img_new, sizeof img_new);
+    const size_t n_next = jet_vector_valid_as(9u, img_next, sizeof img_next);
     uint32_t old_version = 4u;
     uint32_t new_version = 5u;
     volatile long k;

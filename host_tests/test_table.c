@@ -47,12 +47,7 @@ static const char *status_msg(jet_table_status_t expected, jet_table_status_t ac
 #define ASSERT_SAME_STRING(expected, actual, what) \
     TEST_ASSERT_TRUE_MESSAGE(strcmp((expected), (actual)) == 0, what)
 
-/* The limits a vector is checked against, and what validation without a key gives. */
-static const jet_table_limits_t *limits_of(const jet_vector_t *v)
-{
-    return v->require_auth ? &jet_vector_limits_auth : &jet_vector_limits;
-}
-
+/* What validation without a key gives. */
 static jet_table_status_t keyless_status(const jet_vector_t *v)
 {
     return v->needs_key ? JET_TABLE_E_KEY_UNKNOWN : v->status;
@@ -71,14 +66,9 @@ static jet_table_slot_t *previous_slot(void)
 
 static const jet_vector_t *vector(const char *name)
 {
-    uint32_t i;
-    for (i = 0u; i < JET_VECTOR_COUNT; ++i) {
-        if (strcmp(jet_vectors[i].name, name) == 0) {
-            return &jet_vectors[i];
-        }
-    }
-    TEST_FAIL_MESSAGE(name);
-    return NULL;
+    const jet_vector_t *v = jet_vector_named(name);
+    TEST_ASSERT_NOT_NULL_MESSAGE(v, name);
+    return v;
 }
 
 /* A deep copy of what must not change when an operation fails. */
@@ -208,7 +198,7 @@ static void test_vectors_validate_to_their_status(void)
     uint32_t i;
     for (i = 0u; i < JET_VECTOR_COUNT; ++i) {
         const jet_vector_t *v = &jet_vectors[i];
-        jet_table_status_t st = jet_table_validate(v->bytes, v->len, limits_of(v), v->floor);
+        jet_table_status_t st = jet_table_validate(v->bytes, v->len, jet_vector_limits_of(v), v->floor);
         ASSERT_SAME_STRING(v->status_name, jet_table_status_name(v->status), v->name);
         /* no key on board: an authenticated image goes no further than its key id */
         ASSERT_STATUS_MSG(keyless_status(v), st, v->name);
@@ -237,7 +227,7 @@ static void test_vectors_through_store_leave_active_unchanged(void)
         const jet_vector_t *v = &jet_vectors[i];
         jet_table_status_t st;
         setUp();
-        ASSERT_STATUS(JET_TABLE_OK, jet_table_store_init(&store, limits_of(v)));
+        ASSERT_STATUS(JET_TABLE_OK, jet_table_store_init(&store, jet_vector_limits_of(v)));
         if (v->floor == JET_VECTOR_BASE_VERSION) {
             TEST_ASSERT_FALSE_MESSAGE(v->require_auth, v->name); /* base_v4 is unauthenticated */
             activate_base();
@@ -605,17 +595,10 @@ static void test_revert_to_previous_and_back(void)
 static void test_staging_keeps_the_previous_table(void)
 {
     uint8_t img[JET_TABLE_IMAGE_MAX];
-    size_t n = 0u;
-    const jet_vector_t *v = vector("valid");
-    jet_table_info_t info = v->info;
-    jet_edges_t e;
+    const size_t n = jet_vector_valid_as(6u, img, sizeof img);
     activate_base();
     stage_ok("valid");
     ASSERT_STATUS(JET_TABLE_OK, jet_table_activate(&store, &sched));
-    info.version = 6u;
-    e.edge = v->edges;
-    e.count = v->edge_count;
-    ASSERT_STATUS(JET_TABLE_OK, jet_table_encode(&info, e, img, sizeof img, &n));
     ASSERT_STATUS(JET_TABLE_OK, jet_table_stage(&store, img, n));
     TEST_ASSERT_EQUAL_UINT32(4u, jet_table_previous_version(&store));
     TEST_ASSERT_EQUAL_UINT32(6u, jet_table_staged_version(&store));
@@ -874,14 +857,7 @@ static void test_recover_keeps_the_committed_tables(void)
     {
         /* version 6, staged only: a reset drops it */
         uint8_t img[JET_TABLE_IMAGE_MAX];
-        size_t n = 0u;
-        jet_table_info_t info = vector("valid")->info;
-        jet_edges_t e;
-        info.version = 6u;
-        e.edge = vector("valid")->edges;
-        e.count = vector("valid")->edge_count;
-        ASSERT_STATUS(JET_TABLE_OK, jet_table_encode(&info, e, img, sizeof img, &n));
-        ASSERT_STATUS(JET_TABLE_OK, jet_table_stage(&store, img, n));
+        ASSERT_STATUS(JET_TABLE_OK, jet_table_stage(&store, img, jet_vector_valid_as(6u, img, sizeof img)));
         TEST_ASSERT_EQUAL_UINT32(6u, jet_table_staged_version(&store));
     }
     /* reset: the scheduler (ordinary RAM) is lost, the store is retained */

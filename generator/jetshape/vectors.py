@@ -314,7 +314,9 @@ def render_c_header(vectors: list[Vector]) -> str:
         "#ifndef JET_TABLE_VECTORS_H",
         "#define JET_TABLE_VECTORS_H",
         "",
+        "#include <stddef.h>",
         "#include <stdint.h>",
+        "#include <string.h>",
         '#include "jet_edge.h"',
         '#include "jet_table.h"',
         "",
@@ -384,7 +386,45 @@ def render_c_header(vectors: list[Vector]) -> str:
         out.append(f"      jet_vector_{i}_bytes, {len(vec.data)}u, {1 if t is not None else 0}, {sign}, {info},")
         out.append(f'      {edges}, {n}u, "{desc}" }},')
     out.append("};")
-    out.append("")
+    out += [
+        "",
+        "/* The vector called `name`, or NULL. */",
+        "static inline const jet_vector_t *jet_vector_named(const char *name)",
+        "{",
+        "    uint32_t i;",
+        "    for (i = 0u; i < JET_VECTOR_COUNT; ++i) {",
+        "        if (strcmp(jet_vectors[i].name, name) == 0) {",
+        "            return &jet_vectors[i];",
+        "        }",
+        "    }",
+        "    return NULL;",
+        "}",
+        "",
+        "/* The limits a vector is checked against. */",
+        "static inline const jet_table_limits_t *jet_vector_limits_of(const jet_vector_t *v)",
+        "{",
+        "    return v->require_auth ? &jet_vector_limits_auth : &jet_vector_limits;",
+        "}",
+        "",
+        "/* The table of the `valid` vector under another version, as a v1 image in",
+        " * out[0 .. cap-1]: its length, or 0 if it does not fit. */",
+        "static inline size_t jet_vector_valid_as(uint32_t version, uint8_t *out, size_t cap)",
+        "{",
+        "    const jet_vector_t *v = jet_vector_named(\"valid\");",
+        "    jet_table_info_t info;",
+        "    jet_edges_t e;",
+        "    size_t n = 0u;",
+        "    if (v == NULL) {",
+        "        return 0u;",
+        "    }",
+        "    info = v->info;",
+        "    info.version = version;",
+        "    e.edge = v->edges;",
+        "    e.count = v->edge_count;",
+        "    return jet_table_encode(&info, e, out, cap, &n) == JET_TABLE_OK ? n : 0u;",
+        "}",
+        "",
+    ]
     out.append("#endif /* JET_TABLE_VECTORS_H */")
     return "\n".join(out) + "\n"
 

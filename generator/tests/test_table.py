@@ -693,8 +693,12 @@ def test_c_and_python_validators_agree(c_tool, tmp_path):
 
 def test_documented_example_bytes():
     doc = (ROOT / "docs" / "table-format.md").read_text()
-    img = T.encode(T.TableImage(spacecraft_id=42, table_id=7, version=5, thruster_config_id=3,
-                                tick_rate_hz=1000, edges=((0, 0x1), (100, 0x0))))
-    block = doc.split("### Example", 1)[1].split("```")[1]
-    hexdigits = "".join(line.split("  ")[0].replace(" ", "") for line in block.strip().splitlines())
-    assert bytes.fromhex(hexdigits) == img
+    table_ = T.TableImage(spacecraft_id=42, table_id=7, version=5, thruster_config_id=3,
+                          tick_rate_hz=1000, edges=((0, 0x1), (100, 0x0)))
+    blocks = doc.split("### Example", 1)[1].split("```")
+    for block, img in ((blocks[1], T.encode(table_)),
+                       (blocks[3], T.encode(replace(table_, format_major=2, key_id=9), V.KEY))):
+        hexdigits = "".join(line.split("  ")[0].replace(" ", "") for line in block.strip().splitlines())
+        assert bytes.fromhex(hexdigits) == img
+    assert V.KEY.secret.hex() in doc and V.KEY.secret == hashlib.sha256(
+        b"jetshape public test key - never a flight key").digest()

@@ -10,12 +10,15 @@
  *   3. inputs outside the envelope or not finite get their status;
  *   4. with a table store: a refused re-solve leaves the active table and
  *      stages nothing; an accepted one stages an image that validates and
- *      activates, and the scheduler then plays the re-solved edges.
+ *      activates, and the scheduler then plays the re-solved edges;
+ *   5. into a store that requires authenticated images, the re-solved image
+ *      is signed with the store's on-board key id before it is staged.
  */
 #include <math.h>
 #include <stdint.h>
 #include <string.h>
 #include "unity.h"
+#include "jet_crc32.h"
 #include "jet_scheduler.h"
 #include "jet_table.h"
 #include "expected.h"
@@ -192,6 +195,71 @@ static void test_store_refusal_keeps_active_and_success_stages(void)
     TEST_ASSERT_EQUAL_HEX32(0u, active.edge[active.count - 1u].mask);
 }
 
+/* Not a MAC: a keyed checksum that lets the test follow the image through
+ * signing and staging (the HMAC itself is tested in host_tests/test_auth.c). */
+#define RS_KEY_ID 77u
+static jet_auth_status_t stand_in_mac(void *ctx, uint32_t key_id, const uint8_t *data, size_t len,
+                                      uint8_t mac[JET_AUTH_MAC_LEN])
+{
+    const uint32_t c = jet_crc32(data, len) ^ key_id;
+    uint32_t i;
+    (void)ctx;
+    if (key_id != RS_KEY_ID) {
+        return JET_AUTH_E_UNKNOWN_KEY;
+    }
+    for (i = 0u; i < JET_AUTH_MAC_LEN; ++i) {
+        mac[i] = (uint8_t)((c >> ((i % 4u) * 8u)) + i);
+    }
+    return JET_AUTH_OK;
+}
+
+static void test_stage_into_a_store_requiring_authentication_signs(void)
+{
+    jet_table_limits_t limits;
+    jet_table_hooks_t hooks;
+    jet_table_info_t info;
+    jet_scheduler_t sched;
+    size_t len = 0u;
+    rs_result_t res;
+    rs_real_t freq[RS_N_FLEX];
+    const uint32_t mid = EXP_POINTS / 2u;
+
+    limits_for_spec(&limits);
+    limits.require_authentication = 1u;
+    memset(&hooks, 0, sizeof hooks);
+    hooks.auth.mac = stand_in_mac;
+    hooks.auth.sign_key_id = RS_KEY_ID;
+    TEST_ASSERT_EQUAL_INT(JET_TABLE_OK, jet_table_store_init_hooks(&store, &limits, &hooks));
+    TEST_ASSERT_EQUAL_INT(JET_SCHED_OK, jet_scheduler_init(&sched));
+    load_point(exp_point[mid].freq, freq);
+
+    /* the unsigned image: valid content, refused by the policy */
+    info_for(&info, 2u);
+    TEST_ASSERT_EQUAL_INT(JET_RESOLVE_E_TABLE,
+                          RS(image)(freq, (rs_real_t)exp_point[mid].disp, &info, &limits, 1u, &work,
+                                    image, sizeof(image), &len, &res));
+    TEST_ASSERT_TRUE(strcmp("E_UNAUTHENTICATED", jet_table_status_name(res.table_status)) == 0);
+    /* staged: signed with the on-board key, so it passes every rule */
+    TEST_ASSERT_EQUAL_INT(JET_RESOLVE_OK,
+                          RS(stage)(&store, freq, (rs_real_t)exp_point[mid].disp, &info, &work,
+                                    image, sizeof(image), &len, &res));
+    TEST_ASSERT_EQUAL_INT(JET_TABLE_OK, jet_table_validate_auth(image, len, &limits, 1u, &hooks.auth));
+    TEST_ASSERT_EQUAL_INT(JET_TABLE_OK, jet_table_activate(&store, &sched));
+    TEST_ASSERT_EQUAL_UINT32(2u, jet_table_active_version(&store));
+    TEST_ASSERT_EQUAL_UINT32(JET_TABLE_FORMAT_V2, jet_table_active_header(&store)->format_major);
+    TEST_ASSERT_EQUAL_UINT32(RS_KEY_ID, jet_table_active_header(&store)->key_id);
+    TEST_ASSERT_TRUE(len <= RS_IMAGE_MAX);
+    /* an on-board key id the hook does not know: nothing staged */
+    store.hooks.auth.sign_key_id = RS_KEY_ID + 1u;
+    info_for(&info, 3u);
+    TEST_ASSERT_EQUAL_INT(JET_RESOLVE_E_TABLE,
+                          RS(stage)(&store, freq, (rs_real_t)exp_point[mid].disp, &info, &work,
+                                    image, sizeof(image), &len, &res));
+    TEST_ASSERT_TRUE(strcmp("E_KEY_UNKNOWN", jet_table_status_name(res.table_status)) == 0);
+    TEST_ASSERT_EQUAL_UINT32(0u, jet_table_staged_version(&store));
+    TEST_ASSERT_EQUAL_UINT32(2u, jet_table_active_version(&store));
+}
+
 static void test_status_names(void)
 {
     TEST_ASSERT_TRUE(strcmp("OK", jet_resolve_status_name(JET_RESOLVE_OK)) == 0);
@@ -236,6 +304,7 @@ int main(void)
     RUN_TEST(test_ticks_bit_identical_to_python_rule);
     RUN_TEST(test_outside_envelope_refused);
     RUN_TEST(test_store_refusal_keeps_active_and_success_stages);
+    RUN_TEST(test_stage_into_a_store_requiring_authentication_signs);
     RUN_TEST(test_status_names);
     RUN_TEST(test_edge_builder_rejects_rule_breaks);
     return UNITY_END();
