@@ -1,12 +1,14 @@
 """Every jetshape benchmark in one run; prints the tables and writes bench/RESULTS.md.
 
-    bench/run [--repeat N] [--slsqp-repeat N] [--out PATH]
+    bench/run [--repeat N] [--slsqp-repeat N] [--fuzz-runs N] [--out PATH]
 
 Sections: offline solve time against SLSQP and IPOPT (offline.py), on-board
 re-solve (bench/resolve.py, when it exists, beside the table-lookup baseline
 of lookup.py), scheduler instructions per tick
-(scheduler.py), code size on Cortex-M4F (bench/size). Every figure in the
-file is produced by this run; nothing is carried over from earlier runs.
+(scheduler.py), code size on Cortex-M4F (bench/size), and a fuzzing run of
+the table validator by execution count (fuzzing.py: 10^7 by default, about 20
+minutes). Every figure in the file is produced by this run; nothing is
+carried over from earlier runs.
 """
 from __future__ import annotations
 
@@ -27,6 +29,7 @@ import numpy
 import scipy
 from jetshape import solve
 
+import fuzzing
 import lookup
 import offline
 import scheduler
@@ -151,10 +154,17 @@ def size_section() -> list[str]:
     return ["From `bench/size`:", "", "```", text, *left_out, "```"]
 
 
+def fuzz_section(runs: int) -> list[str]:
+    if shutil.which("clang") is None:
+        return ["not available: clang not installed"]
+    return fuzzing.lines(fuzzing.measure(runs))
+
+
 def main() -> int:
     ap = argparse.ArgumentParser()
     ap.add_argument("--repeat", type=int, default=5, help="runs of jetshape and of IPOPT per case (median)")
     ap.add_argument("--slsqp-repeat", type=int, default=1, help="runs of SLSQP per case (median; the slow one)")
+    ap.add_argument("--fuzz-runs", type=int, default=fuzzing.RUNS, help="executions of the table-validator fuzzer")
     ap.add_argument("--out", type=Path, default=BENCH / "RESULTS.md")
     args = ap.parse_args()
     start = time.perf_counter()
@@ -164,6 +174,7 @@ def main() -> int:
         ("2. On-board re-solve", resolve_section),
         ("3. Scheduler: instructions per tick", scheduler_section),
         ("4. Code size on Cortex-M4F", size_section),
+        ("5. Table validator fuzzing", lambda: fuzz_section(args.fuzz_runs)),
     ]
     body = []
     for title, make in sections:
