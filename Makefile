@@ -20,8 +20,7 @@ demo: $(STAMP)
 	$(VENV)/bin/jetshape solve examples/paper_case1_robust.toml
 	$(VENV)/bin/jetshape generate examples/paper_case1_robust.toml -o $(BUILD)/demo
 	$(CC) $(C_FLAGS) -Ifirmware -Iexamples -I$(BUILD)/demo -o $(BUILD)/demo/demo \
-	  examples/demo/demo.c $(BUILD)/demo/pc1r_table.c firmware/jet_scheduler.c \
-	  firmware/jet_table.c firmware/jet_crc32.c firmware/jet_pulse.c firmware/jet_auth.c
+	  examples/demo/demo.c $(BUILD)/demo/pc1r_table.c $(wildcard firmware/jet_*.c)
 	$(BUILD)/demo/demo
 	$(VENV)/bin/jetshape report examples/paper_case1_robust.toml -o $(BUILD)/report
 

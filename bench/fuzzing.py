@@ -8,7 +8,9 @@ properties checked on every input) and reports libFuzzer's own figures. Each
 execution runs the input as is and repaired (lengths, MAC and CRC made
 consistent) through the validator and a store, five checks in all. A finding
 (crash, sanitizer report, failed property) ends the run with a non-zero
-status and is reported as such. `make test` keeps its bounded 60 s run.
+status and is reported as such. The corpus (build/fuzz/corpus) is kept between runs,
+so a run starts from the units earlier runs found. `make test` keeps its
+bounded 60 s run.
 """
 from __future__ import annotations
 
@@ -60,7 +62,7 @@ def lines(r: dict) -> list[str]:
     ]
     if r["exit"] != 0:
         out += ["", "```", *r["tail"], "```"]
-    return out + ["", "Method: " + " ".join(__doc__.split("\n\n")[1].split())]
+    return out + ["", "Method: " + " ".join(__doc__.split("\n\n")[2].split())]
 
 
 def main() -> int:

@@ -31,7 +31,7 @@ sys.path.insert(0, str(ROOT / "host_tests" / "resolve"))
 
 import make_resolve  # noqa: E402
 
-RUNTIME = ["jet_resolve.c", "jet_table.c", "jet_crc32.c", "jet_scheduler.c"]
+RUNTIME = sorted(p.name for p in (ROOT / "firmware").glob("jet_*.c"))  # the runtime library's sources
 CALLGRIND_SOLVES = 50
 
 

@@ -9,7 +9,6 @@ host_tests/test_table.c check the other direction on the shared vectors).
 from __future__ import annotations
 
 import hashlib
-import hmac
 import json
 import os
 import random
@@ -555,7 +554,7 @@ def c_tool(tmp_path_factory):
     d = tmp_path_factory.mktemp("ctool")
     V.write_vectors(d)
     exe = d / "test_table_tool"
-    runtime = [FIRMWARE / f for f in ("jet_table.c", "jet_crc32.c", "jet_scheduler.c", "jet_pulse.c", "jet_auth.c")]
+    runtime = sorted(FIRMWARE.glob("jet_*.c"))  # the runtime library's sources
     cmd = [cc, "-std=c99", "-Wall", "-Wextra", "-Wpedantic", "-Wconversion", "-Wshadow", "-Werror",
            "-O1", f"-I{FIRMWARE}", f"-I{FIRMWARE / 'auth'}", f"-I{d}", str(HOST_TESTS / "test_table_tool.c"),
            *map(str, runtime), "-o", str(exe)]
