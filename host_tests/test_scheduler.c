@@ -307,7 +307,7 @@ static void test_last_edge_reached_late_ends_the_maneuver(void)
     }
 }
 
-/* The schedule of the defect report: its duration leaves no slack, so it is refused. */
+/* A duration that leaves no slack for lateness (here 0x7FFFFF00) is refused. */
 static void test_schedule_without_slack_for_lateness_is_refused(void)
 {
     static const jet_edge_t no_slack[] = {{0u, 0x1u}, {0x7FFFFF00u, 0u}};
