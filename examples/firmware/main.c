@@ -6,6 +6,11 @@
  * the AN386 image (Cortex-M4F, run under qemu-system-arm -M mps2-an386) or for
  * the host (fw_board.h says how the two boards differ).
  *
+ *   - the table goes through the table store first (examples/firmware/example_store.h):
+ *     encoded, validated against the on-board limits, activated, and started
+ *     with jet_table_start(), which refuses a table whose CRC no longer
+ *     matches; main() scrubs it (jet_table_scrub) after every tick, which
+ *     would abort the maneuver, jets closed, if its RAM were corrupted;
  *   - the board ticks at the table's rate (PC1R_TICK_RATE_HZ); each tick,
  *     fw_tick() calls jet_scheduler_tick() with a tick counter, drives the
  *     "valves" with the mask it returns, and queues every edge the scheduler
@@ -24,20 +29,23 @@
  *     checks them against manifest.json;
  *   - main()'s return value is the exit status (on the board, QEMU's):
  *         0  maneuver DONE, no missed edge, every edge reported, re-solve OK
- *         1  the scheduler refused the table, or the board cannot make the rate
+ *         1  the store or the scheduler refused the table, or the board cannot make the rate
  *         2  edges missed (jet_scheduler_missed() > 0)
  *         3  not DONE within one second (of ticks) after the duration
  *         4  the edge queue overflowed, or the edge count is not the table's
- *         5  the re-solve failed
+ *         5  the scrub found the active table corrupted (maneuver aborted)
+ *         6  the re-solve failed
  *
  * The tick path is integer-only; no heap (printf's own buffer aside).
  */
 #include <stdint.h>
 #include <stdio.h>
 
+#include "example_store.h"
 #include "fw_board.h"
 #include "jet_resolve.h"
 #include "jet_scheduler.h"
+#include "jet_table.h"
 #include "pc1r_config.h"
 #include "pc1r_resolve.h"
 #include "pc1r_table.h"
@@ -55,6 +63,9 @@ typedef struct {
 } fw_event_t;
 
 static jet_scheduler_t fw_sched;
+/* On a real board the store sits in memory that survives a reset, and the
+ * boot calls jet_table_store_recover() on it (docs/table-format.md). */
+static jet_table_store_t fw_store;
 static volatile fw_event_t fw_queue[FW_QUEUE_SIZE];
 static volatile uint32_t fw_head;     /* events written (handler) */
 static volatile uint32_t fw_tail;     /* events printed (main) */
@@ -75,8 +86,10 @@ void fw_tick(void)
 {
     const uint32_t now = fw_now;
     uint32_t at = 0u;
+    /* the edge is due when `now` is at or after it: within the scheduler's
+     * "now or later" window (JET_SCHED_MAX_TICK + JET_SCHED_LATE_SLACK) */
     const int edge_due = jet_scheduler_next_edge(&fw_sched, &at) == JET_SCHED_OK &&
-                         (uint32_t)(now - at) < 0x80000000u;
+                         (uint32_t)(now - at) <= JET_SCHED_MAX_TICK + JET_SCHED_LATE_SLACK;
 
     fw_valves = jet_scheduler_tick(&fw_sched, now);
     if (edge_due) {
@@ -135,6 +148,8 @@ int main(void)
     uint32_t reported = 0u;
     uint32_t missed;
     jet_sched_state_t state;
+    jet_table_status_t st = JET_TABLE_E_SCHEDULER;
+    int corrupted = 0;
     int status;
 
     printf("jetshape example firmware: pc1r, %lu edges, %lu ticks at %lu Hz\n", (unsigned long)PC1R_EDGE_COUNT,
@@ -144,10 +159,14 @@ int main(void)
      * takes effect one tick period after the ticks start. */
     fw_now = 0u;
     fw_start = 0u;
-    if (jet_scheduler_init(&fw_sched) != JET_SCHED_OK ||
-        jet_scheduler_load(&fw_sched, pc1r_edges) != JET_SCHED_OK ||
-        jet_scheduler_start(&fw_sched, fw_start) != JET_SCHED_OK) {
-        printf("error: the scheduler refused the table\n");
+    if (jet_scheduler_init(&fw_sched) == JET_SCHED_OK) {
+        st = example_store_load(&fw_store, &fw_sched);
+    }
+    if (st == JET_TABLE_OK) {
+        st = jet_table_start(&fw_store, &fw_sched, fw_start);
+    }
+    if (st != JET_TABLE_OK) {
+        printf("error: the table was refused: %s\n", jet_table_status_name(st));
         return 1;
     }
     if (fw_board_start_ticks(PC1R_TICK_RATE_HZ) != 0) {
@@ -161,6 +180,12 @@ int main(void)
     while (jet_scheduler_state(&fw_sched) == JET_SCHED_RUNNING && fw_now <= FW_TIMEOUT_TICKS) {
         fw_board_wait();
         reported += drain();
+        /* Outside the tick handler: a corrupted table is never played on. The
+         * handler may preempt this; its tick then sees ABORTED at the latest
+         * on its next call, and commands the jets closed. */
+        if (jet_table_scrub(&fw_store, &fw_sched) == JET_TABLE_E_CORRUPT) {
+            corrupted = 1;
+        }
     }
     fw_board_stop_ticks();
     if (jet_scheduler_state(&fw_sched) == JET_SCHED_RUNNING) {
@@ -171,7 +196,9 @@ int main(void)
 
     state = jet_scheduler_state(&fw_sched);
     missed = jet_scheduler_missed(&fw_sched);
-    if (state != JET_SCHED_DONE) {
+    if (corrupted) {
+        status = 5;
+    } else if (state != JET_SCHED_DONE) {
         status = 3;
     } else if (missed != 0u) {
         status = 2;
@@ -181,7 +208,7 @@ int main(void)
         status = 0;
     }
     if (status == 0 && resolve() != 0) {
-        status = 5;
+        status = 6;
     }
     printf("done: state %s after %lu ticks, %lu edges reported, %lu missed, %lu dropped; exit %d\n",
            state == JET_SCHED_DONE ? "DONE" : "NOT DONE", (unsigned long)fw_now,
