@@ -6,15 +6,37 @@ import tempfile
 from pathlib import Path
 
 
-def write_atomic(path: str | Path, data: bytes | str) -> None:
+def _file_mode() -> int:
+    # mkstemp makes files 0600; outputs are build products and reports that
+    # others read, so they get the mode an ordinary new file would.
+    umask = os.umask(0)
+    os.umask(umask)
+    return 0o666 & ~umask
+
+
+def stage(path: str | Path, data: bytes | str) -> Path:
+    """Write `data` to a new temporary file beside `path` (flushed to disk); return its name.
+
+    `os.replace(returned, path)` then publishes it in one step.
+    """
     path = Path(path)
     payload = data.encode() if isinstance(data, str) else data
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent or ".")
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     try:
         with os.fdopen(fd, "wb") as f:
             f.write(payload)
             f.flush()
             os.fsync(f.fileno())
+        os.chmod(tmp, _file_mode())
+    except BaseException:
+        os.unlink(tmp)
+        raise
+    return Path(tmp)
+
+
+def write_atomic(path: str | Path, data: bytes | str) -> None:
+    tmp = stage(path, data)
+    try:
         os.replace(tmp, path)
     except BaseException:
         os.unlink(tmp)

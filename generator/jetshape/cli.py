@@ -6,25 +6,30 @@ Each command imports its stages when it runs, so a command loads only what
 it needs: `inspect` and `--version` never load CasADi, numpy or Jinja2.
 
 Each command provides `add_parser(subparsers)` and `run(args) -> int`.
-Exit status: 0 done; 2 bad spec or usage (also `report` without matplotlib);
-3 a required check failed (e.g. not certified with --require-certificate, or
-an invalid table image); 4 no shippable solution.
+Exit status: 0 done; 2 bad spec, usage or output path (also `report` without
+matplotlib); 3 a required check failed (e.g. not certified with
+--require-certificate, a quantized schedule above its figure limits, or an
+invalid table image); 4 no shippable solution; 141 (128 + SIGPIPE) when the
+reader of standard output went away (e.g. `| head`). Every command checks its
+output paths (outputs.py) before it solves anything.
 """
 from __future__ import annotations
 
 import argparse
 import importlib.util
 import json
+import os
+import signal
 import sys
 from pathlib import Path
 
-from . import table
-from .atomic import write_atomic
-from .errors import NoSolution, SpecError
+from . import outputs, table
+from .errors import NoSolution, OutputError, QualityError, SpecError
 
 EXIT_SPEC = 2
 EXIT_CHECK = 3
 EXIT_NO_SOLUTION = 4
+EXIT_PIPE = 128 + signal.SIGPIPE
 
 U32 = "a u32 (0 .. 4294967295)"
 
@@ -93,12 +98,14 @@ class SolveCommand:
 
     @staticmethod
     def run(args) -> int:
+        if args.output:
+            outputs.check_file(args.output, [args.spec])
         solution = certified_solution(args)
         if solution is None:
             return EXIT_CHECK
         text = solution.to_json() if args.json else solution.summary()
         if args.output:
-            write_atomic(args.output, text)
+            outputs.write_file(args.output, text)
         else:
             sys.stdout.write(text)
         return 0
@@ -111,19 +118,25 @@ class GenerateCommand:
     def add_parser(sub):
         s = sub.add_parser("generate", help="quantize a spec's solution and write C sources and manifest.json")
         s.add_argument("spec", help="spec file (TOML) with [timing], [jets] and [output], see docs/spec.md")
-        s.add_argument("-o", "--output", required=True, help="folder to write into (created if missing)")
+        s.add_argument("-o", "--output", required=True,
+                       help="folder to write into (created if missing); files an earlier run wrote there and this one does not are removed")
         s.add_argument("--require-certificate", action="store_true", help="exit 3 unless certified time-optimal")
 
     @staticmethod
     def run(args) -> int:
         from . import codegen
 
+        outputs.check_folder(args.output)
         solved = solved_spec(args, generation=True)
         if solved is None:
             return EXIT_CHECK
         files = codegen.generate(*solved)
-        codegen.write_outputs(args.output, files)
+        removed, kept = codegen.write_outputs(args.output, files, [args.spec])
         print(f"jetshape: wrote {', '.join(files)} to {args.output}", file=sys.stderr)
+        if removed:
+            print(f"jetshape: removed {', '.join(removed)}: written by an earlier run, not by this one", file=sys.stderr)
+        for name in kept:
+            print(f"jetshape: left {name}: an earlier run wrote it, but it was changed since", file=sys.stderr)
         return 0
 
 
@@ -146,6 +159,11 @@ class UplinkCommand:
     def run(args) -> int:
         from .uplink import write_uplink
 
+        outputs.check_file(args.output, [args.spec])
+        if args.limits_out:
+            outputs.check_file(args.limits_out, [args.spec])
+            if outputs.same_file(args.limits_out, args.output):
+                raise OutputError(args.limits_out, "is also the image (-o); give another file")
         solved = solved_spec(args, generation=True)
         if solved is None:
             return EXIT_CHECK
@@ -212,7 +230,8 @@ class InspectCommand:
                            description="Decode and check a jetshape table image.")
         s.add_argument("image", help="table image file (.bin)")
         s.add_argument("--limits", help="on-board limits (JSON or TOML); without it only the format rules 1-8 are checked")
-        s.add_argument("--active-version", type=int, default=0, help="version floor: the image must be newer (default 0)")
+        s.add_argument("--active-version", type=_u32, default=0,
+                       help=f"version floor, {U32}: the image must be newer (default 0)")
         s.add_argument("--json", action="store_true", help="print JSON")
 
     @staticmethod
@@ -244,7 +263,8 @@ class ReportCommand:
     def add_parser(sub):
         s = sub.add_parser("report", help="write the figures and comparison table of a spec (HTML + PNG)")
         s.add_argument("spec", help="spec file (TOML), see docs/spec.md")
-        s.add_argument("-o", "--output", required=True, help="report directory (replaced as a whole)")
+        s.add_argument("-o", "--output", required=True,
+                       help="report folder, replaced as a whole: new, empty, or an earlier report (it holds .jetshape-report)")
         s.add_argument("--require-certificate", action="store_true",
                        help="exit 3 (writing nothing) unless the spec's solution is certified time-optimal")
 
@@ -254,13 +274,14 @@ class ReportCommand:
             print("jetshape report: needs matplotlib, which is not installed: pip install 'jetshape[report]'",
                   file=sys.stderr)
             return EXIT_SPEC
-        from .report import write_report
+        from .report import MARKER, write_report
 
+        outputs.check_folder(args.output, [args.spec], marker=MARKER)
         solved = solved_spec(args)  # warns loudly on stderr when not certified; nothing written yet
         if solved is None:
             return EXIT_CHECK
         spec, solution = solved
-        index = write_report(spec, Path(args.output), solution)
+        index = write_report(spec, Path(args.output), solution, [args.spec])
         print(f"report written: {index}")
         return 0
 
@@ -292,7 +313,30 @@ def _cmake_dir() -> str:
     return str(cmake_dir())
 
 
+def _quiet_stdout() -> None:
+    """Point standard output at /dev/null, so the interpreter's final flush cannot fail again."""
+    try:
+        fd = sys.stdout.fileno()
+    except (AttributeError, OSError, ValueError):
+        return
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    os.dup2(devnull, fd)
+    os.close(devnull)
+
+
 def main(argv=None) -> int:
+    try:
+        status = _main(argv)
+        sys.stdout.flush()
+        return status
+    except BrokenPipeError:
+        # The reader of standard output went away (`jetshape inspect --json | head`):
+        # stop quietly, as a tool killed by SIGPIPE would.
+        _quiet_stdout()
+        return EXIT_PIPE
+
+
+def _main(argv) -> int:
     parser = _Parser(prog="jetshape", description="Robust time-optimal thruster switch tables for flexible spacecraft.")
     parser.add_argument("--version", action=_PrintAndExit, text=_version, help="print the version and exit")
     parser.add_argument("--cmake-dir", action=_PrintAndExit, text=_cmake_dir,
@@ -307,6 +351,12 @@ def main(argv=None) -> int:
     except SpecError as e:
         print(f"jetshape: spec error: {e}", file=sys.stderr)
         return EXIT_SPEC
+    except OutputError as e:
+        print(f"jetshape: cannot write {e}", file=sys.stderr)
+        return EXIT_SPEC
+    except QualityError as e:
+        print(f"jetshape: quantized schedule rejected, nothing written: {e}", file=sys.stderr)
+        return EXIT_CHECK
     except NoSolution as e:
         print(f"jetshape: no solution: {e}", file=sys.stderr)
         return EXIT_NO_SOLUTION

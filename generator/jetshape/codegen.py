@@ -4,25 +4,23 @@ One Jinja2 template per generated file (templates/<file>.j2, package data
 jetshape.templates); one small
 function per file or per piece of context, so each output is easy to find
 and to test. Everything is rendered in memory first; only when every file
-exists are they written, into a temporary folder inside the output folder and
-then renamed into place one by one, manifest.json last (it lists the hashes
-of the others, so a manifest that exists vouches for a complete set).
+exists are they written (outputs.py: each staged beside its target, then all
+renamed into place, manifest.json last: it lists the hashes of the others, so
+a manifest that exists vouches for a complete set). The folder's generated
+files belong to generate: what an earlier run wrote and this one does not is
+removed.
 """
 from __future__ import annotations
 
 import hashlib
 import json
-import os
-import shutil
-import tempfile
 from pathlib import Path
 
 import jinja2
 
 from . import quantize as quantize_mod
 from . import resolve_codegen
-from . import resources, versions
-from .atomic import write_atomic
+from . import outputs, resources, versions
 
 MANIFEST_SCHEMA = "jetshape.manifest/1"
 SIDE_LEVEL = {
@@ -228,23 +226,56 @@ def render(spec, solution, schedule) -> dict[str, bytes]:
     return files
 
 
-def write_outputs(out_dir: str | Path, files: dict[str, bytes]) -> None:
-    """Stage every file in a temporary folder inside out_dir, then rename each into place."""
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    stage = Path(tempfile.mkdtemp(prefix=".jetshape-", dir=out))
+def previous_outputs(out: Path) -> dict[str, str]:
+    """name -> SHA-256 of the files an earlier run wrote into `out`, as its manifest lists them.
+
+    Only plain names in `out` count; a missing or unreadable manifest lists nothing.
+    """
     try:
-        # mkstemp (inside write_atomic) makes files 0600; generated sources are
-        # build products others read, so give them the umask's usual mode.
-        umask = os.umask(0)
-        os.umask(umask)
-        for name, data in files.items():
-            write_atomic(stage / name, data)
-            os.chmod(stage / name, 0o666 & ~umask)
-        for name in files:  # dict order: manifest.json last
-            os.replace(stage / name, out / name)
-    finally:
-        shutil.rmtree(stage, ignore_errors=True)
+        doc = json.loads((out / "manifest.json").read_bytes())
+        listed = doc["files"] if str(doc.get("schema", "")).startswith("jetshape.manifest/") else {}
+        return {n: h for n, h in listed.items()
+                if isinstance(n, str) and isinstance(h, str) and n == Path(n).name and not n.startswith(".")}
+    except (OSError, ValueError, TypeError, AttributeError, KeyError):
+        return {}
+
+
+def _sha256_of(path: Path) -> str | None:
+    try:
+        return hashlib.sha256(path.read_bytes()).hexdigest() if path.is_file() and not path.is_symlink() else None
+    except OSError:
+        return None
+
+
+def write_outputs(out_dir: str | Path, files: dict[str, bytes], inputs=()) -> tuple[list[str], list[str]]:
+    """Write every file into out_dir (created if missing), manifest.json last, all or none.
+
+    The folder's generated files are this function's: a file the previous
+    manifest listed and this run does not write is removed, if it still
+    holds what was written; one that was changed since is left, and named in
+    the second list returned. Returns (removed, kept). Nothing else in the
+    folder is touched.
+    """
+    out = Path(out_dir)
+    outputs.check_folder(out)
+    old = previous_outputs(out)
+    created = outputs.make_folders(out)
+    try:
+        targets = {outputs.check_file(out / name, inputs): data for name, data in files.items()}
+        outputs.write_files(targets)  # dict order: manifest.json last
+    except BaseException:
+        outputs.remove_folders(created)
+        raise
+    removed, kept = [], []
+    for name, digest in sorted(old.items()):
+        if name in files:
+            continue
+        if _sha256_of(out / name) == digest:
+            (out / name).unlink()
+            removed.append(name)
+        elif (out / name).exists():
+            kept.append(name)
+    return removed, kept
 
 
 def generate(spec, solution) -> dict[str, bytes]:

@@ -10,5 +10,29 @@ class SpecError(ValueError):
         self.message = message
 
 
+class OutputError(Exception):
+    """An output path jetshape will not or cannot write: names the path and why (CLI exit 2)."""
+
+    def __init__(self, path, message: str):
+        super().__init__(f"{path}: {message}")
+        self.path = str(path)
+        self.message = message
+
+
+class QualityError(RuntimeError):
+    """A quantized schedule whose figure breaks its [timing] limit (CLI exit 3).
+
+    `key` is the limit's spec key, `figure` what was measured; both value and
+    limit are relative to the move.
+    """
+
+    def __init__(self, key: str, figure: str, value: float, limit: float):
+        super().__init__(f"{key}: {figure} after quantization is {value:.3g} of the move, above the limit {limit:g}")
+        self.key = key
+        self.figure = figure
+        self.value = value
+        self.limit = limit
+
+
 class NoSolution(RuntimeError):
     """No valid root was found, or a root failed an independent check (CLI exit 4)."""

@@ -16,11 +16,17 @@ docs/quantization.md states the rules this module implements; in short:
 * optimized: each transition takes floor(x) or floor(x) + 1, chosen by a
   deterministic local search from nearest (single flips, then pair flips,
   first improvement in a fixed order, until no move lowers the cost).
-* two-sided only: an opening is never commanded before the closing of the
-  opposite jets at the same solution edge; it is moved to that tick. Opposite
-  jets are therefore never commanded open in the same tick.
+* two-sided only: an opening is never commanded before the last closing of
+  the opposite jets that precedes it in the Solution (at the same edge, or at
+  an earlier one when the input coasts at 0 in between); it is moved to that
+  tick. Opposite jets are therefore never commanded open in the same tick.
 * Minimum on/off times are checked on commanded ticks; a violation is a
-  SpecError naming the key, the pulse and the shortfall.
+  SpecError naming the key, the pulse and the shortfall. So is a pulse (a
+  gap) shorter than open_delay - close_delay (close_delay - open_delay),
+  which the delayed valves would not follow in order.
+* The figures of the chosen rounding must stay within the spec's limits
+  (timing.max_residual_vibration, max_position_error, max_velocity_error);
+  otherwise a QualityError names the figure, its value and the limit.
 
 Figures (before: the continuous Solution; after: the physical input that the
 quantized, delayed valves produce) come from response.py's exact simulation.
@@ -34,6 +40,7 @@ from fractions import Fraction
 import numpy as np
 
 from . import response
+from .errors import QualityError
 from .plant import Plant
 from .spec import Jets, Spec, SpecError, Timing
 
@@ -204,11 +211,15 @@ def _variables(trans: list[Transition]) -> tuple[list[float], list[int]]:
 def _transition_ticks(trans, var_of, var_ticks, two_sided: bool) -> list[int]:
     ticks = [var_ticks[v] for v in var_of]
     if two_sided:
-        # An opening never precedes the opposite side's closing of the same edge.
-        closing = {tr.edge: ticks[i] for i, tr in enumerate(trans) if not tr.opens}
+        # An opening never precedes the opposite side's last closing before it: the
+        # one of the same edge (a reversal), or of an earlier one (a coast between).
+        # `trans` is in Solution order, closings first within an edge.
+        last_closing = {}
         for i, tr in enumerate(trans):
-            if tr.opens and tr.edge in closing:
-                ticks[i] = max(ticks[i], closing[tr.edge])
+            if not tr.opens:
+                last_closing[tr.side] = ticks[i]
+            elif -tr.side in last_closing:
+                ticks[i] = max(ticks[i], last_closing[-tr.side])
     return ticks
 
 
@@ -251,6 +262,27 @@ def violation(trans, ticks, jets: Jets, timing: Timing) -> SpecError | None:
                     f"the gap after pulse {n} of the {what}, from tick {b}, lasts {c - b} ticks ({(c - b) / rate:.6g} s): "
                     f"{min_off - (c - b)} ticks ({(min_off - (c - b)) / rate:.6g} s) short of {timing.min_off_time:g} s ({min_off} ticks)",
                 )
+    return _delay_violation(trans, ticks, jets, timing)
+
+
+def _delay_violation(trans, ticks, jets: Jets, timing: Timing) -> SpecError | None:
+    """A side whose valves, with their delays, would not follow the commands in order:
+    a pulse that ends (command plus close_delay) before it begins (plus open_delay), or
+    a gap that ends before it begins. The physical input would then not be the one the
+    masks command, and could end with a valve open."""
+    for side in (1, -1):
+        names = ", ".join(j.name for j in jets.jets if j.side == side)
+        seq = sorted((ticks[i], tr.opens) for i, tr in enumerate(trans) if tr.side == side)
+        for n, ((a, _), (b, _)) in enumerate(zip(seq[::2], seq[1::2]), 1):
+            if not physical_time(b, False, timing) > physical_time(a, True, timing):
+                return SpecError("timing.open_delay", f"pulse {n} of the {SIDE_NAMES[side]} jets ({names}) is commanded for "
+                                 f"{b - a} ticks ({(b - a) / timing.tick_rate:.6g} s), less than open_delay - close_delay: "
+                                 "the valves would close before they open")
+        for n, ((b, _), (c, _)) in enumerate(zip(seq[1::2], seq[2::2]), 1):
+            if not physical_time(c, True, timing) >= physical_time(b, False, timing):
+                return SpecError("timing.close_delay", f"the gap after pulse {n} of the {SIDE_NAMES[side]} jets ({names}) is "
+                                 f"commanded for {c - b} ticks ({(c - b) / timing.tick_rate:.6g} s), less than close_delay - "
+                                 "open_delay: the valves would open again before they close")
     return None
 
 
@@ -320,6 +352,17 @@ def figures(plant: Plant, times, levels, timing: Timing, tf: float) -> Figures:
     )
 
 
+def check_figures(f: Figures, timing: Timing) -> None:
+    """QualityError for the first figure above its limit (a NaN is above every limit)."""
+    checks = [("timing.max_residual_vibration", f"the residual vibration of flexible mode {i}", v, timing.max_residual_vibration)
+              for i, v in enumerate(f.vibration, 1)]
+    checks += [("timing.max_position_error", "the rigid position error", f.position_error, timing.max_position_error),
+               ("timing.max_velocity_error", "the rigid velocity error (times t_f)", f.velocity_error, timing.max_velocity_error)]
+    for key, figure, value, limit in checks:
+        if not abs(value) <= limit:
+            raise QualityError(key, figure, value, limit)
+
+
 # ---------------------------------------------------------------------- search
 
 
@@ -381,7 +424,11 @@ def _local_search(p: _Problem, up: list[int]) -> list[int]:
 
 
 def quantize(spec: Spec, solution) -> Schedule:
-    """The Schedule of `solution` under the spec's [timing] and [jets] (SpecError if they do not fit)."""
+    """The Schedule of `solution` under the spec's [timing] and [jets].
+
+    SpecError if they do not fit (a rule above), QualityError if the schedule
+    they give breaks a figure limit.
+    """
     spec.require_generation()
     timing, jets, plant = spec.timing, spec.jets, spec.plant
     p = _Problem(plant, solution.times, solution.levels, jets, timing)
@@ -396,6 +443,7 @@ def quantize(spec: Spec, solution) -> Schedule:
         up = _local_search(p, up)
         ticks = p.ticks(up)
         after = p.figures(ticks)
+    check_figures(after, timing)
     edge_ticks, masks = edges(p.trans, ticks, jets)
     in_t, in_u = p.input(ticks)
     return Schedule(

@@ -11,6 +11,7 @@
                             residual vibration of both; only if the spec has
                             [timing] and [jets] (index.html says why not)
     index.html              the figures and the summary table
+    .jetshape-report        marker: DIR holds a report, so the next run may replace it
 
 The inputs compared: the rigid bang-bang (the unshaped reference), the
 time-optimal solution, the spec's own (robust) solution, the time-optimal
@@ -22,7 +23,9 @@ and at the top of index.html; --require-certificate makes it exit 3 instead.
 
 Everything is written into a temporary sibling of DIR and renamed into place
 at the end, so a failure (a bad spec exits 2 before anything is created)
-leaves either the old DIR or the new one, never a half-written report.
+leaves either the old DIR or the new one, never a half-written report. DIR is
+replaced as a whole, so it must be new, empty or an earlier report (it holds
+the marker) and must not hold the spec (outputs.check_folder).
 """
 from __future__ import annotations
 
@@ -38,8 +41,9 @@ from pathlib import Path
 
 import numpy as np
 
-from . import response, shapers
+from . import outputs, response, shapers
 from . import spec as spec_mod
+from .errors import OutputError
 from .quantize import Figures, Schedule, quantize
 from .response import physical_state, state_at
 from .solve import solve
@@ -56,6 +60,7 @@ PNG_METADATA = {"Software": None}  # no version string: identical input, identic
 QUANTIZED_FIGURE = "quantized_schedule.png"
 DIFF_ATOL = 1e-9  # s
 QUANTIZED_YMIN = 1e-4  # percent of |D|: the log axis stops here (continuous optima reach ~1e-12)
+MARKER = ".jetshape-report"
 
 
 @dataclass(frozen=True)
@@ -421,12 +426,15 @@ See <code>docs/report.md</code>.</p>
 # ------------------------------------------------------------------- build
 
 
-def write_report(spec, out_dir: Path, solution=None) -> Path:
+def write_report(spec, out_dir: Path, solution=None, inputs=()) -> Path:
     """Solve (unless `solution` is given), draw and publish the report of `spec` into out_dir.
 
     Returns the index path. An uncertified solution is reported, not hidden: the
     caller warns on stderr (the command line does) and index.html says so at the top.
+    OutputError when out_dir may not be replaced (it is not an earlier report, or
+    holds one of `inputs`); QualityError when the quantized schedule breaks a limit.
     """
+    outputs.check_folder(out_dir, inputs, marker=MARKER)
     solution = solve(spec) if solution is None else solution
     time_optimal = solution if not any(spec.orders) else solve(time_optimal_spec(spec))
     warnings = []
@@ -439,8 +447,12 @@ def write_report(spec, out_dir: Path, solution=None) -> Path:
     cands = candidates(spec, solution, time_optimal)
     q = quantized_schedule(spec, solution)
     out_dir = Path(out_dir)
-    out_dir.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.", suffix=".tmp", dir=out_dir.parent))
+    created = outputs.make_folders(out_dir.parent)
+    try:
+        tmp = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.", suffix=".tmp", dir=out_dir.parent))
+    except OSError as e:
+        outputs.remove_folders(created)
+        raise OutputError(out_dir, e.strerror or str(e)) from None
     try:
         figures = []
         t_end = 1.4 * max(c.tf for c in cands if c.certified is not None)
@@ -461,9 +473,13 @@ def write_report(spec, out_dir: Path, solution=None) -> Path:
             figures.append((QUANTIZED_FIGURE, "Continuous solution against the physical input of its quantized "
                                               "schedule, and the residual vibration of both"))
         (tmp / "index.html").write_text(index_html(spec, cands, figures, q, tuple(warnings)), encoding="utf-8")
+        (tmp / MARKER).write_text("jetshape report: this folder is replaced as a whole by the next `jetshape report`\n")
         _publish(tmp, out_dir)
-    except BaseException:
+    except BaseException as e:
         shutil.rmtree(tmp, ignore_errors=True)
+        outputs.remove_folders(created)
+        if isinstance(e, OSError):  # a full disk, a folder made read-only meanwhile
+            raise OutputError(out_dir, e.strerror or str(e)) from None
         raise
     return out_dir / "index.html"
 

@@ -11,6 +11,7 @@ import hashlib
 import json
 import math
 import re
+import reprlib
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
@@ -26,6 +27,21 @@ MAX_TICK_RATE = 1_000_000  # Hz; a faster tick leaves the scheduler ISR no time
 MAX_JET_BIT = 31  # jet masks are uint32_t
 MAX_NAME = 24  # jet names become parts of C macro names
 MAX_PREFIX = 16  # the prefix starts every generated symbol; C99 guarantees 31 significant characters
+# Smallest scale of timing.band and of the [onboard] envelope: far below it the
+# closed-form response divides by vanishing frequencies (y'/w overflows).
+MIN_SCALE = 0.1
+# Every physical number of a plant and a move lies within +-MAX_VALUE, and a
+# positive one (mass, stiffness, frequency) at least MIN_POSITIVE: squares and
+# products of such numbers stay far from the float range's ends.
+MAX_VALUE = 1e9
+MIN_POSITIVE = 1e-9
+# The solver is time-scale invariant only within these: the rigid bang-bang
+# time t_r = 2 sqrt(|D / phi|) of the move, and omega * t_r of the fastest
+# excited mode (radians of vibration per move). Beyond MAX_OMEGA_T roots are
+# no longer certified and case 2 searches for minutes; outside the time range
+# the tolerances are lost in rounding.
+MIN_MOVE_TIME, MAX_MOVE_TIME = 1e-6, 1e7  # s
+MAX_OMEGA_T = 1e4
 # Sections the generator needs and `jetshape solve` does not: optional in a
 # spec, required (with an error naming them) by Spec.require_generation().
 GENERATION_SECTIONS = ("timing", "jets", "output")
@@ -68,17 +84,17 @@ class Field:
 SCHEMA: dict[str, dict[str, Field]] = {
     "plant": {
         "form": Field("str", "how the structure is given", required=True, choices=("chain", "matrices", "modal")),
-        "masses": Field("floats", "body masses or inertias, in order along the chain", "kg or kg m^2", gt=0),
-        "springs": Field("floats", "stiffness of the spring joining body i and body i+1", "N/m or N m/rad", gt=0),
-        "M": Field("matrix", "mass matrix, symmetric positive definite", "kg"),
-        "K": Field("matrix", "stiffness matrix, symmetric, exactly one rigid-body mode", "N/m"),
-        "G": Field("matrix", "input distribution: one column per input", "1"),
+        "masses": Field("floats", "body masses or inertias, in order along the chain", "kg or kg m^2", ge=MIN_POSITIVE, le=MAX_VALUE),
+        "springs": Field("floats", "stiffness of the spring joining body i and body i+1", "N/m or N m/rad", ge=MIN_POSITIVE, le=MAX_VALUE),
+        "M": Field("matrix", "mass matrix, symmetric positive definite", "kg", ge=-MAX_VALUE, le=MAX_VALUE),
+        "K": Field("matrix", "stiffness matrix, symmetric, exactly one rigid-body mode", "N/m", ge=-MAX_VALUE, le=MAX_VALUE),
+        "G": Field("matrix", "input distribution: one column per input", "1", ge=-MAX_VALUE, le=MAX_VALUE),
         "zeta": Field("floats", "modal damping ratio of each flexible mode (only 0 is solved today)", "1", ge=0, le=0.99),
-        "rigid_gain": Field("float-or-floats", "rigid-mode acceleration per unit of each input (modal form)", "1/s^2 per input", gt=None),
+        "rigid_gain": Field("float-or-floats", "rigid-mode acceleration per unit of each input (modal form)", "1/s^2 per input", ge=-MAX_VALUE, le=MAX_VALUE),
     },
     "plant.mode": {
-        "omega": Field("float", "natural frequency", "rad/s", required=True, gt=0),
-        "gain": Field("float-or-floats", "modal input gain of each input", "1/s^2 per input", required=True),
+        "omega": Field("float", "natural frequency", "rad/s", required=True, ge=MIN_POSITIVE, le=MAX_VALUE),
+        "gain": Field("float-or-floats", "modal input gain of each input", "1/s^2 per input", required=True, ge=-MAX_VALUE, le=MAX_VALUE),
         "zeta": Field("float", "damping ratio (only 0 is solved today)", "1", default=0.0, ge=0, le=0.99),
     },
     "actuator": {
@@ -87,8 +103,8 @@ SCHEMA: dict[str, dict[str, Field]] = {
         "bodies": Field("ints", "bodies of the positive and of the negative jet; chain form only", ge=1),
     },
     "maneuver": {
-        "final_position": Field("floats", "position of every body at the end of the rest-to-rest move (physical forms)", "m or rad"),
-        "rigid_displacement": Field("float", "rigid modal coordinate at the end of the move (modal form)", "modal units"),
+        "final_position": Field("floats", "position of every body at the end of the rest-to-rest move (physical forms)", "m or rad", ge=-MAX_VALUE, le=MAX_VALUE),
+        "rigid_displacement": Field("float", "rigid modal coordinate at the end of the move (modal form)", "modal units", ge=-MAX_VALUE, le=MAX_VALUE),
     },
     "robustness": {
         "order": Field("order", "derivative order of robustness per flexible mode: one integer for all, or a list", "1", default=0, ge=0, le=MAX_ORDER),
@@ -106,8 +122,11 @@ SCHEMA: dict[str, dict[str, Field]] = {
         "open_delay": Field("float", "valve opening delay: command to thrust", "s", required=True, ge=0, le=1),
         "close_delay": Field("float", "valve closing delay: command to no thrust", "s", required=True, ge=0, le=1),
         "quantization": Field("str", "rounding of the edges to ticks", default="optimized", choices=("nearest", "optimized")),
-        "band": Field("floats", "lowest and highest frequency scale of the band the optimized rounding minimises residual vibration over", "1", default=[0.9, 1.1], gt=0, le=10),
+        "band": Field("floats", "lowest and highest frequency scale of the band the optimized rounding minimises residual vibration over", "1", default=[0.9, 1.1], ge=MIN_SCALE, le=10),
         "band_points": Field("int", "evenly spaced frequency scales in the band (both ends included)", default=21, ge=1, le=1001),
+        "max_residual_vibration": Field("float", "largest residual vibration of any flexible mode at its nominal frequency that the quantized schedule may leave, relative to the move", "1", default=0.02, gt=0, le=1000),
+        "max_position_error": Field("float", "largest rigid positioning error the quantized schedule may leave, relative to the move", "1", default=0.05, gt=0, le=1000),
+        "max_velocity_error": Field("float", "largest rigid end velocity the quantized schedule may leave, times t_f, relative to the move", "1", default=0.05, gt=0, le=1000),
     },
     "jets": {
         "positive": Field("names", "jets opened together for the positive level: u = +1 (two-sided) or u1 = +1 (one-sided-pair)", required=True),
@@ -117,8 +136,8 @@ SCHEMA: dict[str, dict[str, Field]] = {
     },
     # --- on-board re-solve (docs/resolve.md); optional ---
     "onboard": {
-        "frequency_scale": Field("ranges", "lowest and highest scale of the flexible frequencies the spacecraft may re-solve for: [lo, hi] for every flexible mode, or one [lo, hi] per mode", "1", required=True, gt=0, le=10),
-        "displacement_scale": Field("floats", "lowest and highest scale of the rigid move (slew angle) the spacecraft may re-solve for: [lo, hi]", "1", required=True, gt=0, le=10),
+        "frequency_scale": Field("ranges", "lowest and highest scale of the flexible frequencies the spacecraft may re-solve for: [lo, hi] for every flexible mode, or one [lo, hi] per mode", "1", required=True, ge=MIN_SCALE, le=10),
+        "displacement_scale": Field("floats", "lowest and highest scale of the rigid move (slew angle) the spacecraft may re-solve for: [lo, hi]", "1", required=True, ge=MIN_SCALE, le=10),
         "precision": Field("str", "real type of the generated re-solver", default="double", choices=("double", "float")),
         "max_iterations": Field("int", "Newton iteration cap per continuation sub-step", default=20, ge=1, le=200),
         "tolerance": Field("float", "max-norm of the dimensionless residual that counts as converged; default 1e-12 (double), 2e-5 (float)", "1", gt=0, le=1e-2),
@@ -142,6 +161,10 @@ class Timing:
     quantization: str  # "nearest" | "optimized"
     band: tuple[float, float]  # frequency scales
     band_points: int
+    # Limits on the quantized schedule's figures, relative to the move (quantize.Figures).
+    max_residual_vibration: float
+    max_position_error: float
+    max_velocity_error: float
 
 
 @dataclass(frozen=True)
@@ -204,24 +227,41 @@ def _is_number(v) -> bool:
     return isinstance(v, (int, float)) and not isinstance(v, bool)
 
 
+def _finite(v: int | float) -> bool:
+    # TOML integers are unbounded; one beyond the float range is not finite here.
+    try:
+        return math.isfinite(v)
+    except OverflowError:
+        return False
+
+
+_SHOWN = reprlib.Repr()
+_SHOWN.maxlevel, _SHOWN.maxlist, _SHOWN.maxdict, _SHOWN.maxstring, _SHOWN.maxlong, _SHOWN.maxother = 3, 8, 8, 48, 24, 48
+
+
+def shown(v) -> str:
+    """repr(v) cut to a line: messages quote what the user wrote, not a megabyte of it."""
+    return _SHOWN.repr(v)
+
+
 def _check_number(path: str, v, f: Field, integer: bool) -> float | int:
     if integer and not (isinstance(v, int) and not isinstance(v, bool)):
-        raise SpecError(path, f"must be an integer, {f.allowed()} (got {v!r})")
-    if not _is_number(v) or not math.isfinite(v):
-        raise SpecError(path, f"must be a finite number, {f.allowed()} (got {v!r})")
+        raise SpecError(path, f"must be an integer, {f.allowed()} (got {shown(v)})")
+    if not _is_number(v) or not _finite(v):
+        raise SpecError(path, f"must be a finite number, {f.allowed()} (got {shown(v)})")
     bad = (
         (f.gt is not None and not v > f.gt)
         or (f.ge is not None and not v >= f.ge)
         or (f.le is not None and not v <= f.le)
     )
     if bad:
-        raise SpecError(path, f"must be {f.allowed()} (got {v!r})")
+        raise SpecError(path, f"must be {f.allowed()} (got {shown(v)})")
     return v
 
 
 def _check_list(path: str, v, f: Field, integer: bool) -> list:
     if not isinstance(v, list) or not v:
-        raise SpecError(path, f"must be a non-empty list of numbers, each {f.allowed()} (got {v!r})")
+        raise SpecError(path, f"must be a non-empty list of numbers, each {f.allowed()} (got {shown(v)})")
     return [_check_number(f"{path}[{i}]", x, f, integer) for i, x in enumerate(v)]
 
 
@@ -231,11 +271,11 @@ def _check_field(path: str, v, f: Field):
         return _check_name(path, v)
     if kind == "names":
         if not isinstance(v, list) or not v:
-            raise SpecError(path, f"must be a non-empty list of names (got {v!r})")
+            raise SpecError(path, f"must be a non-empty list of names (got {shown(v)})")
         return [_check_name(f"{path}[{i}]", x) for i, x in enumerate(v)]
     if kind == "str":
         if not isinstance(v, str) or (f.choices and v not in f.choices):
-            raise SpecError(path, f"must be {f.allowed()} (got {v!r})")
+            raise SpecError(path, f"must be {f.allowed()} (got {shown(v)})")
         return v
     if kind in ("float", "int"):
         return _check_number(path, v, f, kind == "int")
@@ -264,8 +304,12 @@ def _check_field(path: str, v, f: Field):
 
 def _check_name(path: str, v) -> str:
     if not isinstance(v, str) or not _IDENT.match(v) or len(v) > MAX_NAME:
-        raise SpecError(path, f"must be a C identifier: a letter, then letters, digits or _, at most {MAX_NAME} characters (got {v!r})")
+        raise SpecError(path, f"must be a C identifier: a letter, then letters, digits or _, at most {MAX_NAME} characters (got {shown(v)})")
     return v
+
+
+def _cut(key: str) -> str:
+    return key if len(key) <= 48 else key[:45] + "..."
 
 
 def _check_table(path: str, table, fields: dict[str, Field]) -> dict:
@@ -273,7 +317,7 @@ def _check_table(path: str, table, fields: dict[str, Field]) -> dict:
         raise SpecError(path, "must be a table")
     for key in table:
         if key not in fields and not (path == "plant" and key == "mode"):
-            raise SpecError(f"{path}.{key}", "unknown key; allowed: " + ", ".join(sorted(fields)))
+            raise SpecError(f"{path}.{_cut(key)}", "unknown key; allowed: " + ", ".join(sorted(fields)))
     out = {}
     for key, f in fields.items():
         if key in table:
@@ -403,15 +447,28 @@ def _orders(order, plant: Plant) -> tuple[int, ...]:
     return (order,) * plant.n_flex
 
 
-def _check_plant(plant: Plant, actuator: str):
+def _check_plant(plant: Plant, actuator: str, move_key: str):
     if plant.rigid_target == 0:
         raise SpecError("maneuver", "the move has zero rigid displacement: nothing to do")
     if actuator == "two-sided" and plant.rigid_gain[0] == 0:
         raise SpecError("actuator", "the input does not move the rigid body (zero rigid-mode gain)")
     if actuator == "one-sided-pair" and np.any(plant.rigid_gain == 0):
         raise SpecError("actuator", "each jet must move the rigid body (a rigid-mode gain is zero)")
+    modal = (plant.rigid_gain, plant.omega, plant.flex_gain, [plant.rigid_target])
+    if not all(np.all(np.isfinite(a)) for a in modal):
+        raise SpecError("plant", "its modal form is not finite (the matrices are too ill-conditioned)")
+    with np.errstate(over="ignore", divide="ignore"):
+        t_move = 2.0 * float(np.sqrt(abs(plant.rigid_target) / np.min(np.abs(plant.rigid_gain))))
+    if not MIN_MOVE_TIME <= t_move <= MAX_MOVE_TIME:
+        raise SpecError(move_key, f"the rigid bang-bang of this move lasts {t_move:.3g} s; jetshape solves moves of "
+                                  f"{MIN_MOVE_TIME:g} to {MAX_MOVE_TIME:g} s (2 sqrt(|move / rigid gain|))")
     if plant.n_flex == 0:
         return
+    fastest = float(np.max(plant.omega[plant.excited()], initial=0.0))
+    if fastest * t_move > MAX_OMEGA_T:
+        raise SpecError(move_key, f"the rigid bang-bang of this move lasts {t_move:.3g} s, {fastest * t_move:.3g} rad of the "
+                                  f"fastest excited mode (omega = {fastest:.3g} rad/s); jetshape solves up to "
+                                  f"omega * t = {MAX_OMEGA_T:g} (give a smaller move, or leave modes that fast out of a modal plant)")
     if np.any(np.diff(plant.omega) <= 1e-9 * plant.omega[-1]):
         raise SpecError("plant", "two flexible modes share a frequency; merge them or separate the frequencies")
 
@@ -433,6 +490,9 @@ def _timing(t: dict) -> Timing:
         quantization=t["quantization"],
         band=(float(band[0]), float(band[1])),
         band_points=t["band_points"],
+        max_residual_vibration=float(t["max_residual_vibration"]),
+        max_position_error=float(t["max_position_error"]),
+        max_velocity_error=float(t["max_velocity_error"]),
     )
 
 
@@ -502,7 +562,7 @@ def normalised_hash(doc: dict) -> str:
 def parse(doc: dict, source: str = "<spec>") -> Spec:
     for key in doc:
         if key not in SCHEMA or key == "plant.mode":
-            raise SpecError(key, "unknown section; allowed: " + ", ".join(s for s in SCHEMA if "." not in s))
+            raise SpecError(_cut(key), "unknown section; allowed: " + ", ".join(s for s in SCHEMA if "." not in s))
     for section in REQUIRED_SECTIONS:
         if section not in doc:
             raise SpecError(section, "section is required")
@@ -521,7 +581,7 @@ def parse(doc: dict, source: str = "<spec>") -> Spec:
         plant = _modal_plant(plant_t, doc["plant"].get("mode", []), actuator, maneuver)
     if form != "modal" and "mode" in doc["plant"]:
         raise SpecError("plant.mode", "only for form = 'modal'")
-    _check_plant(plant, actuator["type"])
+    _check_plant(plant, actuator["type"], "maneuver.rigid_displacement" if form == "modal" else "maneuver.final_position")
     solver = sections["solver"]
     if "pulses_per_jet" in solver and actuator["type"] != "one-sided-pair":
         raise SpecError("solver.pulses_per_jet", "only for a one-sided-pair actuator")
@@ -541,14 +601,80 @@ def parse(doc: dict, source: str = "<spec>") -> Spec:
     )
 
 
+MAX_SPEC_BYTES = 4 << 20  # a 64-body spec in matrix form is under 200 kB
+_HEADER = re.compile(r"\s*\[\[?\s*([^\]#]+?)\s*\]")
+_ASSIGN = re.compile(r"\s*([^=\s#\[][^=#]*?)\s*=")
+
+
+def key_at(lines: list[str], index: int) -> str:
+    """The dotted key whose value is on line `index` (0-based): the last assignment at or
+    above it, under its table header; best effort, for messages only."""
+    key = section = None
+    for line in lines[: index + 1]:
+        if m := _HEADER.match(line):
+            section, key = m.group(1), None
+        elif m := _ASSIGN.match(line):
+            key = m.group(1).strip("\"' ")
+    return ".".join(_cut(p) for p in (section, key) if p) or "(top level)"
+
+
+def _nesting_line(text: str) -> int:
+    """Line (0-based) where arrays or inline tables first nest deeper than a spec ever does."""
+    depth, line, quote = 0, 0, None
+    chars = iter(text)
+    for c in chars:
+        if c == "\n":
+            line += 1
+        if quote:
+            if c == "\\" and quote == '"':
+                next(chars, None)
+            elif c == quote:
+                quote = None
+        elif c in "\"'":
+            quote = c
+        elif c == "#":
+            for c in chars:
+                if c == "\n":
+                    line += 1
+                    break
+        elif c in "[{":
+            depth += 1
+            if depth > 16:
+                return line
+        elif c in "]}":
+            depth -= 1
+    return 0
+
+
+def _long_integer_line(text: str) -> int:
+    m = re.search(r"\d[\d_]{4299,}", text)
+    return text.count("\n", 0, m.start()) if m else 0
+
+
 def load(path: str | Path) -> Spec:
     p = Path(path)
     try:
-        text = p.read_text(encoding="utf-8")
+        with open(p, "rb") as f:
+            raw = f.read(MAX_SPEC_BYTES + 1)
     except OSError as e:
         raise SpecError(str(p), f"cannot read the spec file ({e.strerror})") from None
+    if len(raw) > MAX_SPEC_BYTES:
+        raise SpecError(str(p), f"is larger than {MAX_SPEC_BYTES >> 20} MiB; no spec needs that much")
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as e:
+        good = raw[: e.start].decode("utf-8")
+        lines = good.split("\n")
+        raise SpecError(f"{p}: {key_at(lines, len(lines) - 1)}",
+                        f"not UTF-8 text: byte {raw[e.start]:#04x} on line {len(lines)} (TOML is UTF-8)") from None
     try:
         doc = tomllib.loads(text)
     except tomllib.TOMLDecodeError as e:
         raise SpecError(str(p), f"not valid TOML: {e}") from None
+    except RecursionError:
+        where = key_at(text.split("\n"), _nesting_line(text))
+        raise SpecError(f"{p}: {where}", "arrays or inline tables nested too deeply to parse; no spec value nests more than 2 deep") from None
+    except ValueError as e:  # tomllib passes on int()'s limit on digits
+        where = key_at(text.split("\n"), _long_integer_line(text))
+        raise SpecError(f"{p}: {where}", f"a number jetshape cannot read ({e})") from None
     return parse(doc, str(p))

@@ -467,8 +467,7 @@ def validate(data: bytes, limits: OnboardLimits, active_version: int) -> str:
 # --------------------------------------------------------------------------
 
 
-def write_image(
-    path: str | os.PathLike,
+def build_image(
     edges: Iterable[tuple[int, int]],
     *,
     spacecraft_id: int,
@@ -480,13 +479,8 @@ def write_image(
     limits: OnboardLimits | None = None,
     active_version: int = 0,
 ) -> bytes:
-    """Encode a table and write it to ``path`` atomically; return the bytes.
-
-    The file is written to a temporary file in the same directory, flushed
-    to disk and renamed over ``path``, so ``path`` is either the old file or
-    the complete new image, never a partial one. With ``limits`` the image
-    must pass :func:`validate` (else :class:`TableImageError`, nothing written).
-    """
+    """Encode a table, check that it decodes to itself and, with ``limits``,
+    that it passes :func:`validate` (else :class:`TableImageError`); return the bytes."""
     image = TableImage(spacecraft_id=spacecraft_id, table_id=table_id, version=version,
                        thruster_config_id=thruster_config_id, tick_rate_hz=tick_rate_hz,
                        edges=tuple(edges), duration_ticks=duration_ticks)
@@ -497,6 +491,18 @@ def write_image(
         status, reason = validation_result(data, limits, active_version)
         if status != "OK":
             raise TableImageError(status, reason)
+    return data
+
+
+def write_image(path: str | os.PathLike, edges: Iterable[tuple[int, int]], **fields) -> bytes:
+    """:func:`build_image`, written to ``path`` atomically; return the bytes.
+
+    The file is written to a temporary file in the same directory, flushed
+    to disk and renamed over ``path``, so ``path`` is either the old file or
+    the complete new image, never a partial one; nothing is written when
+    :func:`build_image` fails.
+    """
+    data = build_image(edges, **fields)
     write_atomic(path, data)
     return data
 

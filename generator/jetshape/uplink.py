@@ -9,8 +9,7 @@ from __future__ import annotations
 
 import json
 
-from . import table
-from .atomic import write_atomic
+from . import outputs, table
 from .quantize import Schedule, limit_ticks, quantize
 
 
@@ -43,12 +42,13 @@ def write_uplink(spec, solution, path, *, spacecraft_id: int, table_id: int, ver
                  thruster_config_id: int, limits_out=None) -> Schedule:
     """Write the image of the spec's quantized schedule to `path` (and its limits as JSON to `limits_out`).
 
-    Raises table.TableImageError, writing nothing, when the image would be rejected on board.
+    Both files are written or neither: table.TableImageError when the image
+    would be rejected on board, QualityError when the quantized schedule
+    breaks the spec's figure limits, OutputError when a file cannot be written.
     """
     schedule = quantize(spec, solution)
     limits = limits_for(spec, schedule, spacecraft_id, table_id, thruster_config_id)
-    table.write_image(
-        path,
+    files = {path: table.build_image(
         zip(schedule.ticks, schedule.masks),
         spacecraft_id=spacecraft_id,
         table_id=table_id,
@@ -56,7 +56,8 @@ def write_uplink(spec, solution, path, *, spacecraft_id: int, table_id: int, ver
         thruster_config_id=thruster_config_id,
         tick_rate_hz=schedule.tick_rate,
         limits=limits,
-    )
+    )}
     if limits_out:
-        write_atomic(limits_out, json.dumps(limits.to_dict(), indent=2, sort_keys=True) + "\n")
+        files[limits_out] = json.dumps(limits.to_dict(), indent=2, sort_keys=True) + "\n"
+    outputs.write_files(files)
     return schedule

@@ -1,6 +1,7 @@
 """The command-line layer: one module above the stages, loading only what a command needs."""
 import ast
 import importlib.util
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -85,3 +86,53 @@ def test_report_without_matplotlib_says_how_to_get_it(tmp_path, monkeypatch, cap
     assert cli.main(["report", str(EXAMPLES / "paper_case1.toml"), "-o", str(out)]) == 2
     assert "pip install 'jetshape[report]'" in capsys.readouterr().err
     assert not out.exists()
+
+
+@pytest.mark.parametrize("command", [None, *[c.name for c in cli.COMMANDS]])
+def test_help_of_every_command_exits_0(capsys, command):
+    with pytest.raises(SystemExit) as e:
+        cli.main([command, "--help"] if command else ["--help"])
+    assert e.value.code == 0
+    out = capsys.readouterr().out
+    assert out.startswith(f"usage: jetshape {command or ''}".rstrip()), out
+    assert "--help" in out
+
+
+@pytest.mark.parametrize("floor", ["-1", "4294967296", "0x100000000", "1.5"])
+def test_inspect_active_version_is_a_u32(tmp_path, capsys, floor):
+    vectors.write_vectors(tmp_path)
+    with pytest.raises(SystemExit) as e:
+        cli.main(["inspect", str(tmp_path / "valid.bin"), "--active-version", floor])
+    assert e.value.code == 2
+    assert "--active-version" in capsys.readouterr().err
+    top = ["inspect", str(tmp_path / "valid.bin"), "--limits", str(tmp_path / "limits.json"), "--active-version", "4294967295"]
+    assert cli.main(top) == 3  # the largest floor is accepted, and no image is newer
+    assert "E_VERSION_REPLAY" in capsys.readouterr().out
+
+
+def _closed_reader(argv: list[str]) -> subprocess.CompletedProcess:
+    """Run the command with a standard output whose reader has gone, as `| head` leaves it."""
+    read, write = os.pipe()
+    os.close(read)
+    try:
+        return subprocess.run([sys.executable, "-m", "jetshape", *argv], stdout=write, stderr=subprocess.PIPE,
+                              text=True, timeout=300)
+    finally:
+        os.close(write)
+
+
+@pytest.mark.parametrize("argv", [["inspect", "{valid}", "--json"], ["inspect", "{valid}", "--limits", "{limits}"],
+                                  ["solve", str(EXAMPLES / "paper_case1.toml")], ["solve", str(EXAMPLES / "paper_case1.toml"), "--json"],
+                                  ["--version"], ["--cmake-dir"]],
+                         ids=lambda a: " ".join(a).replace(str(EXAMPLES) + "/", ""))
+def test_a_closed_pipe_ends_quietly(tmp_path, argv):
+    vectors.write_vectors(tmp_path)
+    argv = [a.format(valid=tmp_path / "valid.bin", limits=tmp_path / "limits.json") for a in argv]
+    done = _closed_reader(argv)
+    assert done.stderr == "" and done.returncode == cli.EXIT_PIPE == 141, done
+
+
+def test_help_to_a_closed_pipe_is_quiet():
+    # argparse drops the help it cannot write; the status stays that of --help
+    done = _closed_reader(["inspect", "--help"])
+    assert done.stderr == "" and done.returncode == 0, done

@@ -1,4 +1,5 @@
 """jetshape generate: files, banner, determinism, bad specs, atomic output."""
+import errno
 import hashlib
 import importlib.metadata
 import json
@@ -8,7 +9,8 @@ import subprocess
 
 import pytest
 
-from jetshape import cli, codegen, spec
+from jetshape import cli, codegen, outputs, spec
+from jetshape.errors import OutputError
 
 from conftest import EXAMPLES
 
@@ -180,12 +182,19 @@ def test_a_failed_write_leaves_no_partial_output(tmp_path, monkeypatch, paper_so
     def failing(path, data):
         calls.append(path)
         if len(calls) == 3:
-            raise OSError("disk full")
-        real(path, data)
+            raise OSError(errno.ENOSPC, "No space left on device")
+        return real(path, data)
 
-    real = codegen.write_atomic
-    monkeypatch.setattr(codegen, "write_atomic", failing)
-    out = tmp_path / "out"
-    with pytest.raises(OSError):
+    real = outputs.stage
+    monkeypatch.setattr(outputs, "stage", failing)
+    out = tmp_path / "build" / "out"
+    with pytest.raises(OutputError) as e:
         codegen.write_outputs(out, files)
-    assert list(out.iterdir()) == []
+    assert "No space left on device" in str(e.value)
+    assert list(tmp_path.iterdir()) == []  # the folders it created are gone too
+    out.mkdir(parents=True)
+    (out / "pc1_table.c").write_text("old")
+    calls.clear()
+    with pytest.raises(OutputError):
+        codegen.write_outputs(out, files)
+    assert [(p.name, p.read_text()) for p in out.iterdir()] == [("pc1_table.c", "old")]

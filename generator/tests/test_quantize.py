@@ -1,12 +1,16 @@
 """Quantization: rounding rule, delays, minimum on/off times, opposite jets, figures."""
 import dataclasses
+import importlib.util
 import math
+import re
 from fractions import Fraction
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
 
-from jetshape import quantize, response
+from jetshape import cli, quantize, response
+from jetshape.errors import QualityError
 from jetshape.spec import SpecError, load
 
 from conftest import EXAMPLES
@@ -220,3 +224,132 @@ def test_after_figures_are_those_of_the_commanded_masks(paper_solutions, name):
     assert sched.after.band_rms == pytest.approx(math.sqrt(np.mean(np.sum(band**2, axis=1))) / d, rel=1e-12)
     # Before quantization the solution has (numerically) no residual vibration.
     assert max(sched.before.vibration) < 1e-12
+
+
+# ------------------------------------------------------- figure limits
+
+
+def test_the_examples_pass_the_default_limits_with_margin(paper_solutions):
+    for name, sol in paper_solutions.items():
+        s = load(EXAMPLES / f"{name}.toml")
+        t, u = physical_input_from_masks(quantize.quantize(s, sol), s)
+        d = abs(s.plant.rigid_target)
+        vib = response.residual_amplitude(s.plant, t, u) / d
+        pos, vel = response.rigid_error(s.plant, t, u)
+        assert max(vib) < s.timing.max_residual_vibration / 10, name
+        assert abs(pos / d) < s.timing.max_position_error / 5, name
+        assert abs(vel * sol.tf / d) < s.timing.max_velocity_error / 2, name
+
+
+# (example, [timing] changes, the limit that refuses it)
+DISTORTED = [
+    ("paper_case1_robust", dict(open_delay=0.5, close_delay=0.0), "timing.max_residual_vibration"),
+    ("paper_case1_robust", dict(open_delay=0.05, close_delay=0.0), "timing.max_position_error"),
+    ("paper_case1", dict(open_delay=0.05, close_delay=0.0), "timing.max_velocity_error"),
+    ("paper_case1_robust", dict(tick_rate=1, min_on_time=0.0, min_off_time=0.0), "timing.max_residual_vibration"),
+    ("paper_case1", dict(max_position_error=1e-3), "timing.max_position_error"),
+    ("paper_case1", dict(max_velocity_error=1e-3), "timing.max_velocity_error"),
+]
+
+
+@pytest.mark.parametrize("name, changes, key", DISTORTED, ids=[f"{d[0]}:{d[2]}:{sorted(d[1])[0]}" for d in DISTORTED])
+def test_a_schedule_above_a_limit_is_refused_naming_figure_value_and_limit(paper_solutions, name, changes, key):
+    s = spec_with(name, **changes)
+    with pytest.raises(QualityError) as e:
+        quantize.quantize(s, paper_solutions[name])
+    # The figure, independently: the same rounding with every limit out of the way, replayed from its masks.
+    loose = dataclasses.replace(s.timing, max_residual_vibration=1e3, max_position_error=1e3, max_velocity_error=1e3)
+    sched = quantize.quantize(dataclasses.replace(s, timing=loose), paper_solutions[name])
+    t, u = physical_input_from_masks(sched, s)
+    d = abs(s.plant.rigid_target)
+    pos, vel = response.rigid_error(s.plant, t, u)
+    figure = {"timing.max_residual_vibration": max(response.residual_amplitude(s.plant, t, u)) / d,
+              "timing.max_position_error": pos / d,
+              "timing.max_velocity_error": vel * paper_solutions[name].tf / d}[key]
+    limit = getattr(s.timing, key.split(".")[1])
+    assert e.value.key == key and e.value.limit == limit
+    assert e.value.value == pytest.approx(figure, rel=1e-9) and abs(figure) > limit
+    assert f"{key}: " in str(e.value) and f"{figure:.3g} of the move, above the limit {limit:g}" in str(e.value)
+
+
+def test_a_pulse_shorter_than_the_delay_difference_is_refused(paper_solutions):
+    # open_delay - close_delay = 1 s: each reversal holds the opening back to the closing,
+    # commanded 1 s late, so pulse 3 (0.944 s commanded) would end before its valve opens.
+    s = spec_with("paper_case1_robust", open_delay=1.0, close_delay=0.0)
+    with pytest.raises(SpecError) as e:
+        quantize.quantize(s, paper_solutions["paper_case1_robust"])
+    assert e.value.path == "timing.open_delay" and "the valves would close before they open" in e.value.message
+    tau = [float(t) for t in paper_solutions["paper_case1_robust"].times]
+    # pulse 3 runs from edge 4 to edge 5; both of its commands are 1 s late (the opening held to a closing)
+    commanded = half_up(Fraction(tau[5]) * 1000 + 1000) - half_up(Fraction(tau[4]) * 1000 + 1000)
+    assert commanded < 1000 and f"pulse 3 of the positive jets (thr_pos) is commanded for {commanded} ticks" in e.value.message
+
+
+def test_a_gap_shorter_than_the_delay_difference_is_refused():
+    # Coasting 0.1 ms between two positive pulses, 1 kHz, close_delay 2.5 ms: the closing at
+    # 10 ms is commanded at x = 10 - 2.5 = 7.5, tick 8, and takes effect at 10.5 ms; the opening
+    # at 10.1 ms is commanded at x = 10.1, tick 10, and takes effect at 10 ms, before it.
+    s = spec_with("paper_case1", tick_rate=1000, min_on_time=0.0, min_off_time=0.0,
+                  open_delay=0.0, close_delay=0.0025, quantization="nearest", max_residual_vibration=1e3,
+                  max_position_error=1e3, max_velocity_error=1e3)
+    coast = SimpleNamespace(times=np.array([0.0, 0.0100, 0.0101, 0.02]), levels=np.array([[1.0], [0.0], [1.0], [0.0]]))
+    with pytest.raises(SpecError) as e:
+        quantize.quantize(s, coast)
+    assert e.value.path == "timing.close_delay" and "open again before they close" in e.value.message
+
+
+def test_an_opening_waits_for_the_opposite_closing_across_a_coast():
+    # +1, coast 0.2 s, -1: with open_delay 0.5 s the positive closing is commanded at
+    # x = 1.5 (tick 2), the negative opening at x = 1.2 (tick 1) at 1 Hz: held to tick 2.
+    s = spec_with("paper_case1", tick_rate=1, min_on_time=0.0, min_off_time=0.0,
+                  open_delay=0.5, close_delay=0.0, quantization="nearest", max_residual_vibration=1e3,
+                  max_position_error=1e3, max_velocity_error=1e3)
+    coast = SimpleNamespace(times=np.array([0.0, 1.0, 1.2, 3.2]), levels=np.array([[1.0], [0.0], [-1.0], [0.0]]))
+    sched = quantize.quantize(s, coast)
+    assert list(zip(sched.ticks, sched.masks)) == [(0, 0b01), (2, 0b10), (4, 0)]
+
+
+def test_a_figure_that_is_not_a_number_is_above_every_limit():
+    timing = load(EXAMPLES / "paper_case1.toml").timing
+    nan = quantize.Figures(vibration=(float("nan"),), band_rms=0.0, band_max=0.0, position_error=0.0, velocity_error=0.0)
+    with pytest.raises(QualityError) as e:
+        quantize.check_figures(nan, timing)
+    assert e.value.key == "timing.max_residual_vibration"
+
+
+IDS = ["--spacecraft-id", "7", "--table-id", "1", "--version", "3", "--thruster-config", "0x22"]
+
+
+def _spec_file(tmp_path, name, **timing):
+    text = (EXAMPLES / f"{name}.toml").read_text()
+    for key, value in timing.items():
+        text = re.sub(rf"^{key} = .*$", f"{key} = {value}", text, flags=re.M)
+    p = tmp_path / "spec.toml"
+    p.write_text(text)
+    return p
+
+
+def _commands(tmp_path, spec_file):
+    out = tmp_path / "out"
+    yield "generate", ["generate", str(spec_file), "-o", str(out)]
+    yield "uplink", ["uplink", str(spec_file), "-o", str(out), *IDS, "--limits-out", str(tmp_path / "l.json")]
+    if importlib.util.find_spec("matplotlib"):
+        yield "report", ["report", str(spec_file), "-o", str(out)]
+
+
+def test_generate_uplink_and_report_exit_3_above_a_limit_and_write_nothing(tmp_path, capsys):
+    spec_file = _spec_file(tmp_path, "paper_case1_robust", open_delay="0.5", close_delay="0.0")
+    for command, argv in _commands(tmp_path, spec_file):
+        assert cli.main(argv) == 3, command
+        err = capsys.readouterr().err
+        assert "quantized schedule rejected, nothing written: timing.max_residual_vibration: " in err, (command, err)
+        assert "above the limit 0.02" in err
+        assert [p.name for p in tmp_path.iterdir()] == ["spec.toml"], command
+
+
+def test_a_band_that_would_underflow_exits_2_in_every_command(tmp_path, capsys):
+    spec_file = _spec_file(tmp_path, "paper_case1_robust", band="[5e-324, 10.0]")
+    for command, argv in _commands(tmp_path, spec_file):
+        assert cli.main(argv) == 2, command
+        assert "timing.band[0]: must be >= 0.1 and <= 10 (got 5e-324)" in capsys.readouterr().err, command
+        assert [p.name for p in tmp_path.iterdir()] == ["spec.toml"], command

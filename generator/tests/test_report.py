@@ -53,7 +53,7 @@ def built(tmp_path_factory):
 
 def test_every_file_written_with_sensible_size(built):
     out, _ = built
-    assert {p.name for p in out.iterdir()} == EXPECTED
+    assert {p.name for p in out.iterdir()} == EXPECTED | {report.MARKER}
     for p in out.glob("*.png"):
         w, h = png_size(p)
         assert 600 <= w <= 2000 and 300 <= h <= 2000, (p.name, w, h)
@@ -92,10 +92,11 @@ def test_deterministic_output(built, tmp_path):
         assert (again / p.name).read_bytes() == p.read_bytes(), p.name
 
 
-def test_existing_directory_is_replaced(tmp_path):
+def test_an_earlier_report_is_replaced(tmp_path):
     out = tmp_path / "rep"
     out.mkdir()
-    (out / "stale.txt").write_text("old")
+    (out / report.MARKER).write_text("")  # as an earlier report left it
+    (out / "stale.png").write_text("old")
     spec = tmp_path / "modal.toml"
     spec.write_text(
         '[plant]\nform = "modal"\nrigid_gain = 1.0\n[[plant.mode]]\nomega = 2.0\ngain = 0.8\n'
@@ -104,7 +105,7 @@ def test_existing_directory_is_replaced(tmp_path):
     assert cli.main(["report", str(spec), "-o", str(out)]) == 0
     names = {p.name for p in out.iterdir()}
     # a modal, non-robust plant: one response figure, no stiffness axis
-    assert names == {"index.html", "responses_time_optimal.png", "sensitivity_frequency.png", "maneuver_time.png"}
+    assert names == {"index.html", "responses_time_optimal.png", "sensitivity_frequency.png", "maneuver_time.png", report.MARKER}
     assert sorted(p.name for p in tmp_path.iterdir()) == ["modal.toml", "rep"]
 
 

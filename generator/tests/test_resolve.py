@@ -53,7 +53,7 @@ BAD = [
     ("frequency_scale = [1.1, 1.3]\ndisplacement_scale = [0.5, 2.0]", "onboard.frequency_scale", "must contain 1"),
     ("frequency_scale = [1.2, 0.8]\ndisplacement_scale = [0.5, 2.0]", "onboard.frequency_scale", "must not exceed"),
     ("frequency_scale = [[0.8, 1.2], [0.9, 1.1]]\ndisplacement_scale = [0.5, 2.0]", "onboard.frequency_scale", "one [lo, hi] per flexible mode"),
-    ("frequency_scale = [-0.5, 1.2]\ndisplacement_scale = [0.5, 2.0]", "onboard.frequency_scale[0]", "> 0"),
+    ("frequency_scale = [-0.5, 1.2]\ndisplacement_scale = [0.5, 2.0]", "onboard.frequency_scale[0]", ">= 0.1"),
     ("frequency_scale = [0.8, 1.2]", "onboard.displacement_scale", "is required"),
     ("frequency_scale = [0.8, 1.2]\ndisplacement_scale = [0.5, 20.0]", "onboard.displacement_scale[1]", "<= 10"),
     ("frequency_scale = [0.8, 1.2]\ndisplacement_scale = [0.5, 2.0]\nprecision = \"half\"", "onboard.precision", "'double', 'float'"),

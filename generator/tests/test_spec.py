@@ -1,5 +1,6 @@
 """Bad specs: exit status 2, a message naming the key path and what is allowed, no output left."""
 import copy
+import math
 import re
 import tomllib
 
@@ -36,7 +37,7 @@ DELETE = object()
 # (document, key path the message must name, words that say what is allowed)
 BAD = [
     (edit(BASE, ["plant", "form"], "beam"), "plant.form", "one of 'chain', 'matrices', 'modal'"),
-    (edit(BASE, ["plant", "masses"], [1.0, -1.0]), "plant.masses[1]", "> 0"),
+    (edit(BASE, ["plant", "masses"], [1.0, -1.0]), "plant.masses[1]", ">= 1e-09 and <= 1e+09"),
     (edit(BASE, ["plant", "masses"], [1.0, "heavy"]), "plant.masses[1]", "finite number"),
     (edit(BASE, ["plant", "springs"], [1.0, 2.0]), "plant.springs", "len(masses) - 1 = 1"),
     (edit(BASE, ["plant", "mass"], [1.0]), "plant.mass", "unknown key; allowed:"),
@@ -66,7 +67,7 @@ BAD = [
         "plant", "exactly one",
     ),
     (edit(MODAL, ["plant", "mode", 0, "gain"], [0.5, 0.5]), "plant.mode[0].gain", "1 gain(s)"),
-    (edit(MODAL, ["plant", "mode", 0, "omega"], -1.0), "plant.mode[0].omega", "> 0"),
+    (edit(MODAL, ["plant", "mode", 0, "omega"], -1.0), "plant.mode[0].omega", ">= 1e-09"),
     (edit(MODAL, ["plant", "mode", 0, "zeta"], 0.1), "plant.mode[0].zeta", "must be 0"),
     (edit(MODAL, ["maneuver"], {"final_position": [1.0]}), "maneuver.final_position", "not allowed"),
 ]
@@ -149,3 +150,89 @@ def _to_toml(doc) -> str:
 
 def _is_table_array(v):
     return isinstance(v, list) and v and all(isinstance(x, dict) for x in v)
+
+
+# --------------------------------------------------------- hostile files
+
+
+def _solve_exits_2(tmp_path, capsys, content: bytes, key: str, words: str):
+    spec_file = tmp_path / "hostile.toml"
+    spec_file.write_bytes(content)
+    out = tmp_path / "out.json"
+    assert cli.main(["solve", str(spec_file), "--json", "-o", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and key in err and words in err, err
+    assert list(tmp_path.iterdir()) == [spec_file]
+    return err
+
+
+def test_a_spec_that_is_not_utf8_names_the_key_and_line(tmp_path, capsys):
+    text = (EXAMPLES / "paper_case1.toml").read_bytes().replace(b"masses = [1.0, 1.0]", b"masses = [1.0, 1.0] # \xff\xfe kg")
+    _solve_exits_2(tmp_path, capsys, text, "plant.masses", "not UTF-8 text: byte 0xff on line")
+
+
+def test_arrays_nested_too_deeply_to_parse_name_the_key(tmp_path, capsys):
+    text = (EXAMPLES / "paper_case1.toml").read_text().replace("springs = [1.0]", "springs = " + "[" * 5000 + "]" * 5000)
+    _solve_exits_2(tmp_path, capsys, text.encode(), "plant.springs", "nested too deeply")
+
+
+def test_an_integer_too_long_to_read_names_the_key(tmp_path, capsys):
+    text = (EXAMPLES / "paper_case1.toml").read_text().replace("final_position = [1.0, 1.0]", "final_position = [1" + "0" * 5000 + "]")
+    _solve_exits_2(tmp_path, capsys, text.encode(), "maneuver.final_position", "cannot read")
+
+
+def test_a_spec_larger_than_4_mib_is_refused(tmp_path, capsys):
+    text = (EXAMPLES / "paper_case1.toml").read_bytes() + b"#" * (4 << 20)
+    _solve_exits_2(tmp_path, capsys, text, "hostile.toml", "larger than 4 MiB")
+
+
+def test_messages_quote_values_cut_to_a_line(tmp_path, capsys):
+    text = (EXAMPLES / "paper_case1.toml").read_text().replace('type = "two-sided"', "type = [" + "1, " * 100000 + "1]")
+    err = _solve_exits_2(tmp_path, capsys, text.encode(), "actuator.type", "one of 'two-sided'")
+    assert len(err) < 300, err
+
+
+# ----------------------------------------------------- numeric envelope
+
+HUGE = [
+    (edit(BASE, ["maneuver", "final_position"], [1e308, 1e308]), "maneuver.final_position[0]", "<= 1e+09"),
+    (edit(BASE, ["maneuver", "final_position"], [10**400, 10**400]), "maneuver.final_position[0]", "finite number"),
+    (edit(BASE, ["plant", "masses"], [1e-30, 1e-30]), "plant.masses[0]", ">= 1e-09"),
+    (edit(BASE, ["plant", "springs"], [1e300]), "plant.springs[0]", "<= 1e+09"),
+    (edit(MODAL, ["plant", "mode", 0, "omega"], 5e-324), "plant.mode[0].omega", ">= 1e-09"),
+    (edit(MODAL, ["plant", "mode", 0, "gain"], -1e300), "plant.mode[0].gain", ">= -1e+09"),
+    (edit(MODAL, ["maneuver", "rigid_displacement"], 1e300), "maneuver.rigid_displacement", "<= 1e+09"),
+    (edit(BASE, ["timing", "band"], [5e-324, 10.0]), "timing.band[0]", ">= 0.1"),
+    (edit(BASE, ["timing", "max_residual_vibration"], 0.0), "timing.max_residual_vibration", "> 0"),
+]
+
+
+@pytest.mark.parametrize("doc, path, allowed", HUGE, ids=[h[1] + ":" + h[2] for h in HUGE])
+def test_numbers_that_would_overflow_exit_2_naming_the_key(tmp_path, capsys, doc, path, allowed):
+    test_bad_spec_exits_2_names_key_and_leaves_nothing(tmp_path, capsys, doc, path, allowed)
+
+
+def _modal(gain, displacement, omega):
+    doc = edit(MODAL, ["plant", "rigid_gain"], gain)
+    doc = edit(doc, ["plant", "mode", 0, "omega"], omega)
+    return edit(doc, ["maneuver", "rigid_displacement"], displacement)
+
+
+# (rigid gain, move, omega): t_r = 2 sqrt(|move / gain|) and omega t_r, worked out by hand
+OUTSIDE = [
+    (1e9, 1e-9, 1.0, "lasts 2e-09 s"),  # t_r = 2e-9 s < 1e-6 s
+    (5e-324, 1.0, 1.0, "lasts inf s"),  # t_r overflows
+    (1e-9, 1e9, 1.0, "lasts 2e+09 s"),  # t_r = 2e9 s > 1e7 s
+    (0.5, 2e6, 3.0, "fastest excited mode"),  # t_r = 4000 s, omega t_r = 12000 > 1e4
+]
+
+
+@pytest.mark.parametrize("gain, displacement, omega, words", OUTSIDE, ids=[o[3] for o in OUTSIDE])
+def test_moves_outside_the_solvers_time_scale_name_the_move(tmp_path, capsys, gain, displacement, omega, words):
+    doc = _modal(gain, displacement, omega)
+    test_bad_spec_exits_2_names_key_and_leaves_nothing(tmp_path, capsys, doc, "maneuver.rigid_displacement", words)
+
+
+def test_the_time_scale_checks_pass_inside_the_envelope():
+    # t_r = 4000 s, omega t_r = 1.414 * 4000 = 5657 rad
+    assert spec_mod.parse(_modal(0.5, 2e6, 1.4142135623730951)).plant.rigid_target == 2e6
