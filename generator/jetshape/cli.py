@@ -98,13 +98,13 @@ class SolveCommand:
 
     @staticmethod
     def run(args) -> int:
-        if args.output:
+        if args.output is not None:
             outputs.check_file(args.output, [args.spec])
         solution = certified_solution(args)
         if solution is None:
             return EXIT_CHECK
         text = solution.to_json() if args.json else solution.summary()
-        if args.output:
+        if args.output is not None:
             outputs.write_file(args.output, text)
         else:
             sys.stdout.write(text)
@@ -160,7 +160,7 @@ class UplinkCommand:
         from .uplink import write_uplink
 
         outputs.check_file(args.output, [args.spec])
-        if args.limits_out:
+        if args.limits_out is not None:
             outputs.check_file(args.limits_out, [args.spec])
             if outputs.same_file(args.limits_out, args.output):
                 raise OutputError(args.limits_out, "is also the image (-o); give another file")

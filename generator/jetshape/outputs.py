@@ -1,7 +1,8 @@
 """Output paths: every command checks all of its targets before it computes
 anything, then writes them all or none (docs/design.md, "Outputs").
 
-* A file target's folder must exist. If the target exists it must be a
+* No path may be empty. A file target must name a file (not end with /),
+  and its folder must exist. If the target exists it must be a
   regular file (not a folder, device, pipe, socket or symbolic link) and not
   one of the command's inputs: jetshape replaces regular files only.
 * A folder target must be a folder if it exists; otherwise its nearest
@@ -63,11 +64,19 @@ def _writable_folder(folder: Path, target: Path) -> None:
         raise OutputError(target, f"its folder {folder} is not writable")
 
 
+def _named(path) -> str:
+    text = os.fspath(path)
+    if not text:
+        raise OutputError("''", "an empty path names no file or folder")
+    return text
+
+
 def check_file(path, inputs=()) -> Path:
     """Refuse a file target jetshape must not or cannot replace (see the module docstring)."""
+    text = _named(path)
     p = Path(path)
-    if p.name in ("", ".", ".."):
-        raise OutputError(p, "is not a file name")
+    if p.name in ("", ".", "..") or text.endswith(os.sep):
+        raise OutputError(text, "is not a file name")
     st = _lstat(p)
     if st is not None:
         if stat.S_ISDIR(st.st_mode):
@@ -102,7 +111,7 @@ def check_folder(path, inputs=(), marker: str | None = None) -> Path:
     hold `marker` (left there by the run that wrote it), and its parent must
     be writable.
     """
-    p = Path(path)
+    p = Path(_named(path))
     st = _lstat(p)
     if st is None:
         top = _nearest_existing(p.parent)

@@ -57,7 +57,7 @@ def write_uplink(spec, solution, path, *, spacecraft_id: int, table_id: int, ver
         tick_rate_hz=schedule.tick_rate,
         limits=limits,
     )}
-    if limits_out:
+    if limits_out is not None:
         files[limits_out] = json.dumps(limits.to_dict(), indent=2, sort_keys=True) + "\n"
     outputs.write_files(files)
     return schedule

@@ -1,6 +1,7 @@
 """Output paths of every command that writes: refused in one line with exit 2 before
 anything is solved, written all or none, never replacing an input, a device or a
 folder jetshape did not write; generate owns the generated files of its folder."""
+import hashlib
 import json
 import os
 import stat
@@ -68,17 +69,24 @@ def _setup_file_target(tmp: Path, case: str) -> tuple[Path, str]:
     if case == "below a file":
         (tmp / "afile").write_text("mine")
         return tmp / "afile" / "out", "not a folder"
+    if case == "a file with a slash":  # names a folder; Path() would drop the slash and replace the file
+        (tmp / "afile").write_text("mine")
+        return f"{tmp / 'afile'}/", "is not a file name"
+    if case == "empty":
+        return "", "an empty path"
     raise AssertionError(case)
 
 
-@pytest.mark.parametrize("case", ["missing folder", "a folder", "symbolic link", "named pipe", "below a file"])
+@pytest.mark.parametrize("case", ["missing folder", "a folder", "symbolic link", "named pipe", "below a file",
+                                  "a file with a slash", "empty"])
 @pytest.mark.parametrize("command", FILE_COMMANDS)
-def test_bad_file_target_exits_2_in_one_line_and_writes_nothing(tmp_path, capsys, command, case):
+def test_bad_file_target_exits_2_in_one_line_and_writes_nothing(tmp_path, capsys, monkeypatch, command, case):
+    monkeypatch.chdir(tmp_path)  # where an empty path would write
     target, words = _setup_file_target(tmp_path, case)
     before = tree(tmp_path)
     rc, err = run(capsys, *FILE_COMMANDS[command](tmp_path, target))
     assert rc == 2, err
-    assert err.count("\n") == 1 and err.startswith(f"jetshape: cannot write {target}: ") and words in err, err
+    assert err.count("\n") == 1 and err.startswith(f"jetshape: cannot write {target or repr('')}: ") and words in err, err
     assert tree(tmp_path) == before
 
 
@@ -182,10 +190,11 @@ def test_generate_never_overwrites_its_input(tmp_path, capsys):
 
 
 @pytest.mark.parametrize("command", FOLDER_COMMANDS)
-def test_bad_folder_target_exits_2_in_one_line_and_writes_nothing(tmp_path, capsys, device, command):
+def test_bad_folder_target_exits_2_in_one_line_and_writes_nothing(tmp_path, capsys, monkeypatch, device, command):
+    monkeypatch.chdir(tmp_path)  # where an empty path would write
     (tmp_path / "afile").write_text("mine")
     for target, words in ((tmp_path / "afile", "not a folder"), (tmp_path / "afile" / "sub", "not a folder"),
-                          (device, "character device")):
+                          (device, "character device"), ("", "an empty path")):
         before = tree(tmp_path)
         rc, err = run(capsys, *FOLDER_COMMANDS[command](tmp_path, target))
         assert rc == 2 and err.count("\n") == 1 and words in err, (target, err)
@@ -267,8 +276,12 @@ def test_generate_changes_nothing_else_in_its_folder(tmp_path, capsys):
     out = tmp_path / "gen"
     out.mkdir()
     (out / "CMakeLists.txt").write_text("mine")
-    (out / "manifest.json").write_text('{"schema": "jetshape.manifest/1", "files": {"../outside.txt": "x", "CMakeLists.txt": "y"}}')
     (tmp_path / "outside.txt").write_text("mine")
+    mine = hashlib.sha256(b"mine").hexdigest()
+    # A manifest (planted, or from a hostile spec folder) naming files outside the folder,
+    # with their true hashes: only plain names in the folder are generate's to remove.
+    listed = {"../outside.txt": mine, str(tmp_path / "outside.txt"): mine, "CMakeLists.txt": "0" * 64}
+    (out / "manifest.json").write_text(json.dumps({"schema": "jetshape.manifest/1", "files": listed}))
     assert run(capsys, "generate", SPEC, "-o", out)[0] == 0
     assert {p.name for p in out.iterdir()} == GENERATED | {"CMakeLists.txt"}
     assert (tmp_path / "outside.txt").read_text() == "mine" and (out / "CMakeLists.txt").read_text() == "mine"
