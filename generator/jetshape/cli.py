@@ -153,6 +153,8 @@ class UplinkCommand:
         s.add_argument("--version", type=_u32, required=True, help="monotonic table version (must exceed the active one)")
         s.add_argument("--thruster-config", type=_u32, required=True, help="id of the thruster configuration")
         s.add_argument("--limits-out", help="also write the on-board limits this spec implies (JSON)")
+        s.add_argument("--key-file", help="authenticate the image (format v2, HMAC-SHA-256) with this key file "
+                                          "(docs/table-format.md, \"Key files\"; `jetshape keygen` makes one); never kept in the image or the C")
         s.add_argument("--require-certificate", action="store_true", help="exit 3 unless certified time-optimal")
 
     @staticmethod
@@ -164,18 +166,29 @@ class UplinkCommand:
             outputs.check_file(args.limits_out, [args.spec])
             if outputs.same_file(args.limits_out, args.output):
                 raise OutputError(args.limits_out, "is also the image (-o); give another file")
+        key = _key(args.key_file)  # a bad key file is refused before the solve
         solved = solved_spec(args, generation=True)
         if solved is None:
             return EXIT_CHECK
         try:
             schedule = write_uplink(*solved, args.output, spacecraft_id=args.spacecraft_id,
                                     table_id=args.table_id, version=args.version,
-                                    thruster_config_id=args.thruster_config, limits_out=args.limits_out)
+                                    thruster_config_id=args.thruster_config, limits_out=args.limits_out, key=key)
         except table.TableImageError as e:
             print(f"jetshape uplink: the image would be rejected on board: {e}", file=sys.stderr)
             return EXIT_CHECK
         print(f"jetshape: wrote {args.output} ({len(schedule.ticks)} edges, version {args.version})", file=sys.stderr)
         return 0
+
+
+def _key(path):
+    """The table key of --key-file, or None; a key file jetshape cannot use is exit 2 naming the entry."""
+    if path is None:
+        return None
+    try:
+        return table.load_key(path)
+    except table.KeyFileError as e:
+        raise SpecError(f"{path}: {e.field}", e.message) from None
 
 
 def _open_jets(mask: int) -> str:
@@ -198,6 +211,8 @@ def _inspect_text(path: str, size: int, found: table.Inspection, out) -> None:
         print("      #        tick        mask  open jets", file=out)
         for i, (t, m) in enumerate(image.edges):
             print(f"  {i:5d}  {t:10d}  {m:#010x}  {_open_jets(m)}", file=out)
+    elif found.edge_count is not None:
+        print(f"  not decoded        {found.edge_count} edges, more than any table store holds ({table.CAP_MAX_EDGES})", file=out)
     checked = "all on-board rules" if found.all_rules else "format rules 1-8 only (no --limits)"
     print(f"  checked            {checked}", file=out)
     print(f"  status             {found.status}: {found.reason}", file=out)
@@ -232,10 +247,13 @@ class InspectCommand:
         s.add_argument("--limits", help="on-board limits (JSON or TOML); without it only the format rules 1-8 are checked")
         s.add_argument("--active-version", type=_u32, default=0,
                        help=f"version floor, {U32}: the image must be newer (default 0)")
+        s.add_argument("--key-file", help="the spacecraft's key (docs/table-format.md, \"Key files\"; `jetshape keygen` makes one): checks the MAC of an "
+                                          "authenticated (v2) image, with --limits")
         s.add_argument("--json", action="store_true", help="print JSON")
 
     @staticmethod
     def run(args) -> int:
+        key = _key(args.key_file)
         try:
             data = Path(args.image).read_bytes()
         except OSError as e:
@@ -248,12 +266,35 @@ class InspectCommand:
             except (OSError, ValueError, TypeError) as e:
                 print(f"jetshape inspect: bad limits file {args.limits}: {e}", file=sys.stderr)
                 return EXIT_SPEC
-        found = table.inspect(data, limits, args.active_version)
+        found = table.inspect(data, limits, args.active_version, key)
         if args.json:
             print(json.dumps(_inspect_json(str(args.image), len(data), found), indent=2))
         else:
             _inspect_text(args.image, len(data), found, sys.stdout)
         return 0 if found.status == "OK" else EXIT_CHECK
+
+
+class KeygenCommand:
+    """A new table key file (random secret, mode 0600) for authenticated images."""
+
+    name = "keygen"
+
+    @staticmethod
+    def add_parser(sub):
+        s = sub.add_parser("keygen", help="write a new key file for authenticated table images (docs/table-format.md)",
+                           description="Write a new key file: a random 32-byte secret from the operating system, "
+                                       "readable by its owner only. Keep it out of version control.")
+        s.add_argument("--key-id", type=_u32, required=True, help=f"the key's id, {U32}: it goes into every image's header")
+        s.add_argument("-o", "--output", required=True, help="key file to write (refused if it exists)")
+
+    @staticmethod
+    def run(args) -> int:
+        if Path(args.output).exists() or Path(args.output).is_symlink():
+            raise OutputError(args.output, "exists: a key file is never overwritten (remove it first)")
+        outputs.check_file(args.output, [])
+        table.write_key(args.output, table.generate_key(args.key_id))
+        print(f"jetshape: wrote key {args.key_id} to {args.output} (mode 0600)", file=sys.stderr)
+        return 0
 
 
 class ReportCommand:
@@ -286,7 +327,7 @@ class ReportCommand:
         return 0
 
 
-COMMANDS = [SolveCommand, GenerateCommand, UplinkCommand, InspectCommand, ReportCommand]
+COMMANDS = [SolveCommand, GenerateCommand, UplinkCommand, InspectCommand, KeygenCommand, ReportCommand]
 
 
 class _PrintAndExit(argparse.Action):

@@ -720,8 +720,9 @@ class Inspection:
     status: str  # "OK" or the first rule broken
     reason: str
     all_rules: bool  # False: only the format rules 1-8 were checked (no limits)
-    image: TableImage | None  # the decoded content when the format rules hold
+    image: TableImage | None  # the decoded content when the format rules hold and a store could hold it
     crc_trailer: int | None  # the CRC as stored, when there are at least 4 bytes
+    edge_count: int | None  # the header's, when the format rules hold
 
 
 def inspect(data: bytes, limits: OnboardLimits | None = None, active_version: int = 0,
@@ -732,6 +733,10 @@ def inspect(data: bytes, limits: OnboardLimits | None = None, active_version: in
         status, reason = validation_result(data, limits, active_version, key=key)
     else:
         status, reason = _format_status(data)
-    image = decode(data) if _format_status(data)[0] == "OK" else None
+    fmt, _, header = _check_format(data)
+    # More records than any store holds are never decoded (a 5 M-edge image would
+    # take a gigabyte): the status and its reason are all there is to show.
+    listed = fmt == "OK" and header.edge_count <= CAP_MAX_EDGES
+    image = decode(data) if listed else None
     crc = _u32(data, len(data) - CRC_LEN) if len(data) >= CRC_LEN else None
-    return Inspection(status, reason, limits is not None, image, crc)
+    return Inspection(status, reason, limits is not None, image, crc, None if header is None else header.edge_count)

@@ -39,10 +39,11 @@ def limits_for(spec, schedule, spacecraft_id: int, table_id: int, thruster_confi
 
 
 def write_uplink(spec, solution, path, *, spacecraft_id: int, table_id: int, version: int,
-                 thruster_config_id: int, limits_out=None) -> Schedule:
+                 thruster_config_id: int, limits_out=None, key: table.TableKey | None = None) -> Schedule:
     """Write the image of the spec's quantized schedule to `path` (and its limits as JSON to `limits_out`).
 
-    Both files are written or neither: table.TableImageError when the image
+    With `key` the image is authenticated (format v2). Both files are written
+    or neither: table.TableImageError when the image
     would be rejected on board, QualityError when the quantized schedule
     breaks the spec's figure limits, OutputError when a file cannot be written.
     """
@@ -56,6 +57,7 @@ def write_uplink(spec, solution, path, *, spacecraft_id: int, table_id: int, ver
         thruster_config_id=thruster_config_id,
         tick_rate_hz=schedule.tick_rate,
         limits=limits,
+        key=key,
     )}
     if limits_out is not None:
         files[limits_out] = json.dumps(limits.to_dict(), indent=2, sort_keys=True) + "\n"

@@ -386,6 +386,27 @@ def test_huge_consistent_image_is_rejected_before_its_records_are_read():
     assert peak < 256 * 1024  # decoding the records would take tens of MB
 
 
+def test_inspect_of_a_huge_consistent_image_reads_only_its_header(tmp_path, capsys):
+    """The command too: with or without limits, the records of an image no store could hold are not decoded."""
+    from jetshape import cli
+
+    n = 400_000
+    header = bytearray(T.encode(table(edges=(), edge_count=n, image_len=52 + 8 * n))[:48])
+    data = bytes(header) + bytes(8 * n)
+    data += T.crc32(data).to_bytes(4, "big")
+    image = tmp_path / "huge.bin"
+    image.write_bytes(data)
+    tracemalloc.start()
+    try:
+        found = T.inspect(data)
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert found.image is None and found.edge_count == n and peak < 256 * 1024
+    assert cli.main(["inspect", str(image)]) == 0  # the format rules hold; no limits, no capacity rule
+    assert f"not decoded        {n} edges" in capsys.readouterr().out
+
+
 def test_huge_lengths_in_header():
     # image length field at its maximum: the length rule catches it first
     data = T.encode(replace(VALID.table, image_len=0xFFFFFFFF, edge_count=0xFFFFFFFF))

@@ -99,3 +99,34 @@ def test_many_opposing_jets_fit_the_on_board_limits(tmp_path):
                                  max_edges=16, jet_count=32, allowed_masks=(0x5555_5555, 0xAAAA_AAAA),
                                  forbidden_pairs=tuple((a, b) for a in range(0, 32, 2) for b in range(1, 32, 2)))
     assert len(widest.forbidden_pairs) == 256 and widest.problems() == []
+
+
+def test_keygen_uplink_and_inspect_with_a_key_file(tmp_path, capsys):
+    """An authenticated (v2) image end to end: a new key, the signed image, its MAC checked, a forged one refused."""
+    key, other, image, limits = tmp_path / "k.toml", tmp_path / "other.toml", tmp_path / "t.bin", tmp_path / "l.json"
+    assert cli.main(["keygen", "--key-id", "5", "-o", str(key)]) == 0
+    assert key.stat().st_mode & 0o777 == 0o600 and table.load_key(key).key_id == 5
+    assert cli.main(["keygen", "--key-id", "5", "-o", str(key)]) == 2  # never overwritten
+    assert cli.main(["keygen", "--key-id", "5", "-o", str(other)]) == 0
+    spec_file = str(EXAMPLES / "paper_case1.toml")
+    assert cli.main(["uplink", spec_file, "-o", str(image), "--limits-out", str(limits), "--key-file", str(key), *IDS]) == 0
+    data = image.read_bytes()
+    assert table.decode(data).format_major == table.FORMAT_V2
+    capsys.readouterr()
+    assert cli.main(["inspect", str(image), "--limits", str(limits), "--key-file", str(key)]) == 0
+    assert "status             OK" in capsys.readouterr().out
+    assert cli.main(["inspect", str(image), "--limits", str(limits), "--key-file", str(other)]) == 3  # same id, other secret
+    assert "E_MAC" in capsys.readouterr().out
+    assert cli.main(["inspect", str(image), "--limits", str(limits)]) == 3
+    assert "E_KEY_UNKNOWN" in capsys.readouterr().out
+
+
+def test_a_bad_key_file_is_exit_2_before_anything_is_solved(tmp_path, capsys):
+    key, image = tmp_path / "k.toml", tmp_path / "t.bin"
+    key.write_text('key_id = 1\nsecret = "00"\n')
+    key.chmod(0o600)
+    assert cli.main(["uplink", str(EXAMPLES / "paper_case1.toml"), "-o", str(image), "--key-file", str(key), *IDS]) == 2
+    assert "secret" in capsys.readouterr().err and not image.exists()
+    key.chmod(0o644)
+    assert cli.main(["inspect", str(image), "--key-file", str(key)]) == 2
+    assert "chmod 600" in capsys.readouterr().err
