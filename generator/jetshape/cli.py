@@ -6,27 +6,31 @@ Each command imports its stages when it runs, so a command loads only what
 it needs: `inspect` and `--version` never load CasADi, numpy or Jinja2.
 
 Each command provides `add_parser(subparsers)` and `run(args) -> int`.
-Exit status: 0 done; 2 bad spec or usage (also `report` without matplotlib);
-3 a required check failed (e.g. an invalid table image); 4 no shippable
-solution: none passed the independent checks, or the best one is not
-certified time-optimal (or is slower than the LP bound) and
---allow-uncertified was not given.
+Exit status: 0 done; 2 bad spec, usage or output path (also `report` without
+matplotlib); 3 a required check failed (a quantized schedule above its figure
+limits, or an invalid table image); 4 no shippable solution: none passed the
+independent checks, or the best one is not certified time-optimal (or is
+slower than the LP bound) and --allow-uncertified was not given; 141
+(128 + SIGPIPE) when the reader of standard output went away (e.g. `| head`).
+Every command checks its output paths (outputs.py) before it solves anything.
 """
 from __future__ import annotations
 
 import argparse
 import importlib.util
 import json
+import os
+import signal
 import sys
 from pathlib import Path
 
-from . import table
-from .atomic import write_atomic
-from .errors import NoSolution, SpecError
+from . import outputs, table
+from .errors import NoSolution, OutputError, QualityError, SpecError
 
 EXIT_SPEC = 2
 EXIT_CHECK = 3
 EXIT_NO_SOLUTION = 4
+EXIT_PIPE = 128 + signal.SIGPIPE
 
 U32 = "a u32 (0 .. 4294967295)"
 
@@ -102,10 +106,12 @@ class SolveCommand:
 
     @staticmethod
     def run(args) -> int:
+        if args.output is not None:
+            outputs.check_file(args.output, [args.spec])
         solution = certified_solution(args)
         text = solution.to_json() if args.json else solution.summary()
-        if args.output:
-            write_atomic(args.output, text)
+        if args.output is not None:
+            outputs.write_file(args.output, text)
         else:
             sys.stdout.write(text)
         return 0
@@ -118,17 +124,23 @@ class GenerateCommand:
     def add_parser(sub):
         s = sub.add_parser("generate", help="quantize a spec's solution and write C sources and manifest.json")
         s.add_argument("spec", help="spec file (TOML) with [timing], [jets] and [output], see docs/spec.md")
-        s.add_argument("-o", "--output", required=True, help="folder to write into (created if missing)")
+        s.add_argument("-o", "--output", required=True,
+                       help="folder to write into (created if missing); files an earlier run wrote there and this one does not are removed")
         add_solve_options(s)
 
     @staticmethod
     def run(args) -> int:
         from . import codegen
 
+        outputs.check_folder(args.output)
         solved = solved_spec(args, generation=True)
         files = codegen.generate(*solved)
-        codegen.write_outputs(args.output, files)
+        removed, kept = codegen.write_outputs(args.output, files, [args.spec])
         print(f"jetshape: wrote {', '.join(files)} to {args.output}", file=sys.stderr)
+        if removed:
+            print(f"jetshape: removed {', '.join(removed)}: written by an earlier run, not by this one", file=sys.stderr)
+        for name in kept:
+            print(f"jetshape: left {name}: an earlier run wrote it, but it was changed since", file=sys.stderr)
         return 0
 
 
@@ -145,22 +157,40 @@ class UplinkCommand:
         s.add_argument("--version", type=_u32, required=True, help="monotonic table version (must exceed the active one)")
         s.add_argument("--thruster-config", type=_u32, required=True, help="id of the thruster configuration")
         s.add_argument("--limits-out", help="also write the on-board limits this spec implies (JSON)")
+        s.add_argument("--key-file", help="authenticate the image (format v2, HMAC-SHA-256) with this key file "
+                                          "(docs/table-format.md, \"Key files\"; `jetshape keygen` makes one); never kept in the image or the C")
         add_solve_options(s)
 
     @staticmethod
     def run(args) -> int:
         from .uplink import write_uplink
 
+        outputs.check_file(args.output, [args.spec])
+        if args.limits_out is not None:
+            outputs.check_file(args.limits_out, [args.spec])
+            if outputs.same_file(args.limits_out, args.output):
+                raise OutputError(args.limits_out, "is also the image (-o); give another file")
+        key = _key(args.key_file)  # a bad key file is refused before the solve
         solved = solved_spec(args, generation=True)
         try:
             schedule = write_uplink(*solved, args.output, spacecraft_id=args.spacecraft_id,
                                     table_id=args.table_id, version=args.version,
-                                    thruster_config_id=args.thruster_config, limits_out=args.limits_out)
+                                    thruster_config_id=args.thruster_config, limits_out=args.limits_out, key=key)
         except table.TableImageError as e:
             print(f"jetshape uplink: the image would be rejected on board: {e}", file=sys.stderr)
             return EXIT_CHECK
         print(f"jetshape: wrote {args.output} ({len(schedule.ticks)} edges, version {args.version})", file=sys.stderr)
         return 0
+
+
+def _key(path):
+    """The table key of --key-file, or None; a key file jetshape cannot use is exit 2 naming the entry."""
+    if path is None:
+        return None
+    try:
+        return table.load_key(path)
+    except table.KeyFileError as e:
+        raise SpecError(f"{path}: {e.field}", e.message) from None
 
 
 def _open_jets(mask: int) -> str:
@@ -183,6 +213,8 @@ def _inspect_text(path: str, size: int, found: table.Inspection, out) -> None:
         print("      #        tick        mask  open jets", file=out)
         for i, (t, m) in enumerate(image.edges):
             print(f"  {i:5d}  {t:10d}  {m:#010x}  {_open_jets(m)}", file=out)
+    elif found.edge_count is not None:
+        print(f"  not decoded        {found.edge_count} edges, more than any table store holds ({table.CAP_MAX_EDGES})", file=out)
     checked = "all on-board rules" if found.all_rules else "format rules 1-8 only (no --limits)"
     print(f"  checked            {checked}", file=out)
     print(f"  status             {found.status}: {found.reason}", file=out)
@@ -215,11 +247,15 @@ class InspectCommand:
                            description="Decode and check a jetshape table image.")
         s.add_argument("image", help="table image file (.bin)")
         s.add_argument("--limits", help="on-board limits (JSON or TOML); without it only the format rules 1-8 are checked")
-        s.add_argument("--active-version", type=int, default=0, help="version floor: the image must be newer (default 0)")
+        s.add_argument("--active-version", type=_u32, default=0,
+                       help=f"version floor, {U32}: the image must be newer (default 0)")
+        s.add_argument("--key-file", help="the spacecraft's key (docs/table-format.md, \"Key files\"; `jetshape keygen` makes one): checks the MAC of an "
+                                          "authenticated (v2) image, with --limits")
         s.add_argument("--json", action="store_true", help="print JSON")
 
     @staticmethod
     def run(args) -> int:
+        key = _key(args.key_file)
         try:
             data = Path(args.image).read_bytes()
         except OSError as e:
@@ -232,12 +268,35 @@ class InspectCommand:
             except (OSError, ValueError, TypeError) as e:
                 print(f"jetshape inspect: bad limits file {args.limits}: {e}", file=sys.stderr)
                 return EXIT_SPEC
-        found = table.inspect(data, limits, args.active_version)
+        found = table.inspect(data, limits, args.active_version, key)
         if args.json:
             print(json.dumps(_inspect_json(str(args.image), len(data), found), indent=2))
         else:
             _inspect_text(args.image, len(data), found, sys.stdout)
         return 0 if found.status == "OK" else EXIT_CHECK
+
+
+class KeygenCommand:
+    """A new table key file (random secret, mode 0600) for authenticated images."""
+
+    name = "keygen"
+
+    @staticmethod
+    def add_parser(sub):
+        s = sub.add_parser("keygen", help="write a new key file for authenticated table images (docs/table-format.md)",
+                           description="Write a new key file: a random 32-byte secret from the operating system, "
+                                       "readable by its owner only. Keep it out of version control.")
+        s.add_argument("--key-id", type=_u32, required=True, help=f"the key's id, {U32}: it goes into every image's header")
+        s.add_argument("-o", "--output", required=True, help="key file to write (refused if it exists)")
+
+    @staticmethod
+    def run(args) -> int:
+        if Path(args.output).exists() or Path(args.output).is_symlink():
+            raise OutputError(args.output, "exists: a key file is never overwritten (remove it first)")
+        outputs.check_file(args.output, [])
+        table.write_key(args.output, table.generate_key(args.key_id))
+        print(f"jetshape: wrote key {args.key_id} to {args.output} (mode 0600)", file=sys.stderr)
+        return 0
 
 
 class ReportCommand:
@@ -247,7 +306,8 @@ class ReportCommand:
     def add_parser(sub):
         s = sub.add_parser("report", help="write the figures and comparison table of a spec (HTML + PNG)")
         s.add_argument("spec", help="spec file (TOML), see docs/spec.md")
-        s.add_argument("-o", "--output", required=True, help="report directory (replaced as a whole)")
+        s.add_argument("-o", "--output", required=True,
+                       help="report folder, replaced as a whole: new, empty, or an earlier report (it holds .jetshape-report)")
         add_solve_options(s)
 
     @staticmethod
@@ -256,15 +316,16 @@ class ReportCommand:
             print("jetshape report: needs matplotlib, which is not installed: pip install 'jetshape[report]'",
                   file=sys.stderr)
             return EXIT_SPEC
-        from .report import write_report
+        from .report import MARKER, write_report
 
+        outputs.check_folder(args.output, [args.spec], marker=MARKER)
         spec, solution = solved_spec(args)  # nothing written yet
-        index = write_report(spec, Path(args.output), solution)
+        index = write_report(spec, Path(args.output), solution, [args.spec])
         print(f"report written: {index}")
         return 0
 
 
-COMMANDS = [SolveCommand, GenerateCommand, UplinkCommand, InspectCommand, ReportCommand]
+COMMANDS = [SolveCommand, GenerateCommand, UplinkCommand, InspectCommand, KeygenCommand, ReportCommand]
 
 
 class _PrintAndExit(argparse.Action):
@@ -291,7 +352,30 @@ def _cmake_dir() -> str:
     return str(cmake_dir())
 
 
+def _quiet_stdout() -> None:
+    """Point standard output at /dev/null, so the interpreter's final flush cannot fail again."""
+    try:
+        fd = sys.stdout.fileno()
+    except (AttributeError, OSError, ValueError):
+        return
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    os.dup2(devnull, fd)
+    os.close(devnull)
+
+
 def main(argv=None) -> int:
+    try:
+        status = _main(argv)
+        sys.stdout.flush()
+        return status
+    except BrokenPipeError:
+        # The reader of standard output went away (`jetshape inspect --json | head`):
+        # stop quietly, as a tool killed by SIGPIPE would.
+        _quiet_stdout()
+        return EXIT_PIPE
+
+
+def _main(argv) -> int:
     parser = _Parser(prog="jetshape", description="Robust time-optimal thruster switch tables for flexible spacecraft.")
     parser.add_argument("--version", action=_PrintAndExit, text=_version, help="print the version and exit")
     parser.add_argument("--cmake-dir", action=_PrintAndExit, text=_cmake_dir,
@@ -306,6 +390,12 @@ def main(argv=None) -> int:
     except SpecError as e:
         print(f"jetshape: spec error: {e}", file=sys.stderr)
         return EXIT_SPEC
+    except OutputError as e:
+        print(f"jetshape: cannot write {e}", file=sys.stderr)
+        return EXIT_SPEC
+    except QualityError as e:
+        print(f"jetshape: quantized schedule rejected, nothing written: {e}", file=sys.stderr)
+        return EXIT_CHECK
     except NoSolution as e:
         spec = getattr(args, "spec", None)
         print(f"jetshape: no solution{f' for {spec}' if spec else ''}: {e}", file=sys.stderr)
