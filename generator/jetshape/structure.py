@@ -128,11 +128,15 @@ def _gauss_newton(residual, jacobian, z, keep_ordered, n_x, iterations):
 def refine(problem: Structure, x0: np.ndarray, p: np.ndarray | None = None) -> Candidate:
     """The least-t_f root of the structure's equations near x0 (edge times t_1 .. t_f).
 
-    First the equations alone (least-squares Newton: the minimum-norm step
-    toward them), then the KKT system of "min t_f subject to them", which
-    fixes the freedom a structure with more edges than equations has. Rows
-    are scaled to unit gradient at x0, the multipliers with them; least
-    squares copes with the equations a symmetric structure repeats.
+    Three least-squares Newton phases: the equations alone (the minimum-norm
+    step toward them); the KKT system of "min t_f subject to them", which
+    fixes the freedom a structure with more edges than equations has; and the
+    equations alone once more, from the KKT point, because near-dependent
+    equations (close frequencies with robustness) leave the KKT matrix too ill
+    conditioned to meet them to rounding, while the minimum-norm polish moves
+    t_f only by the order of the residual it removes. Rows are scaled to unit
+    gradient at x0, the multipliers with them; least squares copes with the
+    equations a symmetric structure repeats.
     """
     p = problem.params() if p is None else p
     g_fun, jg_fun, kkt, kkt_jac = problem.functions
@@ -141,28 +145,35 @@ def refine(problem: Structure, x0: np.ndarray, p: np.ndarray | None = None) -> C
     if n < 1 or not _ordered(x0):
         return Candidate(problem, None, "edge times out of order")
     w = 1.0 / np.maximum(np.linalg.norm(np.array(jg_fun(x0, p)), axis=1), 1e-300)
-    x, _ = _gauss_newton(
-        lambda x: w * np.array(g_fun(x, p)).ravel(),
-        lambda x: w[:, None] * np.array(jg_fun(x, p)),
-        x0, _ordered, n, KKT_ITERATIONS,
-    )
+
+    def feasible(x):
+        return _gauss_newton(lambda x: w * np.array(g_fun(x, p)).ravel(),
+                             lambda x: w[:, None] * np.array(jg_fun(x, p)), x, _ordered, n, KKT_ITERATIONS)[0]
+
+    x = feasible(x0)
     d = np.concatenate([np.ones(n), w])  # z = (x, mu / w): F and dF/dz scaled on both sides by d
-    grad = np.zeros(n)
-    grad[-1] = 1.0
-    mu = np.linalg.lstsq((w[:, None] * np.array(jg_fun(x, p))).T, -grad, rcond=None)[0]
-    z, f = _gauss_newton(
+    z, _ = _gauss_newton(
         lambda z: d * np.array(kkt(np.concatenate([z[:n], w * z[n:]]), p)).ravel(),
         lambda z: d[:, None] * np.array(kkt_jac(np.concatenate([z[:n], w * z[n:]]), p)) * d[None, :],
-        np.concatenate([x, mu]), _ordered, n, KKT_ITERATIONS,
+        np.concatenate([x, _multipliers(jg_fun, x, p, w)]), _ordered, n, KKT_ITERATIONS,
     )
-    x, f = z[:n], f / d
-    size = np.abs(np.array(jg_fun(x, p))).T @ np.abs(w * z[n:])  # |J^T| |mu|
+    x = feasible(z[:n])
+    mu = w * _multipliers(jg_fun, x, p, w)
+    f = np.array(kkt(np.concatenate([x, mu]), p)).ravel()
+    size = np.abs(np.array(jg_fun(x, p))).T @ np.abs(mu)  # |J^T| |mu|
     if not _converged(f, n, float(np.max(size, initial=1.0))):
         return Candidate(problem, None, f"KKT Newton stalled (constraints {np.max(np.abs(f[n:])):.1e}, "
                                         f"stationarity {np.max(np.abs(f[:n])):.1e})", last=x)
     if np.min(np.diff(np.concatenate([[0.0], x]))) <= GAP_RTOL * x[-1]:
         return Candidate(problem, None, "two edges merged", last=x)
     return Candidate(problem, x)
+
+
+def _multipliers(jg_fun, x, p, w) -> np.ndarray:
+    """Least-squares multipliers (of the rows scaled by w) that make grad t_f + J^T mu smallest."""
+    grad = np.zeros(x.size)
+    grad[-1] = 1.0
+    return np.linalg.lstsq((w[:, None] * np.array(jg_fun(x, p))).T, -grad, rcond=None)[0]
 
 
 def _without_shortest(problem: Structure, x: np.ndarray) -> tuple[Structure, np.ndarray] | None:
