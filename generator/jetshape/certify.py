@@ -39,6 +39,9 @@ SAMPLES_PER_PERIOD = 64
 MIN_SAMPLES = 4000
 MARGIN_TOL = 1e-9
 ENDPOINT_TOL = 1e-9
+# sigma(t_s) is a sum of terms that cancel; on plants with close modes they are
+# 10^7 times larger than sigma itself, so "vanishes" is judged against them.
+SWITCH_RTOL = 1e-9
 
 
 @dataclass(frozen=True)
@@ -46,7 +49,7 @@ class Certificate:
     certified: bool
     margin: float  # min of sign-corrected sigma / max|sigma| away from the switches
     min_slope: float  # min |sigma'(t_s)| t_f / max|sigma| over the switches
-    switch_residual: float  # max |sigma(t_s)| / max|sigma|
+    switch_residual: float  # max over the switches of |sigma_k(t_s)| / sum of |its terms| (_vanishing)
     endpoint_error: float  # max scaled |z(t_f) - target| of the augmented plant (endpoint_deviation)
     costate_dimension: int  # dimension of the costates that vanish at every switch
     states: int  # order of the (augmented) plant the test ran on
@@ -188,7 +191,7 @@ def certify(plant: Plant, modes, orders, times, levels, bounds) -> Certificate:
     lam0 = basis @ coef / scale
     signed = want * sigma / scale
     margin = float(np.min(signed[interior]))
-    switch_res = max((abs(float(_rows(a, b, t)[k] @ lam0)) for t, k in switches), default=0.0)
+    switch_res = max((_vanishing(_rows(a, b, t)[k], lam0) for t, k in switches), default=0.0)
     slopes = [abs(float((-(scipy.linalg.expm(-a * t) @ a @ b).T)[k] @ lam0)) * tf for t, k in switches]
     min_slope = min(slopes, default=np.inf)
     off_switch = np.ones_like(signed, dtype=bool)
@@ -196,7 +199,7 @@ def certify(plant: Plant, modes, orders, times, levels, bounds) -> Certificate:
         off_switch[np.isclose(grid, t, rtol=0, atol=1e-12 * tf), k] = False
     wrong = np.any(signed[off_switch] <= 0)
     endpoint = float(np.max(endpoint_deviation(plant, modes, orders, times, levels)))
-    ok = margin > MARGIN_TOL and not wrong and min_slope > MARGIN_TOL and switch_res < 1e-7 and endpoint < ENDPOINT_TOL
+    ok = margin > MARGIN_TOL and not wrong and min_slope > MARGIN_TOL and switch_res < SWITCH_RTOL and endpoint < ENDPOINT_TOL
     reason = (
         "switching function has the sign of -u on every interval and vanishes only at the switches;"
         " the schedule ends at the target at rest"
@@ -218,6 +221,13 @@ def _why_not(margin, wrong, min_slope, switch_res, endpoint):
     if min_slope <= MARGIN_TOL:
         return "switching function touches zero without crossing at a switch"
     return f"switching function does not vanish at a switch (residual {switch_res:.3g})"
+
+
+def _vanishing(row, lam0):
+    """|row . lam0| relative to the terms it sums: 0 is an exact zero, eps its rounding floor."""
+    terms = row * lam0
+    size = float(np.sum(np.abs(terms)))
+    return abs(float(np.sum(terms))) / size if size > 0 else 0.0
 
 
 def _null_space(rows, n):

@@ -234,3 +234,10 @@ def test_many_modes_second_order_robust_is_found_and_certified(n_modes):
     assert sol.certificate.certified
     assert_shippable(sol, spec.plant)
     assert sol.checks.sensitivity_rest <= SHIP_REST
+
+
+def test_vanishing_is_judged_against_the_terms_that_cancel():
+    # Two terms of 1e7 that cancel to 1: relative 5e-8, not a zero; cancelling exactly is.
+    assert certify._vanishing(np.array([1e7, -1e7 + 1]), np.array([1.0, 1.0])) > certify.SWITCH_RTOL
+    assert certify._vanishing(np.array([1e7, -1e7]), np.array([1.0, 1.0])) == 0.0
+    assert certify._vanishing(np.array([3.0, 4.0]), np.array([0.0, 0.0])) == 0.0
