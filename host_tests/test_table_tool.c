@@ -11,6 +11,12 @@
  *       print, one line per FILE, jet_table_status_name() of
  *       jet_table_validate_auth(FILE's bytes, jet_vector_limits (or
  *       jet_vector_limits_auth), FLOOR, the test key).
+ *   test_table_tool play FILE START NOW...
+ *       the flight path: stage FILE into a store with jet_vector_limits,
+ *       activate, jet_table_start(START), then print one line per NOW (in
+ *       the order given) with the mask jet_scheduler_tick(NOW) returns; the
+ *       first line is the stage status, the last the scheduler state
+ *       (IDLE, RUNNING, DONE or ABORTED).
  *
  * Needs jet_table_vectors.h (python -m jetshape.testing.vectors DIR) on the
  * include path for the limits and the key. Built with -DJET_TOOL_AUTH the key
@@ -145,6 +151,49 @@ static int do_validate(int argc, char **argv)
     return 0;
 }
 
+static const char *state_name(jet_sched_state_t state)
+{
+    switch (state) {
+    case JET_SCHED_IDLE: return "IDLE";
+    case JET_SCHED_RUNNING: return "RUNNING";
+    case JET_SCHED_DONE: return "DONE";
+    default: return "ABORTED";
+    }
+}
+
+static int do_play(int argc, char **argv)
+{
+    static jet_table_store_t store;
+    jet_scheduler_t sched;
+    jet_table_status_t status;
+    size_t n = 0u;
+    uint32_t start;
+    int i;
+
+    if (argc < 4 || !read_file(argv[2], &n) || !parse_u32(argv[3], &start) ||
+        jet_table_store_init(&store, &jet_vector_limits) != JET_TABLE_OK ||
+        jet_scheduler_init(&sched) != JET_SCHED_OK) {
+        return 2;
+    }
+    status = jet_table_stage(&store, image, n);
+    if (status == JET_TABLE_OK) {
+        status = jet_table_activate(&store, &sched);
+    }
+    if (status == JET_TABLE_OK) {
+        status = jet_table_start(&store, &sched, start);
+    }
+    printf("%s\n", jet_table_status_name(status));
+    for (i = 4; i < argc; ++i) {
+        uint32_t now;
+        if (!parse_u32(argv[i], &now)) {
+            return 2;
+        }
+        printf("%lu\n", (unsigned long)jet_scheduler_tick(&sched, now));
+    }
+    printf("%s\n", state_name(jet_scheduler_state(&sched)));
+    return 0;
+}
+
 int main(int argc, char **argv)
 {
     if (argc >= 2 && strcmp(argv[1], "encode") == 0) {
@@ -156,7 +205,10 @@ int main(int argc, char **argv)
     if (argc >= 2 && strcmp(argv[1], "validate") == 0) {
         return do_validate(argc, argv);
     }
+    if (argc >= 2 && strcmp(argv[1], "play") == 0) {
+        return do_play(argc, argv);
+    }
     fprintf(stderr, "usage: test_table_tool encode OUT SC TABLE VERSION CONFIG RATE DURATION "
-                    "[TICK:MASK]... | sign IN OUT | validate FLOOR [--require-auth] FILE...\n");
+                    "[TICK:MASK]... | sign IN OUT | validate FLOOR [--require-auth] FILE... | play FILE START NOW...\n");
     return 2;
 }

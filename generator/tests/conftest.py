@@ -1,10 +1,14 @@
 import os
+import shutil
+import subprocess
 from pathlib import Path
 
 import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
 EXAMPLES = ROOT / "examples"
+FIRMWARE = ROOT / "firmware"
+HOST_TESTS = ROOT / "host_tests"
 
 
 @pytest.fixture(scope="session")
@@ -24,3 +28,45 @@ def pytest_runtest_makereport(item, call):
     if os.environ.get("JETSHAPE_REQUIRE_ALL_TOOLS") == "1" and report.skipped and not hasattr(report, "wasxfail"):
         report.outcome = "failed"
         report.longrepr = f"skipped ({report.longrepr}), and JETSHAPE_REQUIRE_ALL_TOOLS=1 allows no skipped test"
+
+
+class CTool:
+    """host_tests/test_table_tool.c, compiled here; `auth`: built with the mbed TLS adapter."""
+
+    def __init__(self, exe: Path, auth: bool):
+        self.exe, self.auth = exe, auth
+
+    def run(self, *args) -> str:
+        return subprocess.run([str(self.exe), *map(str, args)], check=True, capture_output=True,
+                              text=True).stdout
+
+
+@pytest.fixture(scope="module")
+def c_tool(tmp_path_factory):
+    cc = os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc") or shutil.which("clang")
+    if not cc:
+        pytest.skip("no C compiler on this machine")
+    d = tmp_path_factory.mktemp("ctool")
+    from jetshape.testing import vectors
+
+    vectors.write_vectors(d)
+    exe = d / "test_table_tool"
+    runtime = sorted(FIRMWARE.glob("jet_*.c"))  # the runtime library's sources
+    cmd = [cc, "-std=c99", "-Wall", "-Wextra", "-Wpedantic", "-Wconversion", "-Wshadow", "-Werror",
+           "-O1", f"-I{FIRMWARE}", f"-I{FIRMWARE / 'auth'}", f"-I{d}", str(HOST_TESTS / "test_table_tool.c"),
+           *map(str, runtime), "-o", str(exe)]
+    if _has_mbedtls(cc, d):
+        cmd = cmd[:-2] + ["-DJET_TOOL_AUTH", str(FIRMWARE / "auth" / "jet_auth_mbedtls.c"),
+                          "-o", str(exe), "-lmbedcrypto"]
+    run = subprocess.run(cmd, capture_output=True, text=True)
+    assert run.returncode == 0, run.stderr
+    return CTool(exe, "-DJET_TOOL_AUTH" in cmd)
+
+
+def _has_mbedtls(cc: str, d: Path) -> bool:
+    """mbed TLS's SHA-256 compiles and links here (Debian: libmbedtls-dev)."""
+    probe = d / "probe.c"
+    probe.write_text('#include "mbedtls/sha256.h"\nint main(void) { mbedtls_sha256_context c; '
+                     'mbedtls_sha256_init(&c); mbedtls_sha256_free(&c); return 0; }\n')
+    return subprocess.run([cc, str(probe), "-o", str(d / "probe"), "-lmbedcrypto"],
+                          capture_output=True).returncode == 0

@@ -24,7 +24,7 @@ PROPERTY = settings(max_examples=120, deadline=None, derandomize=True, database=
 SPEC_ERRORS = {"timing.tick_rate", "timing.min_on_time", "timing.min_off_time", "timing.open_delay", "timing.close_delay"}
 LIMITS = {"timing.max_residual_vibration", "timing.max_position_error", "timing.max_velocity_error"}
 PAPER = ["paper_case1", "paper_case1_robust", "paper_case2", "paper_case2_robust"]
-SCHEDULER_MAX_TICK = 2**31 - 1  # firmware/jet_scheduler.h
+SCHEDULER_MAX_TICK = 2**30 - 1  # JET_MAX_TICK, docs/table-format.md
 
 # ------------------------------------------------------------------ strategies
 
