@@ -1,6 +1,6 @@
 """Every jetshape benchmark in one run; prints the tables and writes bench/RESULTS.md.
 
-    bench/run [--repeat N] [--slsqp-repeat N] [--fuzz-runs N] [--out PATH]
+    bench/run [--repeat N] [--slsqp-repeat N] [--fuzz-runs N] [--only 1,1b,...] [--out PATH]
 
 Sections: offline solve time against SLSQP, IPOPT and the LP bound (offline.py),
 solve() with the bound on and off against the paper-structure pipeline
@@ -9,8 +9,10 @@ re-solve (bench/resolve.py, when it exists, beside the table-lookup baseline
 of lookup.py), scheduler instructions per tick
 (scheduler.py), code size on Cortex-M4F (bench/size), start-up of
 `jetshape inspect` (startup.py), and a fuzzing run of the table validator by
-execution count (fuzzing.py: 10^7 by default, about 20 minutes). Every figure
-in the file is produced by this run; nothing is carried over from earlier runs.
+execution count (fuzzing.py: 10^7 by default, about 20 minutes). Each section
+of the file opens with the run that wrote it (command, date, seconds); every
+figure in a section comes from that run. `--only` runs the sections named by
+their numbers and replaces just those in the file.
 """
 from __future__ import annotations
 
@@ -166,16 +168,32 @@ def fuzz_section(runs: int) -> list[str]:
     return fuzzing.lines(fuzzing.measure(runs))
 
 
+def _key(title: str) -> str:
+    return title.split(".", 1)[0] if title[0].isdigit() else title
+
+
+def _sections_of(text: str) -> dict[str, list[str]]:
+    """The '## ' sections of a RESULTS.md, by key, each with its lines (title excluded)."""
+    out, key = {}, None
+    for line in text.splitlines():
+        if line.startswith("## "):
+            key = _key(line[3:])
+            out[key] = []
+        elif key is not None:
+            out[key].append(line)
+    return out
+
+
 def main() -> int:
     ap = argparse.ArgumentParser()
     ap.add_argument("--repeat", type=int, default=5, help="runs of jetshape and of IPOPT per case (median)")
     ap.add_argument("--slsqp-repeat", type=int, default=1, help="runs of SLSQP per case (median; the slow one)")
     ap.add_argument("--fuzz-runs", type=int, default=fuzzing.RUNS, help="executions of the table-validator fuzzer")
+    ap.add_argument("--only", help="comma-separated section numbers (e.g. 1,1b,3); the others are kept from --out")
     ap.add_argument("--out", type=Path, default=BENCH / "RESULTS.md")
     args = ap.parse_args()
-    start = time.perf_counter()
-    sections = [("Machine", machine)]
-    sections += [
+    sections = [
+        ("Machine", machine),
         ("1. Offline solve time", lambda: offline_section(args.repeat, args.slsqp_repeat)),
         ("1b. solve() with the LP bound on and off", lambda: solve_time.lines(solve_time.measure(args.repeat), args.repeat)),
         ("2. On-board re-solve", resolve_section),
@@ -184,18 +202,30 @@ def main() -> int:
         ("5. Command start-up", lambda: startup.lines(startup.measure())),
         ("6. Table validator fuzzing", lambda: fuzz_section(args.fuzz_runs)),
     ]
+    keys = [_key(t) for t, _ in sections]
+    wanted = set(keys) if args.only is None else {k.strip() for k in args.only.split(",")} | {"Machine"}
+    unknown = wanted - set(keys)
+    if unknown:
+        ap.error(f"--only: no section {', '.join(sorted(unknown))}; sections are {', '.join(keys[1:])}")
+    kept = _sections_of(args.out.read_text()) if args.only is not None and args.out.exists() else {}
+    command = f"`bench/run {' '.join(sys.argv[1:])}`".replace(" `", "`")
     body = []
     for title, make in sections:
+        key = _key(title)
+        if key not in wanted:
+            body += [f"## {title}", *kept.get(key, ["", "not run yet", ""])]
+            continue
         print(f"== {title}", flush=True)
+        start = time.perf_counter()
         lines = make()
         print("\n".join(lines) + "\n", flush=True)
-        body += [f"## {title}", "", *lines, ""]
-    total = time.perf_counter() - start
-    print(f"bench/run: {total:.0f} s in all")
+        when = datetime.datetime.now().astimezone().isoformat(timespec="seconds")
+        stamp = [] if key == "Machine" else [f"_Written by {command} on {when} in {time.perf_counter() - start:.0f} s._", ""]
+        body += [f"## {title}", "", *stamp, *lines, ""]
     header = ["# jetshape benchmark results", "",
-              f"Written by `bench/run` ({' '.join(sys.argv[1:]) or 'default options'}) in {total:.0f} s. "
-              "Every figure below comes from that one run.", ""]
-    args.out.write_text("\n".join(header + body))
+              "Written by `bench/run`; each section names the run that wrote it, and every figure in a section "
+              "comes from that run.", ""]
+    args.out.write_text("\n".join(header + body).rstrip("\n") + "\n")
     print(f"wrote {args.out}")
     return 0
 

@@ -25,7 +25,7 @@ on the augmented plant).
 """
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field
 
 import numpy as np
 import scipy.linalg
@@ -54,9 +54,14 @@ class Certificate:
     costate_dimension: int  # dimension of the costates that vanish at every switch
     states: int  # order of the (augmented) plant the test ran on
     reason: str
+    # lambda_0 of the test (sigma(t) = (exp(-A t) B)^T lambda_0), when one was found: where
+    # a failed test's sigma has the wrong sign is where the structure lacks a pulse.
+    costate: np.ndarray | None = field(default=None, compare=False, repr=False)
 
     def as_dict(self) -> dict:
-        return asdict(self)
+        d = asdict(self)
+        del d["costate"]
+        return d
 
 
 def augmented_blocks(modes, orders) -> list[tuple[int | None, int]]:
@@ -206,7 +211,7 @@ def certify(plant: Plant, modes, orders, times, levels, bounds) -> Certificate:
     )
     if not ok:
         reason = _why_not(margin, wrong, min_slope, switch_res, endpoint)
-    return Certificate(ok, margin, float(min_slope), switch_res, endpoint, basis.shape[1], n, reason)
+    return Certificate(ok, margin, float(min_slope), switch_res, endpoint, basis.shape[1], n, reason, lam0)
 
 
 def _fail(n, dim, reason):

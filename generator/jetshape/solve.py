@@ -293,6 +293,12 @@ def find_roots(problem, seeds: int, seed: int) -> Roots:
 PIECES_PER_PERIOD = 32
 MAX_PIECES = 16000
 REFINEMENTS = 2
+# A structure whose certificate fails is grown from that certificate's switching
+# function (the pulses it asks for) at most GROW_STEPS times per grid, sampled
+# GROW_SAMPLES_PER_PERIOD times per period of the fastest constrained mode.
+GROW_STEPS = 3
+GROW_SAMPLES_PER_PERIOD = 512
+MIN_GROW_SAMPLES = 20000
 # A t_f within this fraction above the bound is within it: the LP reads alpha to
 # 1e-8 (lpbound.ALPHA_TOL), which moves the grid's least time by less.
 BOUND_RTOL = 1e-7
@@ -397,6 +403,7 @@ def _structure_search(spec, modes, bounds, bracket, best: Attempt | None):
         found = structure.search(spec.plant, modes, spec.orders, bounds, bound)
         if found.x is not None:
             attempts.append(_attempt("lp", found.problem, found.x, bounds))
+            attempts += _grown(spec, modes, bounds, attempts[-1])
             if attempts[-1].certified and within(attempts[-1].tf, bound):
                 break
         upper = bound.tf * (1 + 1e-6)
@@ -404,6 +411,24 @@ def _structure_search(spec, modes, bounds, bracket, best: Attempt | None):
             break
         pieces = min(MAX_PIECES, 4 * pieces)
     return bound, attempts
+
+
+def _grown(spec, modes, bounds, attempt: Attempt) -> list[Attempt]:
+    """Attempts on the structures that failed certificates' switching functions ask for, in turn."""
+    w = max((float(spec.plant.omega[i]) for i in modes), default=0.0)
+    grown = []
+    for _ in range(GROW_STEPS):
+        cert = attempt.certificate
+        if attempt.certified or cert.costate is None:
+            break
+        count = int(max(MIN_GROW_SAMPLES, np.ceil(attempt.tf * w / (2 * np.pi) * GROW_SAMPLES_PER_PERIOD)))
+        found = structure.refine_dropping(*structure.from_costate(
+            spec.plant, modes, spec.orders, bounds, attempt.tf, cert.costate, count))
+        if found.x is None:
+            break
+        attempt = _attempt("lp", found.problem, found.x, bounds)
+        grown.append(attempt)
+    return grown
 
 
 def solve(spec, bound: bool | None = None) -> Solution:

@@ -6,7 +6,9 @@ function whose zeros are the switches of the grid's least-time input. Those
 zeros, with the levels between them, are a Structure (problem.py) and a first
 guess of its edge times; the exact times are the root of the structure's KKT
 system, found here by least-squares Newton (the system is rank-deficient
-where the plant's symmetry makes some equations repeat others).
+where the plant's symmetry makes some equations repeat others). A pulse
+shorter than an LP piece can be missing from that structure; the switching
+function of the failed certificate shows it (from_costate).
 """
 from __future__ import annotations
 
@@ -21,7 +23,7 @@ from .plant import Plant
 from .problem import Structure
 
 SAMPLES_PER_PIECE = 8  # switching-function samples per LP piece when looking for its zeros
-MERGE_RTOL = 1e-9  # zeros of two inputs' switching functions closer than this * t_f are one edge
+MERGE_RTOL = 1e-6  # zeros of two inputs closer than this * t_f are one edge (GAP_RTOL: no valid root has closer edges)
 KKT_ITERATIONS = 60
 LINE_SEARCH = 30
 CONSTRAINT_TOL = 1e-12  # max |g| of a refined root; each equation's terms are O(1) (problem.Structure)
@@ -79,13 +81,35 @@ def _zeros(t, s) -> list[float]:
 def from_bound(plant: Plant, modes, orders, bounds, grid: lpbound.GridInput) -> tuple[Structure, np.ndarray]:
     """The structure the LP's switching function shows, and its edge times as a first guess."""
     t, sigma = switching_samples(plant, modes, orders, grid, SAMPLES_PER_PIECE * grid.pieces)
-    oriented = sigma * _orient(grid, t, sigma, bounds)
+    return _structure_of(plant, modes, orders, bounds, t, sigma * _orient(grid, t, sigma, bounds))
+
+
+def from_costate(plant: Plant, modes, orders, bounds, tf: float, costate: np.ndarray,
+                 count: int) -> tuple[Structure, np.ndarray]:
+    """The structure a certificate's switching function (certify.py's lambda_0) asks for.
+
+    A failed certificate's sigma has the wrong sign where the schedule lacks a
+    pulse; the bang-bang law read off that sigma has the pulse.
+    """
+    a, b = augmented_plant(plant, modes, orders)
+    t = np.linspace(0.0, tf, count + 1)
+    step = scipy.linalg.expm(-a * (tf / count))
+    x, sigma = b.copy(), np.empty((count + 1, b.shape[1]))
+    for k in range(count + 1):
+        sigma[k] = x.T @ costate
+        x = step @ x
+    return _structure_of(plant, modes, orders, bounds, t, -sigma)  # the level is at its upper bound where sigma < 0
+
+
+def _structure_of(plant: Plant, modes, orders, bounds, t, oriented) -> tuple[Structure, np.ndarray]:
+    """Edges at the zeros of `oriented` (sampled at t), each input at its upper bound where it is > 0."""
+    tf = float(t[-1])
     zeros = sorted(z for j in range(len(bounds)) for z in _zeros(t[1:-1], oriented[1:-1, j]))
     edges = [0.0]
     for z in zeros:
-        if z - edges[-1] > MERGE_RTOL * grid.tf:
+        if z - edges[-1] > MERGE_RTOL * tf:
             edges.append(z)
-    edges.append(grid.tf)
+    edges.append(tf)
     mids = 0.5 * (np.array(edges[:-1]) + np.array(edges[1:]))
     levels = []
     for m in mids:
@@ -204,7 +228,11 @@ def _without_shortest(problem: Structure, x: np.ndarray) -> tuple[Structure, np.
 
 def search(plant: Plant, modes, orders, bounds, bound: lpbound.Bound) -> Candidate:
     """Refine the structure the bound shows; while refining collapses an interval, drop it and retry."""
-    problem, x0 = from_bound(plant, modes, orders, bounds, bound.grid_input)
+    return refine_dropping(*from_bound(plant, modes, orders, bounds, bound.grid_input))
+
+
+def refine_dropping(problem: Structure, x0: np.ndarray) -> Candidate:
+    """refine(); while refining collapses an interval, drop it and refine again."""
     tried = refine(problem, x0)
     while tried.x is None and tried.last is not None and _collapsed(tried.last):
         smaller = _without_shortest(problem, tried.last)
