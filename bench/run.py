@@ -220,7 +220,10 @@ def main() -> int:
         lines = make()
         print("\n".join(lines) + "\n", flush=True)
         when = datetime.datetime.now().astimezone().isoformat(timespec="seconds")
-        stamp = [] if key == "Machine" else [f"_Written by {command} on {when} in {time.perf_counter() - start:.0f} s._", ""]
+        load = os.getloadavg()[0]  # other work on the machine inflates every time in the section
+        stamp = [] if key == "Machine" else [
+            f"_Written by {command} on {when} in {time.perf_counter() - start:.0f} s; load average {load:.1f} "
+            f"on {os.cpu_count()} cores at its end._", ""]
         body += [f"## {title}", "", *stamp, *lines, ""]
     header = ["# jetshape benchmark results", "",
               "Written by `bench/run`; each section names the run that wrote it, and every figure in a section "
