@@ -116,81 +116,22 @@ class Case1(ProblemBase):
                 out.append(re if m % 2 == 0 else im)
         return ca.vertcat(*out)
 
-    @property
-    def functions(self):
-        """CasADi (residual, jacobian) of (tau, p).
-
-        Built once per distinct graph: the graph holds the switch pattern, the
-        rigid gain and the robustness orders as constants (frequencies and the
-        target are parameters), so a sweep over moves or stiffnesses, or a
-        campaign of solves, builds it once.
-        """
-        return _case1_functions(self.n_unknowns, self.sign, float(self.plant.rigid_gain[0]),
-                                tuple(self.orders[i] for i in self.modes))
-
     @functools.cached_property
-    def _linear_maps(self):
-        """(T, S, R): switch times t = T tau, centred times t - t_f/2 = S tau, and t_f - t = R tau."""
-        n = self.n_unknowns
-        eye = np.eye(n)
-        rows = [np.zeros(n), *eye, *(2 * eye[-1] - eye[k] for k in range(n - 2, -1, -1)), 2 * eye[-1]]
-        t = np.array(rows)
-        return t, t - eye[-1], 2 * eye[-1] - t
-
-    def batch(self, tau: np.ndarray, p: np.ndarray, jacobian: bool = True):
-        """residual_expr and its Jacobian in numpy, at every column of tau (n, m) at once.
-
-        Returns f (N, m) and, with `jacobian`, J (m, N, n). The multi-start
-        evaluates thousands of columns per Newton step, where a CasADi call's
-        per-column cost dominates; these are the same equations with their
-        derivatives written out (d/ds of (w s)^m cos(w s), sin(w s)), and a
-        test holds them to CasADi's to rounding.
-        """
-        t_map, s_map, r_map = self._linear_maps
-        pattern = np.array(self.pattern())
-        omegas, target = p[: len(self.modes)], p[len(self.modes)]
-        rigid = float(self.plant.rigid_gain[0]) * pattern
-        lag = r_map @ tau  # t_f - t_e, (E, m)
-        rows = [np.sum(rigid[:, None] * lag**2 / 2, axis=0) / target - 1]
-        grads = [(rigid[:, None] * lag).T @ r_map / target]
-        s = s_map @ tau
-        for k, mode in enumerate(self.modes):
-            ws = omegas[k] * s
-            cos, sin = np.cos(ws), np.sin(ws)
-            for m in range(self.orders[mode] + 1):
-                power = ws**m
-                slope = m * ws ** (m - 1) if m else 0.0
-                if m % 2 == 0:
-                    rows.append(pattern @ (power * cos))
-                    d = (slope * cos - power * sin) * (omegas[k] * pattern[:, None])
-                else:
-                    rows.append(-(pattern @ (power * sin)))
-                    d = -(slope * sin + power * cos) * (omegas[k] * pattern[:, None])
-                grads.append(d.T @ s_map)
-        f = np.array(rows)
-        return (f, np.stack(grads, axis=1)) if jacobian else f
+    def functions(self):
+        """CasADi (residual, jacobian) of (tau, p)."""
+        tau = ca.SX.sym("tau", self.n_unknowns)
+        p = ca.SX.sym("p", self.n_params)
+        f = self.residual_expr(tau, p)
+        return (
+            ca.Function("residual", [tau, p], [f], ["tau", "p"], ["r"]),
+            ca.Function("jacobian", [tau, p], [ca.jacobian(f, tau)], ["tau", "p"], ["J"]),
+        )
 
     def edges(self, tau) -> tuple[np.ndarray, np.ndarray]:
         times = np.asarray(self.switch_times(np.asarray(tau, dtype=float)), dtype=float)
         levels = np.cumsum(self.pattern())
         levels[-1] = 0.0  # exactly off, not a rounding residue
         return times, levels.reshape(-1, 1)
-
-
-@functools.lru_cache(maxsize=64)
-def _case1_functions(n: int, sign: float, phi0: float, orders: tuple[int, ...]):
-    modes = tuple(range(len(orders)))
-    plant = Plant(rigid_gain=np.array([phi0]), omega=np.ones(len(orders)), zeta=np.zeros(len(orders)),
-                  flex_gain=np.ones((len(orders), 1)), rigid_target=sign / phi0)
-    problem = Case1(plant=plant, orders=orders, modes=modes)
-    assert problem.n_unknowns == n and problem.sign == sign
-    tau = ca.SX.sym("tau", n)
-    p = ca.SX.sym("p", problem.n_params)
-    f = problem.residual_expr(tau, p)
-    return (
-        ca.Function("residual", [tau, p], [f], ["tau", "p"], ["r"]),
-        ca.Function("jacobian", [tau, p], [ca.jacobian(f, tau)], ["tau", "p"], ["J"]),
-    )
 
 
 @dataclass(frozen=True)
