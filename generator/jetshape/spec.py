@@ -317,6 +317,8 @@ def _check_name(path: str, v) -> str:
 
 
 def _cut(key: str) -> str:
+    """A key as messages show it: on one line (control characters escaped), at most 48 characters."""
+    key = key if key.isprintable() else key.encode("unicode_escape").decode("ascii")
     return key if len(key) <= 48 else key[:45] + "..."
 
 
