@@ -325,7 +325,89 @@ class ReportCommand:
         return 0
 
 
-COMMANDS = [SolveCommand, GenerateCommand, UplinkCommand, InspectCommand, KeygenCommand, ReportCommand]
+MAX_SAMPLES = 10**9
+
+
+def _samples(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        value = 0
+    if not 1 <= value <= MAX_SAMPLES:
+        raise argparse.ArgumentTypeError(f"must be an integer 1 .. {MAX_SAMPLES} (got {text})")
+    return value
+
+
+def _workers(text: str) -> int:
+    value = int(text) if text.isdigit() else 0
+    if not 1 <= value <= 1024:
+        raise argparse.ArgumentTypeError(f"must be an integer 1 .. 1024 (got {text})")
+    return value
+
+
+def add_cluster_options(s) -> None:
+    """The options of every command that runs on a cluster."""
+    s.add_argument("--scheduler", help="address of a running dask scheduler (tcp://HOST:PORT) whose workers have this "
+                                       "jetshape installed; 'in-process' runs everything in this process; default: a "
+                                       "local cluster of one worker process per core")
+    s.add_argument("--workers", type=_workers, help="worker processes of the local cluster (default: one per core)")
+    s.add_argument("--no-progress", action="store_true", help="no progress bar on standard error")
+
+
+def _progress(args, total: int, unit: str):
+    from tqdm import tqdm
+
+    return tqdm(total=total, unit=unit, unit_scale=True, file=sys.stderr, disable=args.no_progress, smoothing=0.1)
+
+
+class MontecarloCommand:
+    name = "montecarlo"
+
+    @staticmethod
+    def add_parser(sub):
+        s = sub.add_parser("montecarlo", help="dispersions of the quantized schedule: percentiles of residual vibration, "
+                                              "position and velocity error (docs/montecarlo.md)")
+        s.add_argument("spec", help="spec file (TOML) with [timing], [jets], [output] and optionally [dispersion]")
+        s.add_argument("--samples", type=_samples, required=True, help="number of dispersed samples")
+        s.add_argument("--json", action="store_true", help="print JSON (schema jetshape.montecarlo/1)")
+        s.add_argument("-o", "--output", help="write to this file instead of standard output")
+        s.add_argument("--plot", help="also write the histogram and sensitivity figure to this PNG file")
+        add_cluster_options(s)
+        add_solve_options(s)
+
+    @staticmethod
+    def run(args) -> int:
+        from . import montecarlo
+        from .cluster import Engine
+        from .quantize import quantize
+
+        if args.plot is not None and importlib.util.find_spec("matplotlib") is None:
+            print("jetshape montecarlo: --plot needs matplotlib, which is not installed: pip install 'jetshape[report]'",
+                  file=sys.stderr)
+            return EXIT_SPEC
+        for path in (args.output, args.plot):
+            if path is not None:
+                outputs.check_file(path, [args.spec])
+        if args.output is not None and args.plot is not None and outputs.same_file(args.output, args.plot):
+            raise OutputError(args.plot, "is also the result file (-o); give another file")
+        spec, solution = solved_spec(args, generation=True)
+        schedule = quantize(spec, solution)
+        campaign = montecarlo.campaign(spec, schedule, solution.times[-1])
+        with Engine(args.scheduler, args.workers) as engine, _progress(args, args.samples, "sample") as bar:
+            bar.set_description(engine.describe())
+            result = montecarlo.run(campaign, args.samples, engine, progress=bar.update).as_dict(spec, schedule)
+        text = json.dumps(result, indent=2) + "\n" if args.json else montecarlo.summary(result)
+        if args.plot is not None:
+            montecarlo.plot(result, args.plot)
+        if args.output is not None:
+            outputs.write_file(args.output, text)
+        else:
+            sys.stdout.write(text)
+        return 0
+
+
+COMMANDS = [SolveCommand, GenerateCommand, UplinkCommand, InspectCommand, KeygenCommand, ReportCommand,
+            MontecarloCommand]
 
 
 class _PrintAndExit(argparse.Action):

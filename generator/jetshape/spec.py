@@ -18,6 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
+from . import dispersion as dispersion_mod
 from .errors import SpecError
 from .plant import Plant, from_chain, from_matrices, from_modal
 
@@ -46,7 +47,7 @@ MAX_OMEGA_T = 1e4
 # spec, required (with an error naming them) by Spec.require_generation().
 GENERATION_SECTIONS = ("timing", "jets", "output")
 # Sections checked (and defaulted) only when present.
-OPTIONAL_SECTIONS = GENERATION_SECTIONS + ("onboard",)
+OPTIONAL_SECTIONS = GENERATION_SECTIONS + ("onboard", "dispersion")
 # Smallest [onboard].tolerance each precision can reach on these residuals (O(1) sums of cosines).
 MIN_TOLERANCE = {"double": 1e-15, "float": 1e-6}
 DEFAULT_TOLERANCE = {"double": 1e-12, "float": 2e-5}
@@ -150,6 +151,9 @@ SCHEMA: dict[str, dict[str, Field]] = {
     },
 }
 
+# --- Monte Carlo dispersions of the quantized schedule (jetshape montecarlo); optional ---
+SCHEMA["dispersion"] = dispersion_mod.fields(Field)
+
 REQUIRED_SECTIONS = ("plant", "actuator", "maneuver")
 
 
@@ -215,6 +219,8 @@ class Spec:
     onboard: Onboard | None = None  # [onboard]; when present `generate` also writes the re-solver
     bound: bool = True  # [solver].bound: check the solution against the LP bound on the least time
     bound_pieces: int = 800  # [solver].bound_pieces
+    # [dispersion], its documented defaults when the spec has none (jetshape montecarlo).
+    dispersion: dispersion_mod.Dispersion | None = None
 
     def require_generation(self) -> None:
         """Raise SpecError naming the first section `jetshape generate` needs and the spec lacks."""
@@ -610,7 +616,14 @@ def parse(doc: dict, source: str = "<spec>") -> Spec:
         jets=_jets(sections["jets"], actuator["type"]) if "jets" in sections else None,
         prefix=_prefix(sections["output"]) if "output" in sections else None,
         onboard=_onboard(sections["onboard"], plant) if "onboard" in sections else None,
+        dispersion=_dispersion(doc.get("dispersion", {}), sections.get("timing")),
     )
+
+
+def _dispersion(table, timing: dict | None) -> dispersion_mod.Dispersion:
+    checked = _check_table("dispersion", table, SCHEMA["dispersion"])
+    delays = (timing["open_delay"], timing["close_delay"]) if timing else (None, None)
+    return dispersion_mod.from_table(checked, *delays)
 
 
 MAX_SPEC_BYTES = 4 << 20  # a 64-body spec in matrix form is under 200 kB

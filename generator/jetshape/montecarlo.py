@@ -1,0 +1,361 @@
+"""Monte Carlo dispersion campaign of a quantized schedule, evaluated in closed form.
+
+The firmware fires the Schedule's (tick, mask) edges; each change of a side's
+jets is a valve transition. In sample s, transition i (commanded at tick k_i)
+takes effect at
+
+    t_i = k_i / rate * (1 + clock_error) - open_delay + delay_i + jitter_i,
+
+delay_i = the side's opening (closing) delay plus its error, and moves its
+input by +-thrust_scale of its side. A side's transitions are kept in order
+(a pulse the delays would make negative has zero width instead): the valves
+cannot close before they open.
+
+The input is off after the last transition T, and each flexible mode then
+vibrates freely. Writing the mode's response to the steps b_i at t_i as one
+complex exponential (lambda = -sigma + j w_d, sigma = zeta w, w_d = w
+sqrt(1 - zeta^2)) gives the envelope amplitude at T directly, without
+propagating the state from edge to edge:
+
+    A = | sum_i b_i exp(-sigma (T - t_i)) exp(-j w_d t_i) | / (w w_d),
+
+valid because sum_i b_i = 0 (every valve closes again). The rigid mode ends
+at p = sum_i a_i (T - t_i)^2 / 2 with velocity v = sum_i a_i (T - t_i).
+Figures are relative to the move |D| as in quantize.Figures: A / |D|,
+(p - D) / |D|, v t_f / |D|. Each is a sum over the transitions of
+elementwise operations on a block of samples, so a sample's figures depend
+on its own draws only, never on the block it was evaluated with.
+"""
+from __future__ import annotations
+
+import io
+from dataclasses import dataclass
+
+import numpy as np
+
+from .atomic import write_atomic
+from .dispersion import BLOCK, Dispersion
+from .plant import Plant
+from .quantize import Schedule
+
+SCHEMA = "jetshape.montecarlo/1"
+PERCENTILES = (50.0, 99.0, 99.73)
+SIDES = (1, -1)
+SIDE_NAMES = ("positive", "negative")
+HISTOGRAM_BINS = 40
+# Blocks per task: 32768 samples, a tenth of a second of work, so a task's
+# overhead on a cluster is small and a 10^6-sample run is 31 tasks.
+CHUNK_BLOCKS = 8
+
+
+@dataclass(frozen=True)
+class Campaign:
+    """What every sample shares: the schedule's valve transitions, the plant, the dispersions."""
+
+    ticks: np.ndarray  # (N,) commanded tick of each transition, ascending
+    side: np.ndarray  # (N,) 0 positive jets, 1 negative jets
+    opens: np.ndarray  # (N,) bool
+    push: np.ndarray  # (N,) +-1: the change of the transition's input at unit thrust
+    input: np.ndarray  # (N,) input index the transition's side drives
+    tick_rate: int
+    open_delay: float
+    close_delay: float
+    min_on_time: float
+    min_off_time: float
+    plant: Plant
+    tf: float  # of the Solution, for the velocity figure
+    dispersion: Dispersion
+
+    @property
+    def n_transitions(self) -> int:
+        return int(self.ticks.shape[0])
+
+    def counts(self) -> dict[str, int]:
+        return {"side": 2, "mode": self.plant.n_flex, "transition": self.n_transitions, "sample": 1}
+
+    def parameter_names(self) -> list[str]:
+        """The per-sample draws the sensitivity correlates with the vibration, in column order."""
+        names = []
+        for q in self.dispersion.quantities:
+            if q.per == "side":
+                names += [f"{q.name}[{s}]" for s in SIDE_NAMES]
+            elif q.per == "mode":
+                names += [f"{q.name}[mode {i + 1}]" for i in range(self.plant.n_flex)]
+            elif q.per == "sample":
+                names.append(q.name)
+            else:
+                names.append(f"{q.name} (rms)")
+        return names
+
+
+def campaign(spec, schedule: Schedule, tf: float) -> Campaign:
+    """The Campaign of a spec's quantized schedule (t_f of its Solution)."""
+    jets = schedule.jets
+    inputs = {j.side: j.input for j in jets.jets}
+    rows = []
+    on = {1: False, -1: False}
+    for k, mask in zip(schedule.ticks, schedule.masks):
+        for side in SIDES:
+            now = bool(mask & jets.side_mask(side))
+            if now != on[side]:
+                rows.append((k, SIDES.index(side), now, side * (1.0 if now else -1.0), inputs[side]))
+            on[side] = now
+    ticks, side, opens, push, inp = (np.array(c) for c in zip(*rows))
+    t = schedule.timing
+    return Campaign(ticks=ticks.astype(float), side=side, opens=opens.astype(bool), push=push, input=inp,
+                    tick_rate=t.tick_rate, open_delay=t.open_delay, close_delay=t.close_delay,
+                    min_on_time=t.min_on_time, min_off_time=t.min_off_time, plant=spec.plant, tf=float(tf),
+                    dispersion=spec.dispersion)
+
+
+@dataclass(frozen=True)
+class Block:
+    """Figures of the samples of one block, and the sums the sensitivity needs."""
+
+    vibration: np.ndarray  # (n, n_flex) relative to |D|
+    position_error: np.ndarray  # (n,)
+    velocity_error: np.ndarray  # (n,)
+    shortest_on: np.ndarray  # (n,) s, shortest physical pulse of any side
+    shortest_off: np.ndarray  # (n,) s, shortest physical gap (inf without gaps)
+    sums: np.ndarray  # (8, P) _moments of the parameters and the worst vibration
+
+
+def _physical_times(c: Campaign, d: dict[str, np.ndarray]) -> np.ndarray:
+    """(BLOCK, N) time of every transition, each side's kept in order."""
+    delay = np.where(c.opens, c.open_delay + d["open_delay_error"][:, c.side],
+                     c.close_delay + d["close_delay_error"][:, c.side])
+    t = c.ticks / c.tick_rate * (1.0 + d["clock_error"]) - c.open_delay + delay + d["jitter"]
+    for s in (0, 1):
+        cols = np.flatnonzero(c.side == s)
+        t[:, cols] = np.maximum.accumulate(t[:, cols], axis=1)
+    return t
+
+
+def _pulse_extremes(c: Campaign, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(shortest pulse, shortest gap) over both sides, per sample."""
+    on, off = np.full(t.shape[0], np.inf), np.full(t.shape[0], np.inf)
+    for s in (0, 1):
+        side_t = t[:, np.flatnonzero(c.side == s)]  # open, close, open, close, ...
+        if side_t.shape[1]:
+            on = np.minimum(on, np.min(side_t[:, 1::2] - side_t[:, 0::2], axis=1))
+        if side_t.shape[1] > 2:
+            off = np.minimum(off, np.min(side_t[:, 2::2] - side_t[:, 1:-1:2], axis=1))
+    return on, off
+
+
+def _figures(c: Campaign, d: dict[str, np.ndarray], t: np.ndarray):
+    plant = c.plant
+    move = abs(plant.rigid_target)
+    du = d["thrust_scale"][:, c.side] * c.push  # (BLOCK, N)
+    end = np.max(t, axis=1)
+    lag = end[:, None] - t
+    accel = plant.rigid_gain[c.input] * du
+    pos = np.zeros(t.shape[0])
+    vel = np.zeros(t.shape[0])
+    for i in range(c.n_transitions):
+        pos += accel[:, i] * lag[:, i] ** 2 / 2
+        vel += accel[:, i] * lag[:, i]
+    vibration = np.zeros((t.shape[0], plant.n_flex))
+    damped = np.any(plant.zeta > 0) or c.dispersion["damping"].hi > 0
+    for m in range(plant.n_flex):
+        omega = plant.omega[m] * d["frequency_scale"][:, m]
+        zeta = np.minimum(plant.zeta[m] + d["damping"][:, m], 0.99)
+        sigma, wd = zeta * omega, omega * np.sqrt(1.0 - zeta * zeta)
+        b = plant.flex_gain[m, c.input] * du
+        re = np.zeros(t.shape[0])
+        im = np.zeros(t.shape[0])
+        for i in range(c.n_transitions):
+            weight = b[:, i] * np.exp(-sigma * lag[:, i]) if damped else b[:, i]
+            phase = wd * t[:, i]
+            re += weight * np.cos(phase)
+            im += weight * np.sin(phase)
+        vibration[:, m] = np.hypot(re, im) / (omega * wd) / move
+    return vibration, (pos - plant.rigid_target) / move, vel * c.tf / move
+
+
+def _parameters(c: Campaign, d: dict[str, np.ndarray]) -> np.ndarray:
+    """(BLOCK, P) per-sample draws in parameter_names order, mapped from their ranges onto [-1, 1]."""
+    cols = []
+    for q in c.dispersion.quantities:
+        half = 0.5 * (q.hi - q.lo) or 1.0  # an undispersed quantity is 0 in every sample
+        x = (d[q.name] - 0.5 * (q.lo + q.hi)) / half
+        cols.append(np.sqrt(np.mean(x * x, axis=1, keepdims=True)) if q.per == "transition" else x)
+    return np.concatenate(cols, axis=1)
+
+
+def _moments(x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """(8, P) sums x, x^2, x^3, x^4, y, x y, x^2 y, y^2 over the samples: what a quadratic fit of y on x needs."""
+    x2 = x * x
+    yc = y[:, None]
+    ones = np.ones(x.shape[1])
+    return np.stack([x.sum(0), x2.sum(0), (x2 * x).sum(0), (x2 * x2).sum(0), y.sum() * ones,
+                     (x * yc).sum(0), (x2 * yc).sum(0), (y * y).sum() * ones])
+
+
+def evaluate_block(c: Campaign, block: int, n: int = BLOCK) -> Block:
+    """The first n samples of `block` (n = BLOCK but in a campaign's last block)."""
+    d = c.dispersion.draw_block(block, c.counts())
+    t = _physical_times(c, d)
+    vibration, pos, vel = _figures(c, d, t)
+    on, off = _pulse_extremes(c, t)
+    x = _parameters(c, d)[:n]
+    y = np.max(vibration[:n], axis=1, initial=0.0)
+    return Block(vibration[:n], pos[:n], vel[:n], on[:n], off[:n], _moments(x, y))
+
+
+def evaluate_blocks(c: Campaign, first: int, count: int, samples: int) -> list[Block]:
+    """Blocks first .. first + count - 1 of a campaign of `samples` samples: the unit of work of a worker."""
+    return [evaluate_block(c, b, min(BLOCK, samples - b * BLOCK)) for b in range(first, first + count)]
+
+
+def chunks(samples: int, blocks_per_chunk: int = CHUNK_BLOCKS) -> list[tuple[int, int]]:
+    """(first block, block count) of every chunk of a campaign."""
+    n_blocks = -(-samples // BLOCK)
+    return [(b, min(blocks_per_chunk, n_blocks - b)) for b in range(0, n_blocks, blocks_per_chunk)]
+
+
+def run(c: Campaign, samples: int, engine, blocks_per_chunk: int = CHUNK_BLOCKS, progress=None) -> Result:
+    """The campaign's Result, its chunks evaluated on `engine` (cluster.Engine); progress(n) after n more samples."""
+    parts = chunks(samples, blocks_per_chunk)
+
+    def done(_, blocks):
+        if progress:
+            progress(sum(b.position_error.shape[0] for b in blocks))
+
+    results = engine.map(evaluate_blocks, [(c, first, count, samples) for first, count in parts], done)
+    return merge(c, samples, [b for blocks in results for b in blocks])
+
+
+# ---------------------------------------------------------------- the result
+
+
+@dataclass(frozen=True)
+class Result:
+    campaign: Campaign
+    samples: int
+    vibration: np.ndarray  # (samples, n_flex)
+    position_error: np.ndarray
+    velocity_error: np.ndarray
+    shortest_on: np.ndarray
+    shortest_off: np.ndarray
+    sums: np.ndarray  # (8, P), summed in block order
+
+    @property
+    def worst_vibration(self) -> np.ndarray:
+        return np.max(self.vibration, axis=1, initial=0.0)
+
+    def metrics(self) -> dict[str, np.ndarray]:
+        """Per-sample magnitude of every figure the statistics cover."""
+        out = {"vibration": self.worst_vibration}
+        if self.vibration.shape[1] > 1:
+            out |= {f"vibration[mode {i + 1}]": self.vibration[:, i] for i in range(self.vibration.shape[1])}
+        return out | {"position_error": np.abs(self.position_error), "velocity_error": np.abs(self.velocity_error)}
+
+    def sensitivity(self) -> dict[str, float | None]:
+        """Share of the worst residual vibration's variance each draw explains alone (R^2 of a quadratic fit).
+
+        Quadratic, not linear: the vibration grows with a frequency error of
+        either sign, which a correlation coefficient would score near 0. None
+        for a quantity that is not dispersed.
+        """
+        n = float(self.samples)
+        out = {}
+        for name, (sx, sx2, sx3, sx4, sy, sxy, sx2y, syy) in zip(self.campaign.parameter_names(), self.sums.T):
+            a = np.array([[n, sx, sx2], [sx, sx2, sx3], [sx2, sx3, sx4]])
+            rhs = np.array([sy, sxy, sx2y])
+            total = syy - sy * sy / n
+            if sx2 == 0 or not total > 0 or np.linalg.cond(a) > 1e12:
+                out[name] = None
+                continue
+            explained = float(np.linalg.solve(a, rhs) @ rhs - sy * sy / n)
+            out[name] = min(max(explained / total, 0.0), 1.0)
+        return out
+
+    def histogram(self) -> dict:
+        """Counts of the worst residual vibration in HISTOGRAM_BINS log-spaced bins."""
+        v = self.worst_vibration
+        positive = v[v > 0]
+        lo, hi = (float(np.min(positive)), float(np.max(positive))) if positive.size else (1e-300, 1.0)
+        edges = np.geomspace(lo, hi if hi > lo else lo * 10, HISTOGRAM_BINS + 1)
+        counts, _ = np.histogram(np.clip(v, lo, None), bins=edges)
+        return {"metric": "vibration", "edges": edges.tolist(), "counts": counts.tolist()}
+
+    def as_dict(self, spec, schedule: Schedule) -> dict:
+        stats = {}
+        for name, v in self.metrics().items():
+            p = np.percentile(v, PERCENTILES)
+            worst = int(np.argmax(v))
+            stats[name] = {"p50": float(p[0]), "p99": float(p[1]), "p99_73": float(p[2]),
+                           "worst": float(v[worst]), "worst_sample": worst}
+        c = self.campaign
+        return {
+            "schema": SCHEMA,
+            "spec": spec.source,
+            "spec_sha256": spec.sha256,
+            "samples": self.samples,
+            "seed": c.dispersion.seed,
+            "dispersion": c.dispersion.as_dict(),
+            "schedule": {"edges": len(schedule.ticks), "transitions": c.n_transitions,
+                         "duration_ticks": schedule.duration_ticks, "tick_rate": schedule.tick_rate,
+                         "nominal": schedule.after.as_dict()},
+            "statistics": stats,
+            "pulses_below_min_on_time": int(np.sum(self.shortest_on < c.min_on_time)),
+            "gaps_below_min_off_time": int(np.sum(self.shortest_off < c.min_off_time)),
+            "sensitivity": self.sensitivity(),
+            "histogram": self.histogram(),
+        }
+
+
+def merge(c: Campaign, samples: int, blocks: list[Block]) -> Result:
+    """The Result of a campaign's blocks, in block order."""
+    def cat(field):
+        return np.concatenate([getattr(b, field) for b in blocks])
+
+    sums = blocks[0].sums.copy()
+    for b in blocks[1:]:
+        sums += b.sums
+    return Result(c, samples, cat("vibration"), cat("position_error"), cat("velocity_error"),
+                  cat("shortest_on"), cat("shortest_off"), sums)
+
+
+def summary(result: dict) -> str:
+    """Human-readable text of a Result.as_dict()."""
+    lines = [f"jetshape montecarlo: {result['spec']}, {result['samples']} samples, seed {result['seed']}",
+             f"  {'figure (of the move)':26s} {'50 %':>11s} {'99 %':>11s} {'99.73 %':>11s} {'worst':>11s}  sample"]
+    for name, s in result["statistics"].items():
+        lines.append(f"  {name:26s} {s['p50']:11.4g} {s['p99']:11.4g} {s['p99_73']:11.4g} {s['worst']:11.4g}  "
+                     f"{s['worst_sample']}")
+    lines.append(f"  samples with a pulse below timing.min_on_time: {result['pulses_below_min_on_time']}, "
+                 f"a gap below timing.min_off_time: {result['gaps_below_min_off_time']}")
+    ranked = sorted(((r, k) for k, r in result["sensitivity"].items() if r is not None), reverse=True)
+    lines.append("  share of the vibration's variance explained: " + ", ".join(f"{k} {r:.2f}" for r, k in ranked[:4]))
+    return "\n".join(lines) + "\n"
+
+
+def plot(result: dict, path) -> None:
+    """Histogram of the worst residual vibration and the sensitivity bars, one PNG."""
+    from .report import DPI, PNG_METADATA, _pyplot
+
+    plt = _pyplot()
+    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(11, 4.2))
+    h = result["histogram"]
+    edges = np.asarray(h["edges"])
+    ax1.stairs(h["counts"], edges, fill=True)
+    ax1.set_xscale("log")
+    stats = result["statistics"]["vibration"]
+    for key, label in (("p50", "50 %"), ("p99", "99 %"), ("p99_73", "99.73 %")):
+        ax1.axvline(stats[key], color="k", lw=0.8, ls="--")
+        ax1.annotate(label, (stats[key], 0.95), xycoords=("data", "axes fraction"), rotation=90, fontsize=8)
+    ax1.set_xlabel("residual vibration, worst mode (of the move)")
+    ax1.set_ylabel("samples")
+    ax1.set_title(f"{result['samples']} samples, seed {result['seed']}")
+    sens = [(k, r) for k, r in result["sensitivity"].items() if r is not None]
+    ax2.barh([k for k, _ in sens], [r for _, r in sens])
+    ax2.set_xlim(0, 1)
+    ax2.invert_yaxis()
+    ax2.set_xlabel("share of the residual vibration's variance explained alone (quadratic fit)")
+    fig.tight_layout()
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=DPI, metadata=PNG_METADATA)
+    plt.close(fig)
+    write_atomic(path, buf.getvalue())
