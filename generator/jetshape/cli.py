@@ -10,7 +10,8 @@ Exit status: 0 done; 2 bad spec, usage or output path (also `report` without
 matplotlib); 3 a required check failed (a quantized schedule above its figure
 limits, or an invalid table image); 4 no shippable solution: none passed the
 independent checks, or the best one is not certified time-optimal (or is
-slower than the LP bound) and --allow-uncertified was not given; 141
+slower than the LP bound) and --allow-uncertified was not given (for
+`sweep`: some grid point, after every point was written and listed); 141
 (128 + SIGPIPE) when the reader of standard output went away (e.g. `| head`).
 Every command checks its output paths (outputs.py) before it solves anything.
 """
@@ -93,6 +94,14 @@ def solved_spec(args, generation: bool = False):
     return spec, solution
 
 
+def _emit(output, text: str) -> None:
+    """The command's result: into the file -o named (checked before the work), or to standard output."""
+    if output is not None:
+        outputs.write_file(output, text)
+    else:
+        sys.stdout.write(text)
+
+
 class SolveCommand:
     name = "solve"
 
@@ -110,10 +119,7 @@ class SolveCommand:
             outputs.check_file(args.output, [args.spec])
         solution = certified_solution(args)
         text = solution.to_json() if args.json else solution.summary()
-        if args.output is not None:
-            outputs.write_file(args.output, text)
-        else:
-            sys.stdout.write(text)
+        _emit(args.output, text)
         return 0
 
 
@@ -399,15 +405,67 @@ class MontecarloCommand:
         text = json.dumps(result, indent=2) + "\n" if args.json else montecarlo.summary(result)
         if args.plot is not None:
             montecarlo.plot(result, args.plot)
-        if args.output is not None:
-            outputs.write_file(args.output, text)
-        else:
-            sys.stdout.write(text)
+        _emit(args.output, text)
+        return 0
+
+
+class SweepCommand:
+    """Solve a grid of specs; exit 0 when every point is certified, 4 when some is not (all are listed)."""
+
+    name = "sweep"
+
+    @staticmethod
+    def add_parser(sub):
+        s = sub.add_parser("sweep", help="a family of certified solutions over a grid of spec values (docs/sweep.md)")
+        s.add_argument("spec", help="spec file (TOML), see docs/spec.md")
+        s.add_argument("--vary", action="append", required=True, metavar="KEY=START:STOP:COUNT",
+                       help="an axis of the grid: COUNT values from START to STOP of the spec key section.key; a "
+                            "list-valued key (maneuver.final_position) is scaled by the value. Repeat for more axes")
+        s.add_argument("-o", "--output", required=True,
+                       help="folder replaced as a whole: new, empty, or an earlier sweep (it holds .jetshape-sweep)")
+        add_cluster_options(s)
+        add_solve_options(s)
+
+    @staticmethod
+    def run(args) -> int:
+        from . import sweep
+        from .cluster import Engine
+        from .spec import parse, read
+
+        axes = [sweep.parse_vary(text) for text in args.vary]
+        keys = [a.key for a in axes]
+        if len(set(keys)) != len(keys):
+            raise SpecError("--vary", "names a key twice: one axis per key")
+        outputs.check_folder(args.output, [args.spec], marker=sweep.MARKER, what="sweep")
+        doc = read(args.spec)
+        base = parse(doc, args.spec)  # a bad spec is refused before anything runs
+        points = sweep.grid(axes)
+        bound = False if args.no_bound else None
+        tasks = [(sweep.point_document(doc, axes, v), args.spec, bound, args.allow_uncertified) for v in points]
+        with Engine(args.scheduler, args.workers) as engine, _progress(args, len(points), "point") as bar:
+            bar.set_description(engine.describe())
+            results = engine.map(sweep.solve_point, tasks, lambda *_: bar.update(1))
+        texts = sweep.files(args.spec, doc, base.sha256, axes, points, results)
+        figure = importlib.util.find_spec("matplotlib") is not None
+        note = "jetshape sweep: this folder is replaced as a whole by the next `jetshape sweep`\n"
+        with outputs.replaced_folder(args.output, sweep.MARKER, note) as tmp:
+            for name, text in texts.items():
+                (tmp / name).write_text(text, encoding="utf-8")
+            if figure:
+                sweep.tf_figure(axes, points, results, tmp / "tf.png")
+        failed = json.loads(texts["index.json"])["failed"]
+        print(f"jetshape: wrote {len(points) - len(failed)} solutions of {len(points)} points, index.json"
+              f"{', tf.png' if figure else ' (no tf.png: needs matplotlib)'} to {args.output}", file=sys.stderr)
+        if failed:
+            shown = ", ".join(map(str, failed[:20])) + (", ..." if len(failed) > 20 else "")
+            print(f"jetshape: {len(failed)} points not solved or not certified (index.json says why): {shown}",
+                  file=sys.stderr)
+            return EXIT_NO_SOLUTION
         return 0
 
 
 COMMANDS = [SolveCommand, GenerateCommand, UplinkCommand, InspectCommand, KeygenCommand, ReportCommand,
-            MontecarloCommand]
+            MontecarloCommand, SweepCommand]
 
 
 class _PrintAndExit(argparse.Action):

@@ -8,7 +8,7 @@ anything, then writes them all or none (docs/design.md, "Outputs").
 * A folder target must be a folder if it exists; otherwise its nearest
   existing ancestor must be a folder (the missing ones are created, and
   removed again if writing fails).
-* A folder replaced as a whole (a report) must be empty or carry the marker
+* A folder replaced as a whole (a report, a sweep) must be empty or carry the marker
   file of an earlier one, must not be a symbolic link and must not hold one
   of the command's inputs.
 * Files are staged beside their targets and renamed into place only when
@@ -18,8 +18,11 @@ Every failure is an OutputError naming the path and the reason (exit 2).
 """
 from __future__ import annotations
 
+import contextlib
 import os
+import shutil
 import stat
+import tempfile
 from pathlib import Path
 
 from .atomic import stage
@@ -104,7 +107,7 @@ def _inside(path, folder: Path) -> bool:
         return False
 
 
-def check_folder(path, inputs=(), marker: str | None = None) -> Path:
+def check_folder(path, inputs=(), marker: str | None = None, what: str = "report") -> Path:
     """Refuse a folder target jetshape must not or cannot write into.
 
     With `marker` the folder is replaced as a whole: it must be new, empty or
@@ -130,7 +133,7 @@ def check_folder(path, inputs=(), marker: str | None = None) -> Path:
         return p
     _writable_folder(p.parent if p.name not in ("", ".", "..") else p.resolve().parent, p)
     if not (p / marker).is_file() and any(p.iterdir()):
-        raise OutputError(p, f"exists and is not an earlier jetshape report (it has no {marker}); "
+        raise OutputError(p, f"exists and is not an earlier jetshape {what} (it has no {marker}); "
                              "it would be replaced as a whole: give a new or empty folder")
     for source in inputs:
         if _inside(source, p):
@@ -160,6 +163,42 @@ def remove_folders(created: list[Path]) -> None:
             os.rmdir(d)
         except OSError:
             return
+
+
+@contextlib.contextmanager
+def replaced_folder(out_dir, marker: str, note: str):
+    """Yield a new temporary folder beside out_dir; when the block ends without an
+    error it gets `marker` (holding `note`) and replaces out_dir as a whole, so
+    readers see the old folder or the new one. On an error nothing is left behind."""
+    out_dir = Path(out_dir)
+    created = make_folders(out_dir.parent)
+    try:
+        tmp = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.", suffix=".tmp", dir=out_dir.parent))
+    except OSError as e:
+        remove_folders(created)
+        raise OutputError(out_dir, e.strerror or str(e)) from None
+    try:
+        yield tmp
+        (tmp / marker).write_text(note)
+        _publish(tmp, out_dir)
+    except BaseException as e:
+        shutil.rmtree(tmp, ignore_errors=True)
+        remove_folders(created)
+        if isinstance(e, OSError):  # a full disk, a folder made read-only meanwhile
+            raise OutputError(out_dir, e.strerror or str(e)) from None
+        raise
+
+
+def _publish(tmp: Path, out_dir: Path) -> None:
+    os.chmod(tmp, 0o755)  # mkdtemp makes it 0700; reports and sweeps are for sharing
+    if out_dir.exists():
+        old = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.", suffix=".old", dir=out_dir.parent))
+        os.rmdir(old)
+        os.replace(out_dir, old)
+        os.replace(tmp, out_dir)
+        shutil.rmtree(old, ignore_errors=True)
+    else:
+        os.replace(tmp, out_dir)
 
 
 def write_files(files: dict) -> None:

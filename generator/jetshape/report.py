@@ -34,10 +34,7 @@ from __future__ import annotations
 import dataclasses
 import html
 import math
-import os
-import shutil
 import sys
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -45,7 +42,6 @@ import numpy as np
 
 from . import outputs, response, shapers
 from . import spec as spec_mod
-from .errors import OutputError
 from .quantize import Figures, Schedule, quantize
 from .response import physical_state, state_at
 from .solve import solve
@@ -472,13 +468,8 @@ def write_report(spec, out_dir: Path, solution=None, inputs=()) -> Path:
     cands = candidates(spec, solution, time_optimal)
     q = quantized_schedule(spec, solution)
     out_dir = Path(out_dir)
-    created = outputs.make_folders(out_dir.parent)
-    try:
-        tmp = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.", suffix=".tmp", dir=out_dir.parent))
-    except OSError as e:
-        outputs.remove_folders(created)
-        raise OutputError(out_dir, e.strerror or str(e)) from None
-    try:
+    note = "jetshape report: this folder is replaced as a whole by the next `jetshape report`\n"
+    with outputs.replaced_folder(out_dir, MARKER, note) as tmp:
         figures = []
         t_end = 1.4 * max(c.tf for c in cands if c.certified is not None)
         for c in cands:
@@ -498,26 +489,4 @@ def write_report(spec, out_dir: Path, solution=None, inputs=()) -> Path:
             figures.append((QUANTIZED_FIGURE, "Continuous solution against the physical input of its quantized "
                                               "schedule, and the residual vibration of both"))
         (tmp / "index.html").write_text(index_html(spec, cands, figures, q, tuple(warnings), solution), encoding="utf-8")
-        (tmp / MARKER).write_text("jetshape report: this folder is replaced as a whole by the next `jetshape report`\n")
-        _publish(tmp, out_dir)
-    except BaseException as e:
-        shutil.rmtree(tmp, ignore_errors=True)
-        outputs.remove_folders(created)
-        if isinstance(e, OSError):  # a full disk, a folder made read-only meanwhile
-            raise OutputError(out_dir, e.strerror or str(e)) from None
-        raise
     return out_dir / "index.html"
-
-
-def _publish(tmp: Path, out_dir: Path) -> None:
-    """Swap the finished directory into place: readers see the old report or the new one."""
-    os.chmod(tmp, 0o755)  # mkdtemp makes it 0700; a report is for sharing
-    if out_dir.exists():
-        old = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.", suffix=".old", dir=out_dir.parent))
-        os.rmdir(old)
-        os.replace(out_dir, old)
-        os.replace(tmp, out_dir)
-        shutil.rmtree(old, ignore_errors=True)
-    else:
-        os.replace(tmp, out_dir)
-

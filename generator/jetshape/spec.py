@@ -677,6 +677,11 @@ def _long_integer_line(text: str) -> int:
 
 
 def load(path: str | Path) -> Spec:
+    return parse(read(path), str(path))
+
+
+def read(path: str | Path) -> dict:
+    """The TOML document of a spec file, not yet checked; SpecError when it cannot be read."""
     p = Path(path)
     try:
         with open(p, "rb") as f:
@@ -702,4 +707,4 @@ def load(path: str | Path) -> Spec:
     except ValueError as e:  # tomllib passes on int()'s limit on digits
         where = key_at(text.split("\n"), _long_integer_line(text))
         raise SpecError(f"{p}: {where}", f"a number jetshape cannot read ({e})") from None
-    return parse(doc, str(p))
+    return doc

@@ -99,3 +99,17 @@ def test_montecarlo_command_starts_its_own_local_cluster(tmp_path, capsys):
                      "-o", str(out)]) == 0
     assert "a local cluster (1 workers)" in capsys.readouterr().err  # the progress bar's label
     assert "99.73 %" in out.read_text()
+
+
+def test_a_sweep_on_the_cluster_writes_the_same_family_as_in_process(tmp_path, local_cluster):
+    spec = str(EXAMPLES / "paper_case1_robust.toml")
+    folders = []
+    for where in (local_cluster.scheduler_address, IN_PROCESS):
+        folders.append(tmp_path / f"family{len(folders)}")
+        assert cli.main(["sweep", spec, "--vary", "maneuver.final_position=0.5:1.5:3", "-o", str(folders[-1]),
+                         "--scheduler", where, "--no-progress", "--no-bound"]) == 0
+    names = sorted(p.name for p in folders[0].iterdir())
+    assert names == sorted(p.name for p in folders[1].iterdir())
+    for name in names:
+        if name.endswith(".json"):
+            assert (folders[0] / name).read_bytes() == (folders[1] / name).read_bytes(), name
