@@ -9,7 +9,8 @@ re-solve (bench/resolve.py, when it exists, beside the table-lookup baseline
 of lookup.py), scheduler instructions per tick
 (scheduler.py), code size on Cortex-M4F (bench/size), start-up of
 `jetshape inspect` (startup.py), and a fuzzing run of the table validator by
-execution count (fuzzing.py: 10^7 by default, about 20 minutes). Every figure
+execution count (fuzzing.py: 10^7 by default, about 20 minutes), and the
+scale of Monte Carlo campaigns, solves and sweeps (scale.py). Every figure
 in the file is produced by this run; nothing is carried over from earlier runs.
 """
 from __future__ import annotations
@@ -34,6 +35,7 @@ from jetshape import solve
 import fuzzing
 import lookup
 import offline
+import scale
 import scheduler
 import solve_time
 import startup
@@ -171,6 +173,7 @@ def main() -> int:
     ap.add_argument("--repeat", type=int, default=5, help="runs of jetshape and of IPOPT per case (median)")
     ap.add_argument("--slsqp-repeat", type=int, default=1, help="runs of SLSQP per case (median; the slow one)")
     ap.add_argument("--fuzz-runs", type=int, default=fuzzing.RUNS, help="executions of the table-validator fuzzer")
+    ap.add_argument("--sweep-points", type=int, default=1000, help="points of the sweep on the local cluster")
     ap.add_argument("--out", type=Path, default=BENCH / "RESULTS.md")
     args = ap.parse_args()
     start = time.perf_counter()
@@ -183,6 +186,9 @@ def main() -> int:
         ("4. Code size on Cortex-M4F", size_section),
         ("5. Command start-up", lambda: startup.lines(startup.measure())),
         ("6. Table validator fuzzing", lambda: fuzz_section(args.fuzz_runs)),
+        ("7. Scale: Monte Carlo, solve, sweep", lambda: scale.lines(scale.measure_response(args.repeat),
+                                                                   scale.measure_solve(args.repeat),
+                                                                   scale.measure_sweep(args.sweep_points), args.repeat)),
     ]
     body = []
     for title, make in sections:

@@ -10,7 +10,7 @@ Every dispersed quantity is a range [lo, hi] and a distribution:
 
 Draws come in blocks of BLOCK samples. Block b of a campaign seeded s uses
 its own generator, seeded from (s, b), and draws every quantity for the
-whole block in a fixed order; sample i is row i % BLOCK of block i // BLOCK.
+whole block in a fixed order; sample i is column i % BLOCK of block i // BLOCK.
 So a sample's values depend on the seed and its index only: not on how many
 samples were asked for, nor on how the blocks are split between processes.
 """
@@ -85,13 +85,13 @@ class Dispersion:
                 **{q.name: {"range": [q.lo, q.hi], "distribution": q.distribution} for q in self.quantities}}
 
     def draw_block(self, block: int, counts: dict[str, int]) -> dict[str, np.ndarray]:
-        """Every quantity for the BLOCK samples of `block`: name -> (BLOCK, counts[per]) array.
+        """Every quantity for the BLOCK samples of `block`: name -> (counts[per], BLOCK) array.
 
         counts gives how many values each sample needs per kind ("side": 2,
         "mode": n_flex, "transition": the schedule's transitions, "sample": 1).
         """
         rng = np.random.Generator(np.random.PCG64(np.random.SeedSequence(self.seed, spawn_key=(block,))))
-        return {q.name: q.draw(rng, (BLOCK, counts[q.per])) for q in self.quantities}
+        return {q.name: q.draw(rng, (counts[q.per], BLOCK)) for q in self.quantities}
 
 
 def fields(field_type):

@@ -120,76 +120,88 @@ class Block:
     sums: np.ndarray  # (8, P) _moments of the parameters and the worst vibration
 
 
+# Samples run along the last axis: (transitions, samples) arrays, so every
+# operation below reads contiguous rows, and sums over the transitions add the
+# rows in order whatever the number of samples.
+
+
+def _nominal_times(c: Campaign) -> np.ndarray:
+    """(N,) time of every transition with nothing dispersed."""
+    return c.ticks / c.tick_rate - c.open_delay + np.where(c.opens, c.open_delay, c.close_delay)
+
+
 def _physical_times(c: Campaign, d: dict[str, np.ndarray]) -> np.ndarray:
-    """(BLOCK, N) time of every transition, each side's kept in order."""
-    delay = np.where(c.opens, c.open_delay + d["open_delay_error"][:, c.side],
-                     c.close_delay + d["close_delay_error"][:, c.side])
-    t = c.ticks / c.tick_rate * (1.0 + d["clock_error"]) - c.open_delay + delay + d["jitter"]
+    """(N, BLOCK) time of every transition, each side's kept in order."""
+    errors = np.concatenate([d["open_delay_error"], d["close_delay_error"]])  # (4, BLOCK)
+    delay_error = errors[c.side + 2 * ~c.opens]
+    t = (_nominal_times(c)[:, None] + (c.ticks / c.tick_rate)[:, None] * d["clock_error"] + delay_error
+         + d["jitter"])
     for s in (0, 1):
-        cols = np.flatnonzero(c.side == s)
-        t[:, cols] = np.maximum.accumulate(t[:, cols], axis=1)
+        rows = np.flatnonzero(c.side == s)
+        t[rows] = np.maximum.accumulate(t[rows], axis=0)
     return t
 
 
 def _pulse_extremes(c: Campaign, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(shortest pulse, shortest gap) over both sides, per sample."""
-    on, off = np.full(t.shape[0], np.inf), np.full(t.shape[0], np.inf)
+    on, off = np.full(t.shape[1], np.inf), np.full(t.shape[1], np.inf)
     for s in (0, 1):
-        side_t = t[:, np.flatnonzero(c.side == s)]  # open, close, open, close, ...
-        if side_t.shape[1]:
-            on = np.minimum(on, np.min(side_t[:, 1::2] - side_t[:, 0::2], axis=1))
-        if side_t.shape[1] > 2:
-            off = np.minimum(off, np.min(side_t[:, 2::2] - side_t[:, 1:-1:2], axis=1))
+        side_t = t[np.flatnonzero(c.side == s)]  # open, close, open, close, ...
+        if side_t.shape[0]:
+            on = np.minimum(on, np.min(side_t[1::2] - side_t[0::2], axis=0))
+        if side_t.shape[0] > 2:
+            off = np.minimum(off, np.min(side_t[2::2] - side_t[1:-1:2], axis=0))
     return on, off
 
 
 def _figures(c: Campaign, d: dict[str, np.ndarray], t: np.ndarray):
     plant = c.plant
     move = abs(plant.rigid_target)
-    du = d["thrust_scale"][:, c.side] * c.push  # (BLOCK, N)
-    end = np.max(t, axis=1)
-    lag = end[:, None] - t
-    accel = plant.rigid_gain[c.input] * du
-    pos = np.zeros(t.shape[0])
-    vel = np.zeros(t.shape[0])
-    for i in range(c.n_transitions):
-        pos += accel[:, i] * lag[:, i] ** 2 / 2
-        vel += accel[:, i] * lag[:, i]
-    vibration = np.zeros((t.shape[0], plant.n_flex))
+    du = d["thrust_scale"][c.side] * c.push[:, None]  # (N, BLOCK)
+    lag = np.max(t, axis=0) - t  # T - t_i
+    nominal = _nominal_times(c)
+    accel = plant.rigid_gain[c.input][:, None] * du
+    pos = np.sum(accel * lag * lag, axis=0) / 2
+    vel = np.sum(accel * lag, axis=0)
+    vibration = np.zeros((t.shape[1], plant.n_flex))
     damped = np.any(plant.zeta > 0) or c.dispersion["damping"].hi > 0
     for m in range(plant.n_flex):
-        omega = plant.omega[m] * d["frequency_scale"][:, m]
-        zeta = np.minimum(plant.zeta[m] + d["damping"][:, m], 0.99)
+        omega = plant.omega[m] * d["frequency_scale"][m]
+        zeta = np.minimum(plant.zeta[m] + d["damping"][m], 0.99)
         sigma, wd = zeta * omega, omega * np.sqrt(1.0 - zeta * zeta)
-        b = plant.flex_gain[m, c.input] * du
-        re = np.zeros(t.shape[0])
-        im = np.zeros(t.shape[0])
-        for i in range(c.n_transitions):
-            weight = b[:, i] * np.exp(-sigma * lag[:, i]) if damped else b[:, i]
-            phase = wd * t[:, i]
-            re += weight * np.cos(phase)
-            im += weight * np.sin(phase)
+        weight = plant.flex_gain[m, c.input][:, None] * du
+        if damped:
+            weight *= np.exp(-sigma * lag)
+        # w_d t_i = a_i + b_i: a_i = w n_i at the nominal frequency and time, b_i
+        # the small rest, (w_d - w) n_i + w_d (t_i - n_i). cos and sin of b_i
+        # are several times cheaper than of the whole phase (libm's fast path).
+        a = plant.omega[m] * nominal
+        b = (wd - plant.omega[m]) * nominal[:, None] + wd * (t - nominal[:, None])
+        wc, ws = weight * np.cos(b), weight * np.sin(b)
+        ca, sa = np.cos(a)[:, None], np.sin(a)[:, None]
+        re = np.sum(ca * wc - sa * ws, axis=0)
+        im = np.sum(sa * wc + ca * ws, axis=0)
         vibration[:, m] = np.hypot(re, im) / (omega * wd) / move
     return vibration, (pos - plant.rigid_target) / move, vel * c.tf / move
 
 
 def _parameters(c: Campaign, d: dict[str, np.ndarray]) -> np.ndarray:
-    """(BLOCK, P) per-sample draws in parameter_names order, mapped from their ranges onto [-1, 1]."""
-    cols = []
+    """(P, BLOCK) per-sample draws in parameter_names order, mapped from their ranges onto [-1, 1]."""
+    rows = []
     for q in c.dispersion.quantities:
         half = 0.5 * (q.hi - q.lo) or 1.0  # an undispersed quantity is 0 in every sample
         x = (d[q.name] - 0.5 * (q.lo + q.hi)) / half
-        cols.append(np.sqrt(np.mean(x * x, axis=1, keepdims=True)) if q.per == "transition" else x)
-    return np.concatenate(cols, axis=1)
+        rows.append(np.sqrt(np.mean(x * x, axis=0, keepdims=True)) if q.per == "transition" else x)
+    return np.concatenate(rows)
 
 
 def _moments(x: np.ndarray, y: np.ndarray) -> np.ndarray:
     """(8, P) sums x, x^2, x^3, x^4, y, x y, x^2 y, y^2 over the samples: what a quadratic fit of y on x needs."""
     x2 = x * x
-    yc = y[:, None]
-    ones = np.ones(x.shape[1])
-    return np.stack([x.sum(0), x2.sum(0), (x2 * x).sum(0), (x2 * x2).sum(0), y.sum() * ones,
-                     (x * yc).sum(0), (x2 * yc).sum(0), (y * y).sum() * ones])
+    p = x.shape[0]
+    sums = np.sum(np.concatenate([x, x2, x2 * x, x2 * x2, x * y, x2 * y]), axis=1).reshape(6, p)
+    ones = np.ones(p)
+    return np.stack([*sums[:4], y.sum() * ones, sums[4], sums[5], (y * y).sum() * ones])
 
 
 def evaluate_block(c: Campaign, block: int, n: int = BLOCK) -> Block:
@@ -198,7 +210,7 @@ def evaluate_block(c: Campaign, block: int, n: int = BLOCK) -> Block:
     t = _physical_times(c, d)
     vibration, pos, vel = _figures(c, d, t)
     on, off = _pulse_extremes(c, t)
-    x = _parameters(c, d)[:n]
+    x = _parameters(c, d)[:, :n]
     y = np.max(vibration[:n], axis=1, initial=0.0)
     return Block(vibration[:n], pos[:n], vel[:n], on[:n], off[:n], _moments(x, y))
 

@@ -88,8 +88,8 @@ def _dispersed_sample(spec, schedule, draws, j):
     last = {1: -np.inf, -1: -np.inf}
     for i, (k, side, opens) in enumerate(_side_transitions(schedule)):
         s = side_of[side]
-        delay = t.open_delay + draws["open_delay_error"][j, s] if opens else t.close_delay + draws["close_delay_error"][j, s]
-        time = k / t.tick_rate * (1 + draws["clock_error"][j, 0]) - t.open_delay + delay + draws["jitter"][j, i]
+        delay = t.open_delay + draws["open_delay_error"][s, j] if opens else t.close_delay + draws["close_delay_error"][s, j]
+        time = k / t.tick_rate * (1 + draws["clock_error"][0, j]) - t.open_delay + delay + draws["jitter"][i, j]
         time = max(time, last[side])  # a valve does not close before it opened
         last[side] = time
         events.append((time, side, opens))
@@ -99,8 +99,8 @@ def _dispersed_sample(spec, schedule, draws, j):
     for time, side, opens in events:
         state[side] = opens
         u = np.zeros(spec.plant.n_inputs)
-        u[inputs[1]] += draws["thrust_scale"][j, 0] if state[1] else 0.0
-        u[inputs[-1]] -= draws["thrust_scale"][j, 1] if state[-1] else 0.0
+        u[inputs[1]] += draws["thrust_scale"][0, j] if state[1] else 0.0
+        u[inputs[-1]] -= draws["thrust_scale"][1, j] if state[-1] else 0.0
         if times and time - times[-1] < 1e-12:
             levels[-1] = u
         else:
@@ -108,8 +108,8 @@ def _dispersed_sample(spec, schedule, draws, j):
             levels.append(u)
     times = np.array(times) - times[0]  # a time-invariant plant: figures do not depend on the start
     p = spec.plant
-    zeta = np.minimum(p.zeta + draws["damping"][j], 0.99)
-    plant = Plant(p.rigid_gain, p.omega * draws["frequency_scale"][j], zeta, p.flex_gain, p.rigid_target)
+    zeta = np.minimum(p.zeta + draws["damping"][:, j], 0.99)
+    plant = Plant(p.rigid_gain, p.omega * draws["frequency_scale"][:, j], zeta, p.flex_gain, p.rigid_target)
     return plant, times, np.array(levels)
 
 
