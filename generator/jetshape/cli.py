@@ -386,6 +386,7 @@ class MontecarloCommand:
         from . import montecarlo
         from .cluster import Engine
         from .quantize import quantize
+        from .spec import load
 
         if args.plot is not None and importlib.util.find_spec("matplotlib") is None:
             print("jetshape montecarlo: --plot needs matplotlib, which is not installed: pip install 'jetshape[report]'",
@@ -396,12 +397,14 @@ class MontecarloCommand:
                 outputs.check_file(path, [args.spec])
         if args.output is not None and args.plot is not None and outputs.same_file(args.output, args.plot):
             raise OutputError(args.plot, "is also the result file (-o); give another file")
-        spec, solution = solved_spec(args, generation=True)
-        schedule = quantize(spec, solution)
-        campaign = montecarlo.campaign(spec, schedule, solution.times[-1])
-        with Engine(args.scheduler, args.workers) as engine, _progress(args, args.samples, "sample") as bar:
-            bar.set_description(engine.describe())
-            result = montecarlo.run(campaign, args.samples, engine, progress=bar.update).as_dict(spec, schedule)
+        load(args.spec).require_generation()  # a bad spec is refused before a cluster starts
+        with Engine(args.scheduler, args.workers) as engine:  # and a bad --scheduler before the solve
+            spec, solution = solved_spec(args, generation=True)
+            schedule = quantize(spec, solution)
+            campaign = montecarlo.campaign(spec, schedule, solution.tf)
+            with _progress(args, args.samples, "sample") as bar:
+                bar.set_description(engine.describe())
+                result = montecarlo.run(campaign, args.samples, engine, progress=bar.update).as_dict(spec, schedule)
         text = json.dumps(result, indent=2) + "\n" if args.json else montecarlo.summary(result)
         if args.plot is not None:
             montecarlo.plot(result, args.plot)

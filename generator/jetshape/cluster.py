@@ -20,8 +20,11 @@ import os
 import uuid
 from typing import Callable
 
+from .errors import SpecError
+
 RETRIES = 3
 IN_PROCESS = "in-process"
+CONNECT_TIMEOUT = "20s"
 
 
 class Engine:
@@ -51,7 +54,10 @@ class Engine:
                                          processes=True, dashboard_address=":0", silence_logs=logging.ERROR)
             self._client = Client(self._cluster)
         else:
-            self._client = Client(self.scheduler, timeout="20s")
+            try:
+                self._client = Client(self.scheduler, timeout=CONNECT_TIMEOUT)
+            except (OSError, ValueError, TypeError) as e:  # a refused connection, a time-out, a malformed address
+                raise SpecError("--scheduler", f"cannot use the dask scheduler {self.scheduler!r}: {e}") from None
         return self
 
     def __exit__(self, *exc) -> None:

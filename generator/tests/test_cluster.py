@@ -113,3 +113,14 @@ def test_a_sweep_on_the_cluster_writes_the_same_family_as_in_process(tmp_path, l
     for name in names:
         if name.endswith(".json"):
             assert (folders[0] / name).read_bytes() == (folders[1] / name).read_bytes(), name
+
+
+def test_a_scheduler_that_cannot_be_used_exits_2_before_the_solve(tmp_path, capsys, monkeypatch):
+    from jetshape import solve
+
+    monkeypatch.setattr(solve, "solve", lambda *a, **k: pytest.fail("solved before the scheduler was checked"))
+    out = tmp_path / "mc.json"
+    assert cli.main(["montecarlo", str(EXAMPLES / "paper_case1_robust.toml"), "--samples", "10",
+                     "--scheduler", "nonsense://x", "-o", str(out)]) == 2
+    assert "spec error: --scheduler: cannot use the dask scheduler 'nonsense://x'" in capsys.readouterr().err
+    assert not out.exists()
