@@ -43,6 +43,7 @@ PERCENTILES = (50.0, 99.0, 99.73)
 SIDES = (1, -1)
 SIDE_NAMES = ("positive", "negative")
 HISTOGRAM_BINS = 40
+TEXT_BINS = 10  # of the text summary: HISTOGRAM_BINS / 4 bins each
 # Blocks per task: 32768 samples, a tenth of a second of work, so a task's
 # overhead on a cluster is small and a 10^6-sample run is 31 tasks.
 CHUNK_BLOCKS = 8
@@ -341,6 +342,13 @@ def summary(result: dict) -> str:
                  f"a gap below timing.min_off_time: {result['gaps_below_min_off_time']}")
     ranked = sorted(((r, k) for k, r in result["sensitivity"].items() if r is not None), reverse=True)
     lines.append("  share of the vibration's variance explained: " + ", ".join(f"{k} {r:.2f}" for r, k in ranked[:4]))
+    lines.append("  residual vibration (of the move), samples per bin:")
+    edges, counts = result["histogram"]["edges"], result["histogram"]["counts"]
+    step = len(counts) // TEXT_BINS
+    widest = max(sum(counts[i:i + step]) for i in range(0, len(counts), step)) or 1
+    for i in range(0, len(counts), step):
+        n = sum(counts[i:i + step])
+        lines.append(f"    {edges[i]:9.3g} .. {edges[i + step]:9.3g} {n:9d} {'#' * round(40 * n / widest)}")
     return "\n".join(lines) + "\n"
 
 
