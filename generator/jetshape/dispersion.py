@@ -106,8 +106,13 @@ def fields(field_type):
     return out
 
 
-def from_table(t: dict, open_delay: float | None, close_delay: float | None) -> Dispersion:
-    """Dispersion of a checked [dispersion] table (every key present, defaults filled in)."""
+def from_table(t: dict, open_delay: float | None, close_delay: float | None, given=()) -> Dispersion:
+    """Dispersion of a checked [dispersion] table (every key present, defaults filled in).
+
+    `given`: the keys the spec wrote. A delay error range the spec wrote must
+    keep the delay >= 0; a default one may not, and the evaluation takes a
+    delay the error would make negative as 0 (montecarlo._physical_times).
+    """
     quantities = []
     for name, (per, *_rest) in QUANTITIES.items():
         r = t[name]
@@ -119,7 +124,7 @@ def from_table(t: dict, open_delay: float | None, close_delay: float | None) -> 
     # A valve cannot respond before it is commanded.
     for name, nominal in (("open_delay_error", open_delay), ("close_delay_error", close_delay)):
         lo = t[name][0]
-        if nominal is not None and nominal + lo < 0:
+        if name in given and nominal is not None and nominal + lo < 0:
             key = name.removesuffix("_error")
             raise SpecError(f"dispersion.{name}", f"lo must be >= -timing.{key} = {-nominal:g}: a valve delay cannot be "
                                                   f"negative (got {lo!r})")

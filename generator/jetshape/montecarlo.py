@@ -6,7 +6,8 @@ takes effect at
 
     t_i = k_i / rate * (1 + clock_error) - open_delay + delay_i + jitter_i,
 
-delay_i = the side's opening (closing) delay plus its error, and moves its
+delay_i = the side's opening (closing) delay plus its error (0 if that is
+negative: a valve does not respond before it is commanded), and moves its
 input by +-thrust_scale of its side. A side's transitions are kept in order
 (a pulse the delays would make negative has zero width instead): the valves
 cannot close before they open.
@@ -134,9 +135,9 @@ def _nominal_times(c: Campaign) -> np.ndarray:
 def _physical_times(c: Campaign, d: dict[str, np.ndarray]) -> np.ndarray:
     """(N, BLOCK) time of every transition, each side's kept in order."""
     errors = np.concatenate([d["open_delay_error"], d["close_delay_error"]])  # (4, BLOCK)
-    delay_error = errors[c.side + 2 * ~c.opens]
-    t = (_nominal_times(c)[:, None] + (c.ticks / c.tick_rate)[:, None] * d["clock_error"] + delay_error
-         + d["jitter"])
+    delay = np.maximum(np.where(c.opens, c.open_delay, c.close_delay)[:, None] + errors[c.side + 2 * ~c.opens], 0.0)
+    commanded = c.ticks / c.tick_rate
+    t = (commanded - c.open_delay)[:, None] + commanded[:, None] * d["clock_error"] + delay + d["jitter"]
     for s in (0, 1):
         rows = np.flatnonzero(c.side == s)
         t[rows] = np.maximum.accumulate(t[rows], axis=0)

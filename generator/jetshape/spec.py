@@ -623,7 +623,7 @@ def parse(doc: dict, source: str = "<spec>") -> Spec:
 def _dispersion(table, timing: dict | None) -> dispersion_mod.Dispersion:
     checked = _check_table("dispersion", table, SCHEMA["dispersion"])
     delays = (timing["open_delay"], timing["close_delay"]) if timing else (None, None)
-    return dispersion_mod.from_table(checked, *delays)
+    return dispersion_mod.from_table(checked, *delays, given=set(table))
 
 
 MAX_SPEC_BYTES = 4 << 20  # a 64-body spec in matrix form is under 200 kB

@@ -89,7 +89,7 @@ def _dispersed_sample(spec, schedule, draws, j):
     for i, (k, side, opens) in enumerate(_side_transitions(schedule)):
         s = side_of[side]
         delay = t.open_delay + draws["open_delay_error"][s, j] if opens else t.close_delay + draws["close_delay_error"][s, j]
-        time = k / t.tick_rate * (1 + draws["clock_error"][0, j]) - t.open_delay + delay + draws["jitter"][i, j]
+        time = k / t.tick_rate * (1 + draws["clock_error"][0, j]) - t.open_delay + max(delay, 0.0) + draws["jitter"][i, j]
         time = max(time, last[side])  # a valve does not close before it opened
         last[side] = time
         events.append((time, side, opens))
@@ -244,6 +244,19 @@ def test_montecarlo_command_repeats_with_its_seed_and_writes_the_figure(tmp_path
     other = tmp_path / "c.json"
     assert cli.main(["montecarlo", str(_write_spec(tmp_path, "seed = 12")), *args, "-o", str(other)]) == 0
     assert json.loads(other.read_text())["statistics"] != result["statistics"]
+
+
+def test_a_delay_the_default_errors_would_make_negative_is_zero():
+    doc = _doc("paper_case1_robust.toml")
+    doc = {**doc, "timing": {**doc["timing"], "open_delay": 0.0, "close_delay": 0.0}}
+    spec, schedule, c = _campaign(doc, {})  # the default error ranges reach below -timing.open_delay = 0
+    draws = spec.dispersion.draw_block(0, c.counts())
+    assert np.min(draws["open_delay_error"]) < 0
+    b = montecarlo.evaluate_block(c, 0, 20)
+    for j in range(20):
+        plant, times, levels = _dispersed_sample(spec, schedule, draws, j)
+        np.testing.assert_allclose(b.vibration[j] * abs(plant.rigid_target),
+                                   response.residual_amplitude(plant, times, levels), rtol=1e-8, atol=1e-12)
 
 
 def test_defaults_apply_without_a_dispersion_section():
