@@ -9,10 +9,11 @@ re-solve (bench/resolve.py, when it exists, beside the table-lookup baseline
 of lookup.py), scheduler instructions per tick
 (scheduler.py), code size on Cortex-M4F (bench/size), start-up of
 `jetshape inspect` (startup.py), and a fuzzing run of the table validator by
-execution count (fuzzing.py: 10^7 by default, about 20 minutes). Each section
-of the file opens with the run that wrote it (command, date, seconds); every
-figure in a section comes from that run. `--only` runs the sections named by
-their numbers and replaces just those in the file.
+execution count (fuzzing.py: 10^7 by default, about 20 minutes), and the
+scale of Monte Carlo campaigns, solves and sweeps (scale.py). Each section
+of the file opens with the run that wrote it (command, date, seconds, load);
+every figure in a section comes from that run. `--only` runs the sections
+named by their numbers and replaces just those in the file.
 """
 from __future__ import annotations
 
@@ -36,6 +37,7 @@ from jetshape import solve
 import fuzzing
 import lookup
 import offline
+import scale
 import scheduler
 import solve_time
 import startup
@@ -190,6 +192,7 @@ def main() -> int:
     ap.add_argument("--slsqp-repeat", type=int, default=1, help="runs of SLSQP per case (median; the slow one)")
     ap.add_argument("--fuzz-runs", type=int, default=fuzzing.RUNS, help="executions of the table-validator fuzzer")
     ap.add_argument("--only", help="comma-separated section numbers (e.g. 1,1b,3); the others are kept from --out")
+    ap.add_argument("--sweep-points", type=int, default=1000, help="points of the sweep on the local cluster")
     ap.add_argument("--out", type=Path, default=BENCH / "RESULTS.md")
     args = ap.parse_args()
     sections = [
@@ -201,6 +204,9 @@ def main() -> int:
         ("4. Code size on Cortex-M4F", size_section),
         ("5. Command start-up", lambda: startup.lines(startup.measure())),
         ("6. Table validator fuzzing", lambda: fuzz_section(args.fuzz_runs)),
+        ("7. Scale: Monte Carlo, solve, sweep", lambda: scale.lines(scale.measure_response(args.repeat),
+                                                                   scale.measure_solve(args.repeat),
+                                                                   scale.measure_sweep(args.sweep_points), args.repeat)),
     ]
     keys = [_key(t) for t, _ in sections]
     wanted = set(keys) if args.only is None else {k.strip() for k in args.only.split(",")} | {"Machine"}

@@ -10,7 +10,8 @@ Exit status: 0 done; 2 bad spec, usage or output path (also `report` without
 matplotlib); 3 a required check failed (a quantized schedule above its figure
 limits, or an invalid table image); 4 no shippable solution: none passed the
 independent checks, or the best one is not certified time-optimal (or is
-slower than the LP bound) and --allow-uncertified was not given; 141
+slower than the LP bound) and --allow-uncertified was not given (for
+`sweep`: some grid point, after every point was written and listed); 141
 (128 + SIGPIPE) when the reader of standard output went away (e.g. `| head`).
 Every command checks its output paths (outputs.py) before it solves anything.
 """
@@ -93,6 +94,14 @@ def solved_spec(args, generation: bool = False):
     return spec, solution
 
 
+def _emit(output, text: str) -> None:
+    """The command's result: into the file -o named (checked before the work), or to standard output."""
+    if output is not None:
+        outputs.write_file(output, text)
+    else:
+        sys.stdout.write(text)
+
+
 class SolveCommand:
     name = "solve"
 
@@ -110,10 +119,7 @@ class SolveCommand:
             outputs.check_file(args.output, [args.spec])
         solution = certified_solution(args)
         text = solution.to_json() if args.json else solution.summary()
-        if args.output is not None:
-            outputs.write_file(args.output, text)
-        else:
-            sys.stdout.write(text)
+        _emit(args.output, text)
         return 0
 
 
@@ -325,7 +331,144 @@ class ReportCommand:
         return 0
 
 
-COMMANDS = [SolveCommand, GenerateCommand, UplinkCommand, InspectCommand, KeygenCommand, ReportCommand]
+MAX_SAMPLES = 10**9
+
+
+def _samples(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        value = 0
+    if not 1 <= value <= MAX_SAMPLES:
+        raise argparse.ArgumentTypeError(f"must be an integer 1 .. {MAX_SAMPLES} (got {text})")
+    return value
+
+
+def _workers(text: str) -> int:
+    value = int(text) if text.isdigit() else 0
+    if not 1 <= value <= 1024:
+        raise argparse.ArgumentTypeError(f"must be an integer 1 .. 1024 (got {text})")
+    return value
+
+
+def add_cluster_options(s) -> None:
+    """The options of every command that runs on a cluster."""
+    s.add_argument("--scheduler", help="address of a running dask scheduler (tcp://HOST:PORT) whose workers have this "
+                                       "jetshape installed; 'in-process' runs everything in this process; default: a "
+                                       "local cluster of one worker process per core")
+    s.add_argument("--workers", type=_workers, help="worker processes of the local cluster (default: one per core)")
+    s.add_argument("--no-progress", action="store_true", help="no progress bar on standard error")
+
+
+def _progress(args, total: int, unit: str):
+    from tqdm import tqdm
+
+    return tqdm(total=total, unit=unit, unit_scale=True, file=sys.stderr, disable=args.no_progress, smoothing=0.1)
+
+
+class MontecarloCommand:
+    name = "montecarlo"
+
+    @staticmethod
+    def add_parser(sub):
+        s = sub.add_parser("montecarlo", help="dispersions of the quantized schedule: percentiles of residual vibration, "
+                                              "position and velocity error (docs/montecarlo.md)")
+        s.add_argument("spec", help="spec file (TOML) with [timing], [jets], [output] and optionally [dispersion]")
+        s.add_argument("--samples", type=_samples, required=True, help="number of dispersed samples")
+        s.add_argument("--json", action="store_true", help="print JSON (schema jetshape.montecarlo/1)")
+        s.add_argument("-o", "--output", help="write to this file instead of standard output")
+        s.add_argument("--plot", help="also write the histogram and sensitivity figure to this PNG file")
+        add_cluster_options(s)
+        add_solve_options(s)
+
+    @staticmethod
+    def run(args) -> int:
+        from . import montecarlo
+        from .cluster import Engine
+        from .quantize import quantize
+        from .spec import load
+
+        if args.plot is not None and importlib.util.find_spec("matplotlib") is None:
+            print("jetshape montecarlo: --plot needs matplotlib, which is not installed: pip install 'jetshape[report]'",
+                  file=sys.stderr)
+            return EXIT_SPEC
+        for path in (args.output, args.plot):
+            if path is not None:
+                outputs.check_file(path, [args.spec])
+        if args.output is not None and args.plot is not None and outputs.same_file(args.output, args.plot):
+            raise OutputError(args.plot, "is also the result file (-o); give another file")
+        load(args.spec).require_generation()  # a bad spec is refused before a cluster starts
+        with Engine(args.scheduler, args.workers) as engine:  # and a bad --scheduler before the solve
+            spec, solution = solved_spec(args, generation=True)
+            schedule = quantize(spec, solution)
+            campaign = montecarlo.campaign(spec, schedule, solution.tf)
+            with _progress(args, args.samples, "sample") as bar:
+                bar.set_description(engine.describe())
+                result = montecarlo.run(campaign, args.samples, engine, progress=bar.update).as_dict(spec, schedule)
+        text = json.dumps(result, indent=2) + "\n" if args.json else montecarlo.summary(result)
+        if args.plot is not None:
+            montecarlo.plot(result, args.plot)
+        _emit(args.output, text)
+        return 0
+
+
+class SweepCommand:
+    """Solve a grid of specs; exit 0 when every point is certified, 4 when some is not (all are listed)."""
+
+    name = "sweep"
+
+    @staticmethod
+    def add_parser(sub):
+        s = sub.add_parser("sweep", help="a family of certified solutions over a grid of spec values (docs/sweep.md)")
+        s.add_argument("spec", help="spec file (TOML), see docs/spec.md")
+        s.add_argument("--vary", action="append", required=True, metavar="KEY=START:STOP:COUNT",
+                       help="an axis of the grid: COUNT values from START to STOP of the spec key section.key; a "
+                            "list-valued key (maneuver.final_position) is scaled by the value. Repeat for more axes")
+        s.add_argument("-o", "--output", required=True,
+                       help="folder replaced as a whole: new, empty, or an earlier sweep (it holds .jetshape-sweep)")
+        add_cluster_options(s)
+        add_solve_options(s)
+
+    @staticmethod
+    def run(args) -> int:
+        from . import sweep
+        from .cluster import Engine
+        from .spec import parse, read
+
+        axes = [sweep.parse_vary(text) for text in args.vary]
+        keys = [a.key for a in axes]
+        if len(set(keys)) != len(keys):
+            raise SpecError("--vary", "names a key twice: one axis per key")
+        outputs.check_folder(args.output, [args.spec], marker=sweep.MARKER, what="sweep")
+        doc = read(args.spec)
+        base = parse(doc, args.spec)  # a bad spec is refused before anything runs
+        points = sweep.grid(axes)
+        bound = False if args.no_bound else None
+        tasks = [(sweep.point_document(doc, axes, v), args.spec, bound, args.allow_uncertified) for v in points]
+        with Engine(args.scheduler, args.workers) as engine, _progress(args, len(points), "point") as bar:
+            bar.set_description(engine.describe())
+            results = engine.map(sweep.solve_point, tasks, lambda *_: bar.update(1))
+        texts = sweep.files(args.spec, doc, base.sha256, axes, points, results)
+        figure = importlib.util.find_spec("matplotlib") is not None
+        note = "jetshape sweep: this folder is replaced as a whole by the next `jetshape sweep`\n"
+        with outputs.replaced_folder(args.output, sweep.MARKER, note) as tmp:
+            for name, text in texts.items():
+                (tmp / name).write_text(text, encoding="utf-8")
+            if figure:
+                sweep.tf_figure(axes, points, results, tmp / "tf.png")
+        failed = json.loads(texts["index.json"])["failed"]
+        print(f"jetshape: wrote {len(points) - len(failed)} solutions of {len(points)} points, index.json"
+              f"{', tf.png' if figure else ' (no tf.png: needs matplotlib)'} to {args.output}", file=sys.stderr)
+        if failed:
+            shown = ", ".join(map(str, failed[:20])) + (", ..." if len(failed) > 20 else "")
+            print(f"jetshape: {len(failed)} points not solved or not certified (index.json says why): {shown}",
+                  file=sys.stderr)
+            return EXIT_NO_SOLUTION
+        return 0
+
+
+COMMANDS = [SolveCommand, GenerateCommand, UplinkCommand, InspectCommand, KeygenCommand, ReportCommand,
+            MontecarloCommand, SweepCommand]
 
 
 class _PrintAndExit(argparse.Action):
