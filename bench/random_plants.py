@@ -41,6 +41,9 @@ def solve_one(args) -> dict:
         sol = solve(spec_mod.parse(doc))
     except NoSolution as e:
         return {**row, "seconds": time.perf_counter() - start, "outcome": "no solution", "why": str(e)[:200]}
+    except Exception as e:  # a crash is a finding: listed with its plant, and the sweep goes on
+        return {**row, "seconds": time.perf_counter() - start, "outcome": "crashed",
+                "why": f"{type(e).__name__}: {e}"[:200]}
     row.update(seconds=time.perf_counter() - start, tf=sol.tf, source=sol.structure.source,
                edges=sol.structure.edges, modes=len(sol.modes))
     if sol.shippable:

@@ -224,8 +224,10 @@ class Case2(ProblemBase):
         times = np.asarray(times)
         deltas = np.asarray(deltas)
         tf = float(x[-1])
-        # The last pulse ends at t_f up to rounding: snap it so the end is one edge.
+        # The last pulse ends at t_f, and a pulse pinned at the start starts at 0, up to
+        # rounding (a root's -5e-31 is 0): snap them so each is one edge.
         times = np.where(np.abs(times - tf) <= 1e-12 * tf, tf, times)
+        times = np.where(np.abs(times) <= 1e-12 * tf, 0.0, times)
         order = np.argsort(times, kind="stable")
         t_sorted = times[order]
         levels = np.cumsum(deltas[order], axis=0)

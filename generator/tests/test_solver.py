@@ -241,3 +241,14 @@ def test_vanishing_is_judged_against_the_terms_that_cancel():
     assert certify._vanishing(np.array([1e7, -1e7 + 1]), np.array([1.0, 1.0])) > certify.SWITCH_RTOL
     assert certify._vanishing(np.array([1e7, -1e7]), np.array([1.0, 1.0])) == 0.0
     assert certify._vanishing(np.array([3.0, 4.0]), np.array([0.0, 0.0])) == 0.0
+
+
+def test_a_pulse_pinned_at_the_start_is_an_edge_at_0_despite_rounding(paper_solutions):
+    # A root of a sweep plant had its lead pulse start at -4.8e-31 s: an edge before t = 0.
+    sol = paper_solutions["paper_case2"]
+    spec = spec_mod.load(EXAMPLES / "paper_case2.toml")
+    problem = make_problem(spec.plant, spec.actuator, spec.orders, spec.pulses_per_jet)
+    x = np.array(sol.x, dtype=float)
+    x[problem.lead_start_index()] = -4.8e-31
+    times, levels = problem.edges(x)
+    assert times[0] == 0.0 and np.array_equal(times, sol.times) and np.array_equal(levels, sol.levels)
