@@ -20,7 +20,7 @@ import jinja2
 
 from . import quantize as quantize_mod
 from . import resolve_codegen
-from . import outputs, resources, versions
+from . import outputs, resources, uplink, versions
 
 MANIFEST_SCHEMA = "jetshape.manifest/1"
 SIDE_LEVEL = {
@@ -87,9 +87,41 @@ def edges_context(schedule) -> list[dict]:
     ]
 
 
+# The ids a table image carries, left to the firmware: member -> parameter of <PREFIX>_TABLE_LIMITS
+# (a parameter named like its member would replace the member's name too).
+LIMIT_IDS = {"spacecraft_id": "spacecraft", "table_id": "table", "thruster_config_id": "thruster_config"}
+
+
+def limits_initializer(lim) -> list[str]:
+    """Designated initializer members of jet_table_limits_t, one a line, for <PREFIX>_TABLE_LIMITS(...).
+
+    `lim` is uplink.limits_for's, which `uplink --limits-out` writes as JSON;
+    its ids are left out: they are the macro's parameters.
+    """
+    pairs = ", ".join(f"{{{a}u, {b}u}}" for a, b in lim.forbidden_pairs)
+    members = [f".{member} = ({param})" for member, param in LIMIT_IDS.items()] + [
+        f".tick_rate_hz = {lim.tick_rate_hz}u",
+        f".max_edges = {lim.max_edges}u",
+        f".jet_count = {lim.jet_count}u",
+        f".allowed_mask = {{{', '.join(hex_mask(m) for m in lim.allowed_masks)}}}",
+        f".allowed_mask_count = {len(lim.allowed_masks)}u",
+    ]
+    if lim.forbidden_pairs:  # an empty initializer list is not C99
+        members.append(f".forbidden_pair = {{{pairs}}}")
+    members += [
+        f".forbidden_pair_count = {len(lim.forbidden_pairs)}u",
+        f".min_on_ticks = {lim.min_on_ticks}u",
+        f".min_off_ticks = {lim.min_off_ticks}u",
+        f".max_duration_ticks = {lim.max_duration_ticks}u",
+        f".require_authentication = {int(lim.require_authentication)}u",
+    ]
+    return members
+
+
 def context(spec, solution, schedule) -> dict:
     t = spec.timing
     jets = spec.jets
+    limits = uplink.limits_for(spec, 0, 0, 0)
     return {
         "banner": banner(spec),
         "certified": int(solution.shippable),
@@ -108,6 +140,10 @@ def context(spec, solution, schedule) -> dict:
         "min_off_ticks": quantize_mod.limit_ticks(t.min_off_time, t.tick_rate),
         "open_delay": c_double(t.open_delay),
         "close_delay": c_double(t.close_delay),
+        "limit_ids": ", ".join(LIMIT_IDS.values()),
+        "limits": limits_initializer(limits),
+        "mask_count": len(limits.allowed_masks),
+        "pair_count": len(limits.forbidden_pairs),
     }
 
 

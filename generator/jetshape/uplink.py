@@ -13,8 +13,13 @@ from . import outputs, table
 from .quantize import Schedule, limit_ticks, quantize
 
 
-def limits_for(spec, schedule, spacecraft_id: int, table_id: int, thruster_config_id: int) -> table.OnboardLimits:
-    """The on-board limits this spec's jets and timing imply."""
+def limits_for(spec, spacecraft_id: int, table_id: int, thruster_config_id: int) -> table.OnboardLimits:
+    """The on-board limits this spec's jets and timing imply.
+
+    The one source of them: `uplink --limits-out` writes them as JSON and
+    `generate` as the `<PREFIX>_TABLE_LIMITS(...)` initializer of the config
+    header (codegen.limits_initializer).
+    """
     jets = spec.jets
     pos, neg = jets.side_mask(1), jets.side_mask(-1)
     if spec.actuator == "two-sided":
@@ -48,7 +53,7 @@ def write_uplink(spec, solution, path, *, spacecraft_id: int, table_id: int, ver
     breaks the spec's figure limits, OutputError when a file cannot be written.
     """
     schedule = quantize(spec, solution)
-    limits = limits_for(spec, schedule, spacecraft_id, table_id, thruster_config_id)
+    limits = limits_for(spec, spacecraft_id, table_id, thruster_config_id)
     files = {path: table.build_image(
         zip(schedule.ticks, schedule.masks),
         spacecraft_id=spacecraft_id,

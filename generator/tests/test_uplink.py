@@ -88,7 +88,7 @@ def test_many_opposing_jets_fit_the_on_board_limits(tmp_path):
     spec_file.write_text(text)
     spec = spec_mod.load(spec_file)
     schedule = quantize(spec, solve(spec))
-    limits = limits_for(spec, schedule, 7, 1, 0x22)
+    limits = limits_for(spec, 7, 1, 0x22)
     assert len(limits.forbidden_pairs) == 20 and limits.problems() == []
     image = tmp_path / "t.bin"
     table.write_image(image, zip(schedule.ticks, schedule.masks), spacecraft_id=7, table_id=1, version=3,
@@ -130,3 +130,71 @@ def test_a_bad_key_file_is_exit_2_before_anything_is_solved(tmp_path, capsys):
     key.chmod(0o644)
     assert cli.main(["inspect", str(image), "--key-file", str(key)]) == 2
     assert "chmod 600" in capsys.readouterr().err
+
+
+LIMITS_PRINTER = r"""
+#include <stdio.h>
+#include <stdlib.h>
+#include "jet_table.h"
+#include "PREFIX_config.h"
+
+static uint8_t image[JET_TABLE_IMAGE_MAX];
+
+/* The limits of the config header's initializer, as JSON, and the status of the image argv[1] under them. */
+int main(int argc, char **argv)
+{
+    static const jet_table_limits_t l = UPPER_TABLE_LIMITS(7u, 1u, 0x22u);
+    FILE *f;
+    size_t n;
+    uint32_t i;
+    if (argc != 2 || (f = fopen(argv[1], "rb")) == NULL) {
+        return 1;
+    }
+    n = fread(image, 1u, sizeof image, f);
+    fclose(f);
+    printf("{\"spacecraft_id\": %u, \"table_id\": %u, \"thruster_config_id\": %u, \"tick_rate_hz\": %u,"
+           " \"max_edges\": %u, \"jet_count\": %u, \"allowed_masks\": [",
+           l.spacecraft_id, l.table_id, l.thruster_config_id, l.tick_rate_hz, l.max_edges, l.jet_count);
+    for (i = 0u; i < l.allowed_mask_count; ++i) {
+        printf("%s%u", i ? ", " : "", l.allowed_mask[i]);
+    }
+    printf("], \"forbidden_pairs\": [");
+    for (i = 0u; i < l.forbidden_pair_count; ++i) {
+        printf("%s[%u, %u]", i ? ", " : "", l.forbidden_pair[i].a, l.forbidden_pair[i].b);
+    }
+    printf("], \"min_on_ticks\": %u, \"min_off_ticks\": %u, \"max_duration_ticks\": %u,"
+           " \"require_authentication\": %s, \"status\": \"%s\"}\n",
+           l.min_on_ticks, l.min_off_ticks, l.max_duration_ticks, l.require_authentication ? "true" : "false",
+           jet_table_status_name(jet_table_validate(image, n, &l, 2u)));
+    return 0;
+}
+"""
+
+
+@pytest.mark.parametrize("name", ["paper_case1_robust", "paper_case2_robust"])
+def test_generated_limits_initializer_is_what_limits_out_writes(tmp_path, name):
+    """<PREFIX>_TABLE_LIMITS of the config header, compiled, equals `uplink --limits-out` field by field,
+    and the uplinked image passes jet_table_validate under it."""
+    import shutil
+    import subprocess
+
+    from conftest import ROOT
+
+    cc = shutil.which("cc") or shutil.which("gcc")
+    if cc is None:
+        pytest.skip("no C compiler")
+    spec_file = EXAMPLES / f"{name}.toml"
+    out, image, limits = tmp_path / "gen", tmp_path / "t.bin", tmp_path / "limits.json"
+    assert cli.main(["generate", str(spec_file), "-o", str(out), "--no-bound"]) == 0
+    assert cli.main(["uplink", str(spec_file), "-o", str(image), "--limits-out", str(limits), "--no-bound", *IDS]) == 0
+    prefix = spec_mod.load(spec_file).prefix
+    src = tmp_path / "print_limits.c"
+    src.write_text(LIMITS_PRINTER.replace("PREFIX", prefix).replace("UPPER", prefix.upper()))
+    firmware = ROOT / "firmware"
+    exe = tmp_path / "print_limits"
+    subprocess.run([cc, "-std=c99", "-Wall", "-Wextra", "-Wpedantic", "-Wconversion", "-Wshadow", "-Werror",
+                    f"-I{firmware}", f"-I{out}", str(src), *map(str, sorted(firmware.glob("jet_*.c"))), "-o", str(exe)],
+                   check=True)
+    printed = json.loads(subprocess.run([str(exe), str(image)], check=True, capture_output=True, text=True).stdout)
+    assert printed.pop("status") == "OK"
+    assert printed == json.loads(limits.read_text())

@@ -106,23 +106,8 @@ static void test_outside_envelope_refused(void)
     TEST_ASSERT_EQUAL_INT(JET_RESOLVE_E_NULL, RS(solve)(NULL, (rs_real_t)1, &work, NULL));
 }
 
-static void limits_for_spec(jet_table_limits_t *l)
-{
-    memset(l, 0, sizeof(*l));
-    l->spacecraft_id = 7u;
-    l->table_id = 1u;
-    l->thruster_config_id = 3u;
-    l->tick_rate_hz = RS_TICK_RATE;
-    l->max_edges = JET_TABLE_MAX_EDGES;
-    l->jet_count = 32u;
-    l->allowed_mask[0] = RS_POSITIVE_MASK;
-    l->allowed_mask[1] = RS_NEGATIVE_MASK;
-    l->allowed_mask[2] = RS_POSITIVE_MASK | RS_NEGATIVE_MASK;
-    l->allowed_mask_count = RS_TWO_SIDED ? 2u : 3u;
-    l->min_on_ticks = RS_MIN_ON_TICKS;
-    l->min_off_ticks = RS_MIN_OFF_TICKS;
-    l->max_duration_ticks = JET_TABLE_MAX_DURATION;
-}
+/* The store's limits: the config header's initializer, as `uplink --limits-out` writes them. */
+static const jet_table_limits_t spec_limits = RS_TABLE_LIMITS(7u, 1u, 3u);
 
 static void info_for(jet_table_info_t *info, uint32_t version)
 {
@@ -145,7 +130,7 @@ static void test_store_refusal_keeps_active_and_success_stages(void)
     uint32_t i;
     const uint32_t mid = EXP_POINTS / 2u;
 
-    limits_for_spec(&limits);
+    limits = spec_limits;
     TEST_ASSERT_EQUAL_INT(JET_TABLE_OK, jet_table_store_init(&store, &limits));
     TEST_ASSERT_EQUAL_INT(JET_SCHED_OK, jet_scheduler_init(&sched));
     /* The generated table as the active one (version 1). */
@@ -224,7 +209,7 @@ static void test_stage_into_a_store_requiring_authentication_signs(void)
     rs_real_t freq[RS_N_FLEX];
     const uint32_t mid = EXP_POINTS / 2u;
 
-    limits_for_spec(&limits);
+    limits = spec_limits;
     limits.require_authentication = 1u;
     memset(&hooks, 0, sizeof hooks);
     hooks.auth.mac = stand_in_mac;
