@@ -25,6 +25,10 @@ set(JETSHAPE_RUNTIME_SOURCES
   jet_auth.c    # the MAC hook's constant-time compare (authenticated tables)
   jet_table.c
   jet_resolve.c # on-board re-solve: statuses, integer edge builder (docs/resolve.md)
+  jet_lu.c      # its solver core in double (jet_real.h) ...
+  jet_newton.c
+  jet_lu_f.c    # ... and in float
+  jet_newton_f.c
 )
 list(TRANSFORM JETSHAPE_RUNTIME_SOURCES PREPEND "${CMAKE_CURRENT_SOURCE_DIR}/")
 
@@ -35,6 +39,10 @@ target_include_directories(jetshape_runtime PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}"
 set_target_properties(jetshape_runtime PROPERTIES
   C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF)
 target_link_libraries(jetshape_runtime PRIVATE jetshape_warnings)
+# The float build of the solver core promotes nothing to double.
+set_source_files_properties("${CMAKE_CURRENT_SOURCE_DIR}/jet_lu_f.c" "${CMAKE_CURRENT_SOURCE_DIR}/jet_newton_f.c"
+  TARGET_DIRECTORY jetshape_runtime
+  PROPERTIES COMPILE_OPTIONS "$<$<COMPILE_LANG_AND_ID:C,GNU,Clang,AppleClang>:-Wdouble-promotion>")
 
 # The mbed TLS adapter of the MAC hook (auth/jet_auth_mbedtls.h), outside the
 # runtime: built where an mbed TLS for this compiler is found (the host's

@@ -13,7 +13,7 @@
 
 static const char *const status_name[JET_RESOLVE_STATUS_COUNT] = {
     "OK", "E_NULL", "E_NOT_FINITE", "E_ENVELOPE", "E_ITERATIONS", "E_NO_DESCENT",
-    "E_SINGULAR", "E_ORDERING", "E_DIVERGED", "E_QUANTIZE", "E_TABLE",
+    "E_SINGULAR", "E_ORDERING", "E_DIVERGED", "E_QUANTIZE", "E_TABLE", "E_SIZE",
 };
 
 const char *jet_resolve_status_name(jet_resolve_status_t status)

@@ -21,6 +21,16 @@
 /* Bound on the transitions of one schedule (two per pulse of each side). */
 #define JET_RESOLVE_MAX_TRANSITIONS 64u
 
+/*
+ * The solver core (jet_lu.h, jet_newton.h; either precision): bounds of its
+ * loops, and the workspace it needs for n unknowns, so that a header can
+ * size a struct without choosing a real type.
+ */
+#define JET_RESOLVE_MAX_N 64u              /* unknowns of one square system */
+#define JET_NEWTON_MAX_ITERATIONS 200u     /* Newton steps of one solve */
+#define JET_NEWTON_WORK_REALS(n) ((n) * (n) + 4u * (n)) /* Jacobian/LU, F, trial z, trial F, step */
+#define JET_NEWTON_WORK_INDICES(n) (n)                  /* LU pivots */
+
 typedef enum {
     JET_RESOLVE_OK = 0,          /* converged; times ordered and positive */
     JET_RESOLVE_E_NULL,          /* a pointer argument was NULL */
@@ -33,6 +43,7 @@ typedef enum {
     JET_RESOLVE_E_DIVERGED,      /* residual or iterate not finite during the solve */
     JET_RESOLVE_E_QUANTIZE,      /* ticks break a valve rule (min on/off, two switches in a tick, range) */
     JET_RESOLVE_E_TABLE,         /* the encoded image failed jet_table_validate (see table_status) */
+    JET_RESOLVE_E_SIZE,          /* a size argument of the solver core is 0 or above its bound */
     JET_RESOLVE_STATUS_COUNT     /* not a status */
 } jet_resolve_status_t;
 

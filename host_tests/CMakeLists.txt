@@ -165,6 +165,16 @@ jet_add_unity_test(NAME test_scheduler
   SOURCES test_scheduler.c
   LABELS scheduler)
 
+# The re-solver's solver core (jet_lu, jet_newton) in both precisions.
+jet_add_unity_test(NAME test_solver_core_double
+  SOURCES test_solver_core.c
+  LABELS resolve)
+jet_add_unity_test(NAME test_solver_core_float
+  SOURCES test_solver_core.c
+  LABELS resolve)
+target_compile_definitions(test_solver_core_float PRIVATE JET_REAL_FLOAT=1)
+target_compile_options(test_solver_core_float PRIVATE -Wdouble-promotion)
+
 # The shared table-image vectors are written by the Python encoder at build
 # time (python -m jetshape.testing.vectors) and compiled into the test as C data, so
 # the C validator is checked on images made by Python (docs/table-format.md).

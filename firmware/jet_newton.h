@@ -1,0 +1,55 @@
+/*
+ * jet_newton.h - damped Newton for a square system F(z) = 0: LU with
+ * partial pivoting (jet_lu.h) for the step, backtracking on max|F|; real
+ * type by jet_real.h.
+ *
+ * The caller gives F and its Jacobian as functions, and the workspace:
+ * JET_NEWTON_WORK_REALS(n) reals and JET_NEWTON_WORK_INDICES(n) indices
+ * (jet_resolve.h, precision-independent so a header can size a struct).
+ * Bounded: max_iterations Newton steps of at most JET_NEWTON_LINE_SEARCH_STEPS
+ * residual evaluations each; no recursion, no dynamic memory.
+ */
+#ifndef JET_NEWTON_H
+#define JET_NEWTON_H
+
+#include <stdint.h>
+#include "jet_real.h"
+#include "jet_resolve.h"
+
+#define jet_newton_solve JET_REAL_NAME(newton_solve)
+#define jet_newton_problem_t JET_REAL_NAME(newton_problem_t)
+#define jet_newton_result_t JET_REAL_NAME(newton_result_t)
+
+/* Step lengths tried per Newton step: 1, 1/2, ... 2^-11. */
+#define JET_NEWTON_LINE_SEARCH_STEPS 12u
+
+/* out = F(z) (n values), or dF/dz (n x n, column-major out[i + n * j]); ctx is the caller's. */
+typedef void (*JET_REAL_NAME(newton_eval_t))(void *ctx, const jet_real_t *z, jet_real_t *out);
+
+typedef struct {
+    uint32_t n;              /* unknowns = equations, 1 .. JET_RESOLVE_MAX_N */
+    uint32_t max_iterations; /* Newton steps at most, 1 .. JET_NEWTON_MAX_ITERATIONS */
+    jet_real_t tolerance;    /* converged when max|F(z)| <= tolerance */
+    JET_REAL_NAME(newton_eval_t) residual;
+    JET_REAL_NAME(newton_eval_t) jacobian;
+    void *ctx;               /* passed to both */
+} jet_newton_problem_t;
+
+typedef struct {
+    jet_real_t residual; /* max|F| at the returned z (-1: not finite) */
+    uint32_t iterations; /* Newton steps taken */
+} jet_newton_result_t;
+
+/*
+ * From z (n values, overwritten with the last accepted iterate), Newton
+ * steps d = -J^-1 F; of z + a d, a = 1, 1/2, ..., the first with a finite,
+ * strictly smaller max|F| is taken. Returns OK once max|F| <= tolerance
+ * (also at z itself, with 0 iterations); E_ITERATIONS after max_iterations
+ * steps; E_NO_DESCENT when no step length lowers max|F|; E_SINGULAR when
+ * the LU refuses the Jacobian; E_DIVERGED when F(z) is not finite; E_NULL
+ * or E_SIZE for bad arguments (nothing evaluated).
+ */
+jet_resolve_status_t jet_newton_solve(const jet_newton_problem_t *problem, jet_real_t *z,
+                                      jet_real_t *work, uint32_t *iwork, jet_newton_result_t *out);
+
+#endif /* JET_NEWTON_H */
