@@ -28,7 +28,7 @@ def paper_only(spec):
     """The baseline: the paper's structure, checked and certified (solve() before the structure search)."""
     problem = solve_mod.make_problem(spec.plant, spec.actuator, spec.orders, spec.pulses_per_jet)
     roots = solve_mod.find_roots(problem, spec.seeds, spec.seed)
-    return solve_mod._attempt("paper", problem, roots.x[0], solve_mod.bounds_of(spec.actuator))
+    return solve_mod.attempt("paper", problem, roots.x[0], solve_mod.bounds_of(spec.actuator))
 
 
 def median_seconds(run, repeat: int):

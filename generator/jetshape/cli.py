@@ -25,7 +25,7 @@ import sys
 from pathlib import Path
 
 from . import outputs, table
-from .errors import NoSolution, OutputError, QualityError, SpecError
+from .errors import EnvelopeError, NoSolution, OutputError, QualityError, SpecError
 
 EXIT_SPEC = 2
 EXIT_CHECK = 3
@@ -117,6 +117,19 @@ class SolveCommand:
         return 0
 
 
+def report_envelope(verification) -> None:
+    """One line on stderr: what the envelope check covered, and where it shrank the envelope."""
+    v = verification.as_dict()
+    print(f"jetshape: envelope verified at {v['points_in_verified_envelope']} points (grid "
+          f"{v['grid_points_per_axis']} per axis and random ones): on-board times within "
+          f"{v['max_time_error_s']:.2g} s of the certified optimum, at most {v['max_iterations']} Newton iterations",
+          file=sys.stderr)
+    if verification.shrunk:
+        print(f"jetshape: ENVELOPE SHRUNK (--shrink-envelope): {len(verification.failures)} of "
+              f"{len(verification.outcomes)} points failed; generated for {verification.verified.text()} instead of "
+              f"the declared {verification.declared.text()}", file=sys.stderr)
+
+
 class GenerateCommand:
     name = "generate"
 
@@ -126,6 +139,9 @@ class GenerateCommand:
         s.add_argument("spec", help="spec file (TOML) with [timing], [jets] and [output], see docs/spec.md")
         s.add_argument("-o", "--output", required=True,
                        help="folder to write into (created if missing); files an earlier run wrote there and this one does not are removed")
+        s.add_argument("--shrink-envelope", action="store_true",
+                       help="with [onboard]: where the envelope check fails, generate for the largest verified box"
+                            " instead of failing (exit 3), and say so")
         add_solve_options(s)
 
     @staticmethod
@@ -134,7 +150,10 @@ class GenerateCommand:
 
         outputs.check_folder(args.output)
         solved = solved_spec(args, generation=True)
-        files = codegen.generate(*solved)
+        files, verification = codegen.generate(*solved, shrink_envelope=args.shrink_envelope,
+                                               bound=False if args.no_bound else None)
+        if verification is not None:
+            report_envelope(verification)
         removed, kept = codegen.write_outputs(args.output, files, [args.spec])
         print(f"jetshape: wrote {', '.join(files)} to {args.output}", file=sys.stderr)
         if removed:
@@ -395,6 +414,9 @@ def _main(argv) -> int:
         return EXIT_SPEC
     except QualityError as e:
         print(f"jetshape: quantized schedule rejected, nothing written: {e}", file=sys.stderr)
+        return EXIT_CHECK
+    except EnvelopeError as e:
+        print(f"jetshape: on-board envelope not verified, nothing written: {e}", file=sys.stderr)
         return EXIT_CHECK
     except NoSolution as e:
         spec = getattr(args, "spec", None)

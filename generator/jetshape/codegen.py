@@ -20,7 +20,7 @@ import jinja2
 
 from . import quantize as quantize_mod
 from . import resolve_codegen
-from . import outputs, resources, uplink, versions
+from . import envelope, outputs, resources, uplink, versions
 
 MANIFEST_SCHEMA = "jetshape.manifest/1"
 SIDE_LEVEL = {
@@ -213,7 +213,7 @@ def manifest_final_state(schedule) -> dict:
     }
 
 
-def manifest(spec, solution, schedule, files: dict[str, bytes]) -> bytes:
+def manifest(spec, solution, schedule, files: dict[str, bytes], verification=None) -> bytes:
     doc = {
         "banner": banner(spec),
         "schema": MANIFEST_SCHEMA,
@@ -249,20 +249,22 @@ def manifest(spec, solution, schedule, files: dict[str, bytes]) -> bytes:
             "final_state": manifest_final_state(schedule),
         },
     }
+    if verification is not None:
+        doc["onboard_verification"] = verification.as_dict()
     return (json.dumps(doc, indent=2, allow_nan=False) + "\n").encode()
 
 
 # ------------------------------------------------------------------ output
 
 
-def render(spec, solution, schedule) -> dict[str, bytes]:
+def render(spec, solution, schedule, verification=None) -> dict[str, bytes]:
     """Every generated file, name -> bytes; manifest.json last."""
     env = environment()
     ctx = context(spec, solution, schedule)
     files = {name: WRITERS[template](env, ctx) for template, name in file_names(spec.prefix).items()}
     # [onboard]: the re-solver (resolve_codegen.py, docs/resolve.md).
     files.update(resolve_codegen.render(env, spec, solution, ctx["banner"]))
-    files["manifest.json"] = manifest(spec, solution, schedule, files)
+    files["manifest.json"] = manifest(spec, solution, schedule, files, verification)
     return files
 
 
@@ -318,8 +320,24 @@ def write_outputs(out_dir: str | Path, files: dict[str, bytes], inputs=()) -> tu
     return removed, kept
 
 
-def generate(spec, solution) -> dict[str, bytes]:
+def verify_envelope(spec, solution, shrink: bool = False, bound=None) -> envelope.Verification:
+    """The [onboard] envelope checked on the ground with the re-solver as it would be generated (envelope.py)."""
+    files = resolve_codegen.render(environment(), spec, solution, banner(spec))
+    return envelope.verify(spec, solution, files, shrink, bound)
+
+
+def generate(spec, solution, shrink_envelope: bool = False, bound=None):
+    """(files, verification): every generated file, and the envelope check (None without [onboard]).
+
+    With [onboard] the envelope must verify (envelope.EnvelopeError if not);
+    with `shrink_envelope` the files are generated for the largest verified
+    box instead. `bound` is passed to the ground solves of the check.
+    """
     spec.require_generation()
     schedule = quantize_mod.quantize(spec, solution)
-    return render(spec, solution, schedule)
+    verification = None
+    if spec.onboard is not None:
+        verification = verify_envelope(spec, solution, shrink_envelope, bound)
+        spec = envelope.with_envelope(spec, verification.verified)
+    return render(spec, solution, schedule, verification), verification
 

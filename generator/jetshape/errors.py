@@ -34,5 +34,9 @@ class QualityError(RuntimeError):
         self.limit = limit
 
 
+class EnvelopeError(RuntimeError):
+    """The on-board re-solver does not reproduce the certified optimum everywhere in its envelope (CLI exit 3)."""
+
+
 class NoSolution(RuntimeError):
     """No valid root was found, or a root failed an independent check (CLI exit 4)."""

@@ -353,7 +353,8 @@ class Attempt:
         return self.failed is None and self.certificate.certified
 
 
-def _attempt(source: str, problem, x: np.ndarray, bounds) -> Attempt:
+def attempt(source: str, problem, x: np.ndarray, bounds) -> Attempt:
+    """x as a candidate root of `problem`: its independent checks and its optimality certificate."""
     checks = check_root(problem, x)
     times, levels = problem.edges(x)
     cert = certify.certify(problem.plant, problem.modes, problem.orders, times, levels, bounds)
@@ -396,7 +397,7 @@ def _structure_search(spec, modes, bounds, bracket, best: Attempt | None):
         bound = lpbound.least_time(spec.plant, modes, spec.orders, bounds, (lower, upper), pieces)
         found = structure.search(spec.plant, modes, spec.orders, bounds, bound)
         if found.x is not None:
-            attempts.append(_attempt("lp", found.problem, found.x, bounds))
+            attempts.append(attempt("lp", found.problem, found.x, bounds))
             if attempts[-1].certified and within(attempts[-1].tf, bound):
                 break
         upper = bound.tf * (1 + 1e-6)
@@ -419,7 +420,7 @@ def solve(spec, bound: bool | None = None) -> Solution:
     bounds = bounds_of(spec.actuator)
     problem = make_problem(spec.plant, spec.actuator, spec.orders, spec.pulses_per_jet)
     roots = find_roots(problem, spec.seeds, spec.seed)
-    attempts = [_attempt("paper", problem, roots.x[0], bounds)] if roots.x else []
+    attempts = [attempt("paper", problem, roots.x[0], bounds)] if roots.x else []
     paper = attempts[0] if attempts else None
     bracket = time_bracket(spec.plant, spec.orders, problem.modes)
     lp = None

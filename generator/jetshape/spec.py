@@ -144,6 +144,8 @@ SCHEMA: dict[str, dict[str, Field]] = {
         "max_iterations": Field("int", "Newton iteration cap per continuation sub-step", default=20, ge=1, le=200),
         "tolerance": Field("float", "max-norm of the dimensionless residual that counts as converged; default 1e-12 (double), 2e-5 (float)", "1", gt=0, le=1e-2),
         "substeps": Field("int", "continuation sub-steps from the nominal parameters to the new ones", default=4, ge=1, le=64),
+        "verify_grid": Field("int", "points per axis of the grid on which `generate` verifies the envelope (one axis per flexible mode, one for the move)", default=5, ge=2, le=65),
+        "verify_random": Field("int", "random points inside the envelope, off the grid, that `generate` verifies as well", default=8, ge=0, le=10000),
     },
     "output": {
         "prefix": Field("name", "C prefix of every generated file and symbol: lower case letters, digits, _", required=True),
@@ -177,6 +179,8 @@ class Onboard:
     max_iterations: int  # per sub-step
     tolerance: float
     substeps: int
+    verify_grid: int  # points per axis of the ground check (envelope.py)
+    verify_random: int  # random off-grid points of the ground check
 
 
 @dataclass(frozen=True)
@@ -559,7 +563,7 @@ def _onboard(o: dict, plant: Plant) -> Onboard:
     tol = float(o.get("tolerance", DEFAULT_TOLERANCE[precision]))
     if tol < MIN_TOLERANCE[precision]:
         raise SpecError("onboard.tolerance", f"must be >= {MIN_TOLERANCE[precision]:g} for precision = {precision!r} (got {tol!r})")
-    return Onboard(freq, disp, precision, o["max_iterations"], tol, o["substeps"])
+    return Onboard(freq, disp, precision, o["max_iterations"], tol, o["substeps"], o["verify_grid"], o["verify_random"])
 
 
 def normalised_hash(doc: dict) -> str:

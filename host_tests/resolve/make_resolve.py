@@ -173,7 +173,7 @@ def main(spec_path: str, out_dir: str) -> int:
             d["onboard"]["tolerance"] = spec_mod.DEFAULT_TOLERANCE["float"]
         spec = spec_mod.parse(d, spec_path)
         sol = solve_mod.Solution(**{**solution.__dict__, "spec_sha256": spec.sha256})
-        files = codegen.generate(spec, sol)
+        files, _ = codegen.generate(spec, sol)
         out = Path(out_dir) / real
         codegen.write_outputs(out, files)
         system = resolve_codegen.square_system(spec, sol)

@@ -1,0 +1,388 @@
+"""Envelope: the [onboard] envelope verified on the ground before a re-solver ships (docs/resolve.md).
+
+At every point of a grid over the envelope (`onboard.verify_grid` points per
+axis: one axis per flexible mode, one for the move) and at
+`onboard.verify_random` random points off it, the generated C itself --
+compiled for this host and called through ctypes (OnboardBuild), so what is
+checked is the code that flies, not a model of it -- re-solves, and its
+answer must be the certified optimum at that point:
+
+  1. its root, polished in double by Newton on the same square system, must
+     pass the independent checks and carry the optimality certificate
+     (solve.attempt: exact simulation, then Pontryagin's conditions on the
+     plant with its sensitivity states, which for this linear plant prove
+     the schedule time-optimal over every switch structure);
+  2. the on-board edge times must be within TIME_TOL of the certified ones.
+
+Where the on-board solve fails, or its root does not certify, the full
+ground solver (solve.solve, multi-start plus the LP bound's structure
+search) says what the optimum there is, for the message. A failing point
+makes `generate` refuse (EnvelopeError, exit 3) naming where, or with
+`--shrink-envelope` ship the largest box of verified points that holds the
+nominal design (largest_box).
+"""
+from __future__ import annotations
+
+import ctypes
+import dataclasses
+import itertools
+import os
+import shutil
+import subprocess
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from . import resolve_codegen, resources
+from .problem import Case2
+from .errors import EnvelopeError, NoSolution
+
+TIME_TOL = {"double": 1e-9, "float": 1e-4}  # s: an on-board edge time this close to the ground's agrees
+FAILURES_LISTED = 8  # failing points an error message names one by one
+
+
+@dataclass(frozen=True)
+class Box:
+    frequency_scale: tuple[tuple[float, float], ...]  # one (lo, hi) per flexible mode
+    displacement_scale: tuple[float, float]
+
+    @property
+    def axes(self) -> tuple[tuple[float, float], ...]:
+        return self.frequency_scale + (self.displacement_scale,)
+
+    def contains(self, coords) -> bool:
+        return all(lo <= c <= hi for c, (lo, hi) in zip(coords, self.axes))
+
+    def as_dict(self) -> dict:
+        return {"frequency_scale": [list(r) for r in self.frequency_scale],
+                "displacement_scale": list(self.displacement_scale)}
+
+    def text(self) -> str:
+        freq = ", ".join(f"frequency_scale[{i}] = [{lo:.6g}, {hi:.6g}]" for i, (lo, hi) in enumerate(self.frequency_scale))
+        lo, hi = self.displacement_scale
+        return f"{freq}, displacement_scale = [{lo:.6g}, {hi:.6g}]"
+
+
+@dataclass(frozen=True)
+class Point:
+    coords: tuple[float, ...]  # frequency scale of each flexible mode, then the displacement scale
+    index: tuple[int, ...] | None  # grid index per axis; None off the grid
+
+    @property
+    def freq(self) -> tuple[float, ...]:
+        return self.coords[:-1]
+
+    @property
+    def disp(self) -> float:
+        return self.coords[-1]
+
+    def text(self) -> str:
+        return f"frequency scale {', '.join(f'{c:.6g}' for c in self.freq)}, displacement scale {self.disp:.6g}"
+
+
+@dataclass(frozen=True)
+class Outcome:
+    point: Point
+    status: str  # the on-board status name ("OK", "E_ORDERING", ...)
+    iterations: int  # on-board Newton iterations
+    ground_tf: float | None  # the certified optimum's t_f; None where the on-board root is not it
+    onboard_tf: float | None  # None: the on-board solve failed
+    error: float  # s, largest edge-time difference (inf when the edges do not correspond)
+    why: str  # empty when the two agree
+
+    @property
+    def agrees(self) -> bool:
+        return not self.why
+
+
+@dataclass(frozen=True)
+class Verification:
+    declared: Box
+    verified: Box  # the declared box, or with --shrink-envelope the largest verified one
+    precision: str
+    grid: int
+    outcomes: tuple[Outcome, ...]
+
+    @property
+    def failures(self) -> list[Outcome]:
+        return [o for o in self.outcomes if not o.agrees]
+
+    @property
+    def shrunk(self) -> bool:
+        return self.verified != self.declared
+
+    def inside(self) -> list[Outcome]:
+        return [o for o in self.outcomes if self.verified.contains(o.point.coords)]
+
+    def as_dict(self) -> dict:
+        """The manifest's "onboard_verification": what was checked where, and how well it agreed."""
+        inside = self.inside()
+        errors = [o.error for o in inside]
+        iterations = [o.iterations for o in inside]
+        return {
+            "declared_envelope": self.declared.as_dict(),
+            "verified_envelope": self.verified.as_dict(),
+            "shrunk": self.shrunk,
+            "precision": self.precision,
+            "time_tolerance_s": TIME_TOL[self.precision],
+            "grid_points_per_axis": self.grid,
+            "points_checked": len(self.outcomes),
+            "points_failed": len(self.failures),
+            "points_in_verified_envelope": len(inside),
+            "max_time_error_s": float(max(errors)),
+            "max_iterations": int(max(iterations)),
+            "mean_iterations": float(np.mean(iterations)),
+        }
+
+
+# ------------------------------------------------------------------ points
+
+
+def points(onboard, seed: int) -> list[Point]:
+    """The grid over the envelope, then the random points (uniform inside it, fixed by `seed`)."""
+    box = declared(onboard)
+    axes = [np.linspace(lo, hi, onboard.verify_grid) for lo, hi in box.axes]
+    grid = [Point(tuple(float(axes[k][i]) for k, i in enumerate(idx)), idx)
+            for idx in itertools.product(range(onboard.verify_grid), repeat=len(axes))]
+    rng = np.random.default_rng(seed)
+    lo = np.array([a[0] for a in box.axes])
+    hi = np.array([a[1] for a in box.axes])
+    extra = [Point(tuple(float(v) for v in lo + rng.random(lo.size) * (hi - lo)), None)
+             for _ in range(onboard.verify_random)]
+    return grid + extra
+
+
+def declared(onboard) -> Box:
+    return Box(tuple(tuple(r) for r in onboard.frequency_scale), tuple(onboard.displacement_scale))
+
+
+def scaled_spec(spec, point: Point):
+    """The spec whose plant has the point's frequencies and move: what the ground solves."""
+    plant = spec.plant.with_frequency_scale(point.freq).with_target(spec.plant.rigid_target * point.disp)
+    return dataclasses.replace(spec, plant=plant)
+
+
+# ------------------------------------------------------- the on-board code
+
+
+SHIM = r"""
+#include <stdint.h>
+#include "PREFIX_resolve.h"
+
+static PREFIX_resolve_work_t work;
+
+/* The generated re-solver, seen from Python: scales in; status, the square system's unknowns and iterations out. */
+int32_t jetshape_envelope_solve(const double *freq, double disp, double *z, uint32_t *iterations)
+{
+    PREFIX_real_t f[UPPER_RESOLVE_N_FLEX];
+    PREFIX_resolve_result_t out;
+    jet_resolve_status_t st;
+    uint32_t i;
+    for (i = 0u; i < UPPER_RESOLVE_N_FLEX; ++i) {
+        f[i] = (PREFIX_real_t)freq[i];
+    }
+    st = PREFIX_resolve_solve(f, (PREFIX_real_t)disp, &work, &out);
+    for (i = 0u; i < UPPER_RESOLVE_N_Z; ++i) {
+        z[i] = (double)work.z[i];
+    }
+    *iterations = out.iterations;
+    return (int32_t)st;
+}
+
+const char *jetshape_envelope_status(int32_t st)
+{
+    return jet_resolve_status_name((jet_resolve_status_t)st);
+}
+"""
+
+
+def compiler() -> str:
+    cc = os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc") or shutil.which("clang")
+    if not cc:
+        raise EnvelopeError("onboard: no C compiler to build the re-solver for the envelope check (set CC)")
+    return cc
+
+
+class OnboardBuild:
+    """The generated re-solver and the runtime built as a shared library of this host, called by ctypes.
+
+    The same C as on board, compiled without fast-math (ISO C99: no
+    contraction into fused multiply-adds), so each operation rounds as the
+    flight build's does; sin and cos are the host's libm.
+    """
+
+    def __init__(self, files: dict[str, bytes], prefix: str, n_z: int):
+        self.n_z = n_z
+        self._dir = tempfile.TemporaryDirectory(prefix="jetshape-envelope-")
+        d = Path(self._dir.name)
+        for name, data in files.items():
+            if name.endswith((".c", ".h")):
+                (d / name).write_bytes(data)
+        shim = d / "envelope_shim.c"
+        shim.write_text(SHIM.replace("PREFIX", prefix).replace("UPPER", prefix.upper()))
+        runtime = resources.runtime_dir()
+        sources = [d / f"{prefix}_resolve.c", d / f"{prefix}_resolve_casadi.c", shim,
+                   *sorted(runtime.glob("jet_*.c"))]
+        lib = d / "resolve.so"
+        cmd = [compiler(), "-std=c99", "-O2", "-fPIC", "-shared", f"-I{runtime}", f"-I{d}",
+               *map(str, sources), "-o", str(lib), "-lm"]
+        run = subprocess.run(cmd, capture_output=True, text=True)
+        if run.returncode != 0:
+            raise EnvelopeError(f"onboard: the re-solver did not build for the envelope check: {run.stderr.strip()}")
+        self._lib = ctypes.CDLL(str(lib))
+        self._lib.jetshape_envelope_solve.restype = ctypes.c_int32
+        self._lib.jetshape_envelope_solve.argtypes = [ctypes.POINTER(ctypes.c_double), ctypes.c_double,
+                                                      ctypes.POINTER(ctypes.c_double), ctypes.POINTER(ctypes.c_uint32)]
+        self._lib.jetshape_envelope_status.restype = ctypes.c_char_p
+        self._lib.jetshape_envelope_status.argtypes = [ctypes.c_int32]
+
+    def solve(self, point: Point) -> tuple[str, np.ndarray, int]:
+        """(status name, z, iterations) of the on-board re-solve at the point."""
+        freq = (ctypes.c_double * len(point.freq))(*point.freq)
+        z = (ctypes.c_double * self.n_z)()
+        iterations = ctypes.c_uint32(0)
+        st = self._lib.jetshape_envelope_solve(freq, point.disp, z, ctypes.byref(iterations))
+        return self._lib.jetshape_envelope_status(st).decode(), np.array(z[:]), int(iterations.value)
+
+    def close(self) -> None:
+        self._dir.cleanup()
+
+
+# ---------------------------------------------------------------- the check
+
+POLISH_ITERATIONS = 8
+POLISH_TOL = 1e-13
+
+
+def polish(system, z, p) -> np.ndarray:
+    """Newton in double on the on-board square system from the on-board root (a float root gains its digits)."""
+    z = np.array(z, dtype=float)
+    for _ in range(POLISH_ITERATIONS):
+        r = np.array(system.residual(z, p)).ravel()
+        if not np.all(np.isfinite(r)) or np.max(np.abs(r)) <= POLISH_TOL:
+            break
+        z = z - np.linalg.solve(np.array(system.jacobian(z, p)), r)
+    return z
+
+
+def pinned(problem, x) -> np.ndarray:
+    """x with a pulse train's lead start exactly 0: the square system pins it, Newton leaves ~1e-25."""
+    x = np.array(x, dtype=float)
+    if isinstance(problem, Case2):
+        x[problem.lead_start_index()] = 0.0
+    return x
+
+
+def ground_text(spec, point: Point, bound) -> str:
+    """What the full ground solver finds at the point, for a failure's message."""
+    from .solve import solve
+
+    try:
+        sol = solve(scaled_spec(spec, point), bound=bound)
+    except NoSolution as e:
+        return f"the ground solver finds no solution ({e})"
+    if not sol.shippable:
+        return f"the ground solver finds no certified optimum ({sol.refusal()})"
+    return f"the certified optimum is {sol.tf:.6f} s with {sol.times.size} edges ({sol.structure.source} structure)"
+
+
+def judge(spec, solution, system, point: Point, status: str, z, iterations: int, bound) -> Outcome:
+    """One point's outcome: is the on-board answer (status, z) the certified optimum there?"""
+    from .solve import attempt, bounds_of
+
+    tol = TIME_TOL[spec.onboard.precision]
+    if status != "OK":
+        return Outcome(point, status, iterations, None, None, float("inf"),
+                       f"on board {status}; {ground_text(spec, point, bound)}")
+    problem = resolve_codegen.problem_of(scaled_spec(spec, point), solution)
+    x = np.asarray(z[:system.n_x], dtype=float)
+    times = problem.edges(x)[0]
+    p = problem.params()  # the scaled plant's omegas and target, as the on-board code forms them
+    ref = attempt("onboard", problem, pinned(problem, polish(system, z, p)[:system.n_x]), bounds_of(spec.actuator))
+    if not ref.certified:
+        why = ref.failed or ref.certificate.reason
+        return Outcome(point, status, iterations, None, float(times[-1]), float("inf"),
+                       f"on board {times[-1]:.6f} s, not the certified optimum ({why}); {ground_text(spec, point, bound)}")
+    ref_times = problem.edges(ref.x)[0]
+    error = float(np.max(np.abs(times - ref_times)))
+    if not error <= tol:
+        return Outcome(point, status, iterations, ref.tf, float(times[-1]), error,
+                       f"on-board edge times {error:.3g} s from the certified optimum's ({ref.tf:.9f} s)")
+    return Outcome(point, status, iterations, ref.tf, float(times[-1]), error, "")
+
+
+def check(spec, solution, files: dict[str, bytes], bound=None) -> list[Outcome]:
+    """Every point's outcome; `files` the rendered re-solver for (spec, solution)."""
+    system = resolve_codegen.square_system(spec, solution)
+    build = OnboardBuild(files, spec.prefix, system.n_z)
+    try:
+        out = []
+        for point in points(spec.onboard, int(spec.sha256[:16], 16)):
+            status, z, iterations = build.solve(point)
+            out.append(judge(spec, solution, system, point, status, z, iterations, bound))
+        return out
+    finally:
+        build.close()
+
+
+def largest_box(box: Box, grid: int, outcomes: list[Outcome]) -> Box | None:
+    """The largest box (volume relative to `box`) with corners on the grid, holding scale 1 on every
+    axis, inside which every checked point agrees; None when there is none."""
+    axes = [np.linspace(lo, hi, grid) for lo, hi in box.axes]
+    good = np.ones((grid,) * len(axes), dtype=bool)
+    for o in outcomes:
+        if o.point.index is not None and not o.agrees:
+            good[o.point.index] = False
+    off_grid_bad = [o.point.coords for o in outcomes if o.point.index is None and not o.agrees]
+    spans = []
+    for a, (lo, hi) in zip(axes, box.axes):
+        ranges = [(i, j) for i in range(grid) for j in range(i, grid) if a[i] <= 1.0 <= a[j]]
+        spans.append([(i, j, (a[j] - a[i]) / (hi - lo) if hi > lo else 1.0) for i, j in ranges])
+    candidates = sorted(itertools.product(*spans), key=lambda c: -float(np.prod([s[2] for s in c])))
+    for cand in candidates:
+        if not good[tuple(slice(i, j + 1) for i, j, _ in cand)].all():
+            continue
+        found = Box(tuple((float(axes[k][i]), float(axes[k][j])) for k, (i, j, _) in enumerate(cand[:-1])),
+                    (float(axes[-1][cand[-1][0]]), float(axes[-1][cand[-1][1]])))
+        if not any(found.contains(c) for c in off_grid_bad):
+            return found
+    return None
+
+
+def region_text(box: Box, failures: list[Outcome], checked: int) -> str:
+    """Where the check failed: the box the failing points span, and the first of them one by one."""
+    coords = np.array([o.point.coords for o in failures])
+    span = Box(tuple((float(lo), float(hi)) for lo, hi in zip(coords.min(axis=0)[:-1], coords.max(axis=0)[:-1])),
+               (float(coords[:, -1].min()), float(coords[:, -1].max())))
+    lines = [f"onboard: the re-solver does not reproduce the certified ground optimum at {len(failures)} of "
+             f"{checked} checked points of the envelope {box.text()}; they span {span.text()}:"]
+    lines += [f"  {o.point.text()}: {o.why}" for o in failures[:FAILURES_LISTED]]
+    if len(failures) > FAILURES_LISTED:
+        lines.append(f"  ... and {len(failures) - FAILURES_LISTED} more")
+    return "\n".join(lines)
+
+
+def verify(spec, solution, files: dict[str, bytes], shrink: bool, bound=None) -> Verification:
+    """The check of the spec's envelope; EnvelopeError unless it passes (or, with `shrink`, a verified box exists)."""
+    o = spec.onboard
+    box = declared(o)
+    outcomes = check(spec, solution, files, bound)
+    failures = [x for x in outcomes if not x.agrees]
+    if not failures:
+        return Verification(box, box, o.precision, o.verify_grid, tuple(outcomes))
+    best = largest_box(box, o.verify_grid, outcomes)
+    text = region_text(box, failures, len(outcomes))
+    if not shrink or best is None:
+        hint = (f"\nthe largest verified box holding the nominal design is {best.text()} (--shrink-envelope writes it)"
+                if best is not None else "\nno verified box holds the nominal design")
+        raise EnvelopeError(text + hint)
+    return Verification(box, best, o.precision, o.verify_grid, tuple(outcomes))
+
+
+def with_envelope(spec, box: Box):
+    """The spec with its [onboard] envelope replaced by `box` (what --shrink-envelope generates for)."""
+    onboard = dataclasses.replace(spec.onboard, frequency_scale=box.frequency_scale,
+                                  displacement_scale=box.displacement_scale)
+    return dataclasses.replace(spec, onboard=onboard)

@@ -1,0 +1,107 @@
+"""The [onboard] envelope check of `jetshape generate` (envelope.py, docs/resolve.md "What is verified")."""
+import json
+import re
+from pathlib import Path
+
+import pytest
+
+from jetshape import cli, envelope
+
+from conftest import EXAMPLES
+
+SPECS = Path(__file__).parent / "specs"
+HUB = SPECS / "hub_appendage_onboard.toml"
+
+
+def _onboard(text: str, extra: str) -> str:
+    """The spec with `extra` keys added to (or replacing those of) its [onboard] section."""
+    head, onboard = text.split("[onboard]")
+    keys = {ln.split("=")[0].strip(): ln for ln in onboard.splitlines() if "=" in ln and not ln.lstrip().startswith("#")}
+    keys.update({ln.split("=")[0].strip(): ln for ln in extra.splitlines() if "=" in ln})
+    return head + "[onboard]\n" + "\n".join(keys.values()) + "\n"
+
+
+def _spec(tmp_path, source: Path, extra: str) -> Path:
+    p = tmp_path / source.name
+    p.write_text(_onboard(source.read_text(), extra))
+    return p
+
+
+@pytest.mark.parametrize("precision, tol", [("double", 1e-9), ("float", 1e-4)])
+def test_declared_envelope_verified_and_recorded(tmp_path, capsys, precision, tol):
+    extra = f'precision = "{precision}"\nverify_grid = 3\nverify_random = 2\n'
+    if precision == "float":
+        extra += "tolerance = 2e-5\n"
+    spec = _spec(tmp_path, EXAMPLES / "paper_case1_robust.toml", extra)
+    out = tmp_path / "out"
+    assert cli.main(["generate", str(spec), "-o", str(out), "--no-bound"]) == 0
+    v = json.loads((out / "manifest.json").read_text())["onboard_verification"]
+    assert v["points_checked"] == 3 * 3 + 2 and v["points_failed"] == 0 and not v["shrunk"]
+    assert v["verified_envelope"] == v["declared_envelope"] == {"frequency_scale": [[0.8, 1.25]],
+                                                               "displacement_scale": [0.5, 2.0]}
+    assert v["time_tolerance_s"] == tol and 0 <= v["max_time_error_s"] <= tol
+    assert 1 <= v["max_iterations"] <= 4 * 20
+    assert "envelope verified at 11 points" in capsys.readouterr().err
+
+
+def test_times_off_by_more_than_the_tolerance_fail(tmp_path, capsys, monkeypatch):
+    """Float on-board times are ~1e-6 s from the certified optimum's: within 1e-4 s, not within 1e-7 s."""
+    monkeypatch.setitem(envelope.TIME_TOL, "float", 1e-7)
+    extra = 'precision = "float"\ntolerance = 2e-5\nverify_grid = 2\nverify_random = 0\n'
+    spec = _spec(tmp_path, EXAMPLES / "paper_case1_robust.toml", extra)
+    assert cli.main(["generate", str(spec), "-o", str(tmp_path / "out"), "--no-bound"]) == 3
+    assert "on-board edge times" in capsys.readouterr().err
+
+
+def test_plant_whose_structure_changes_fails_naming_the_points(tmp_path, capsys):
+    spec = _spec(tmp_path, HUB, "verify_grid = 2\nverify_random = 0\n")
+    out = tmp_path / "out"
+    assert cli.main(["generate", str(spec), "-o", str(out)]) == 3
+    err = capsys.readouterr().err
+    assert "on-board envelope not verified, nothing written" in err
+    assert re.search(r"at [1-4] of 4 checked points", err)
+    # a corner the continuation from the nominal design does not reach, with the optimum the ground finds there
+    assert "frequency scale 0.8, displacement scale 0.5: on board E_" in err
+    assert "the certified optimum is 6.66363" in err
+    assert not out.exists()
+
+
+def test_shrink_envelope_writes_the_largest_verified_box(tmp_path, capsys):
+    # without continuation, 5 Newton iterations do not reach the largest moves at the lowest frequency
+    extra = "substeps = 1\nmax_iterations = 5\nverify_grid = 5\nverify_random = 4\n"
+    spec = _spec(tmp_path, EXAMPLES / "paper_case1_robust.toml", extra)
+    assert cli.main(["generate", str(spec), "-o", str(tmp_path / "refused"), "--no-bound"]) == 3
+    assert "--shrink-envelope writes it" in capsys.readouterr().err
+    out = tmp_path / "out"
+    assert cli.main(["generate", str(spec), "-o", str(out), "--no-bound", "--shrink-envelope"]) == 0
+    assert "ENVELOPE SHRUNK (--shrink-envelope)" in capsys.readouterr().err
+    v = json.loads((out / "manifest.json").read_text())["onboard_verification"]
+    assert v["shrunk"] and v["points_failed"] > 0
+    (flo, fhi), = v["verified_envelope"]["frequency_scale"]
+    dlo, dhi = v["verified_envelope"]["displacement_scale"]
+    assert 0.8 <= flo <= 1.0 <= fhi <= 1.25 and 0.5 <= dlo <= 1.0 <= dhi <= 2.0
+    assert (fhi - flo) * (dhi - dlo) < 0.45 * 1.5 and not (flo == 0.8 and dhi == 2.0)
+    # the re-solver refuses what lies outside the box it was generated for
+    c = (out / "pc1r_resolve.c").read_text()
+    assert f"disp_lo = {dlo!r};" in c and f"disp_hi = {dhi!r};" in c
+    assert v["points_in_verified_envelope"] >= 4
+
+
+def _outcome(coords, index, agrees):
+    return envelope.Outcome(envelope.Point(coords, index), "OK", 1, 1.0, 1.0, 0.0, "" if agrees else "x")
+
+
+def test_largest_box_by_hand():
+    """Grid 0.5, 0.75, 1, 1.25, 1.5 on both axes; the frequency 1.5 column and the corner (0.5, 0.5) fail.
+
+    The largest box holding (1, 1) is then [0.5, 1.25] x [0.75, 1.5] (volume 0.75 x 0.75 of the
+    declared); a failing random point at (0.6, 1.4) inside it leaves [0.75, 1.25] x [0.5, 1.5] (0.5 x 1).
+    """
+    box = envelope.Box(((0.5, 1.5),), (0.5, 1.5))
+    a = [0.5, 0.75, 1.0, 1.25, 1.5]
+    grid = [_outcome((a[i], a[j]), (i, j), not (i == 4 or (i, j) == (0, 0))) for i in range(5) for j in range(5)]
+    assert envelope.largest_box(box, 5, grid) == envelope.Box(((0.5, 1.25),), (0.75, 1.5))
+    off = grid + [_outcome((0.6, 1.4), None, False), _outcome((1.4, 0.6), None, True)]
+    assert envelope.largest_box(box, 5, off) == envelope.Box(((0.75, 1.25),), (0.5, 1.5))
+    none = [_outcome((a[i], a[j]), (i, j), (i, j) != (2, 2)) for i in range(5) for j in range(5)]
+    assert envelope.largest_box(box, 5, none) is None
