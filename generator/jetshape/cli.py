@@ -120,14 +120,14 @@ class SolveCommand:
 def report_envelope(verification) -> None:
     """One line on stderr: what the envelope check covered, and where it shrank the envelope."""
     v = verification.as_dict()
-    print(f"jetshape: envelope verified at {v['points_in_verified_envelope']} points (grid "
+    print(f"jetshape: envelope verified at {v['points_checked']} points (grid "
           f"{v['grid_points_per_axis']} per axis and random ones): on-board times within "
-          f"{v['max_time_error_s']:.2g} s of the certified optimum, at most {v['max_iterations']} Newton iterations",
-          file=sys.stderr)
+          f"{v['max_time_error_s']:.2g} s of the certified optimum, at most {v['max_iterations']} Newton iterations "
+          f"from a start table of {v['start_cells_per_axis']} cells per axis", file=sys.stderr)
     if verification.shrunk:
-        print(f"jetshape: ENVELOPE SHRUNK (--shrink-envelope): {len(verification.failures)} of "
-              f"{len(verification.outcomes)} points failed; generated for {verification.verified.text()} instead of "
-              f"the declared {verification.declared.text()}", file=sys.stderr)
+        print(f"jetshape: ENVELOPE SHRUNK (--shrink-envelope): {verification.declared_failures} points of the declared "
+              f"envelope failed; generated for {verification.verified.text()} instead of the declared "
+              f"{verification.declared.text()}", file=sys.stderr)
 
 
 class GenerateCommand:

@@ -320,10 +320,10 @@ def write_outputs(out_dir: str | Path, files: dict[str, bytes], inputs=()) -> tu
     return removed, kept
 
 
-def verify_envelope(spec, solution, shrink: bool = False, bound=None) -> envelope.Verification:
-    """The [onboard] envelope checked on the ground with the re-solver as it would be generated (envelope.py)."""
-    files = resolve_codegen.render(environment(), spec, solution, banner(spec))
-    return envelope.verify(spec, solution, files, shrink, bound)
+def verify_envelope(spec, solution, shrink: bool = False, bound=None):
+    """(Verification, spec to generate for): the [onboard] envelope checked on the ground (envelope.py)."""
+    env = environment()
+    return envelope.verify(spec, solution, lambda s: resolve_codegen.render(env, s, solution, banner(s)), shrink, bound)
 
 
 def generate(spec, solution, shrink_envelope: bool = False, bound=None):
@@ -337,7 +337,6 @@ def generate(spec, solution, shrink_envelope: bool = False, bound=None):
     schedule = quantize_mod.quantize(spec, solution)
     verification = None
     if spec.onboard is not None:
-        verification = verify_envelope(spec, solution, shrink_envelope, bound)
-        spec = envelope.with_envelope(spec, verification.verified)
+        verification, spec = verify_envelope(spec, solution, shrink_envelope, bound)
     return render(spec, solution, schedule, verification), verification
 

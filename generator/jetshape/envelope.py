@@ -12,7 +12,8 @@ answer must be the certified optimum at that point:
      (solve.attempt: exact simulation, then Pontryagin's conditions on the
      plant with its sensitivity states, which for this linear plant prove
      the schedule time-optimal over every switch structure);
-  2. the on-board edge times must be within TIME_TOL of the certified ones.
+  2. the time of every on-board transition (each jet opening or closing)
+     must be within TIME_TOL of the certified root's.
 
 Where the on-board solve fails, or its root does not certify, the full
 ground solver (solve.solve, multi-start plus the LP bound's structure
@@ -41,6 +42,9 @@ from .errors import EnvelopeError, NoSolution
 
 TIME_TOL = {"double": 1e-9, "float": 1e-4}  # s: an on-board edge time this close to the ground's agrees
 FAILURES_LISTED = 8  # failing points an error message names one by one
+CELL_CHOICES = (1, 2, 4, 8, 16)  # start-table cells per axis that onboard.cells = 0 tries, fewest first
+START_ITERATIONS = 4  # ... until no checked point takes more Newton iterations than this
+SHRINK_ROUNDS = 3  # --shrink-envelope: boxes tried, each checked again with its own start table
 
 
 @dataclass(frozen=True)
@@ -87,9 +91,7 @@ class Outcome:
     point: Point
     status: str  # the on-board status name ("OK", "E_ORDERING", ...)
     iterations: int  # on-board Newton iterations
-    ground_tf: float | None  # the certified optimum's t_f; None where the on-board root is not it
-    onboard_tf: float | None  # None: the on-board solve failed
-    error: float  # s, largest edge-time difference (inf when the edges do not correspond)
+    error: float  # s, largest transition-time difference from the certified root (inf: none to compare)
     why: str  # empty when the two agree
 
     @property
@@ -103,24 +105,18 @@ class Verification:
     verified: Box  # the declared box, or with --shrink-envelope the largest verified one
     precision: str
     grid: int
-    outcomes: tuple[Outcome, ...]
-
-    @property
-    def failures(self) -> list[Outcome]:
-        return [o for o in self.outcomes if not o.agrees]
+    cells: int  # start-table cells per axis
+    outcomes: tuple[Outcome, ...]  # the check of the verified envelope
+    declared_failures: int  # points of the declared envelope's check that failed
 
     @property
     def shrunk(self) -> bool:
         return self.verified != self.declared
 
-    def inside(self) -> list[Outcome]:
-        return [o for o in self.outcomes if self.verified.contains(o.point.coords)]
-
     def as_dict(self) -> dict:
         """The manifest's "onboard_verification": what was checked where, and how well it agreed."""
-        inside = self.inside()
-        errors = [o.error for o in inside]
-        iterations = [o.iterations for o in inside]
+        errors = [o.error for o in self.outcomes]
+        iterations = [o.iterations for o in self.outcomes]
         return {
             "declared_envelope": self.declared.as_dict(),
             "verified_envelope": self.verified.as_dict(),
@@ -129,8 +125,8 @@ class Verification:
             "time_tolerance_s": TIME_TOL[self.precision],
             "grid_points_per_axis": self.grid,
             "points_checked": len(self.outcomes),
-            "points_failed": len(self.failures),
-            "points_in_verified_envelope": len(inside),
+            "declared_points_failed": self.declared_failures,
+            "start_cells_per_axis": self.cells,
             "max_time_error_s": float(max(errors)),
             "max_iterations": int(max(iterations)),
             "mean_iterations": float(np.mean(iterations)),
@@ -252,27 +248,22 @@ class OnboardBuild:
 
 # ---------------------------------------------------------------- the check
 
-POLISH_ITERATIONS = 8
-POLISH_TOL = 1e-13
-
-
-def polish(system, z, p) -> np.ndarray:
-    """Newton in double on the on-board square system from the on-board root (a float root gains its digits)."""
-    z = np.array(z, dtype=float)
-    for _ in range(POLISH_ITERATIONS):
-        r = np.array(system.residual(z, p)).ravel()
-        if not np.all(np.isfinite(r)) or np.max(np.abs(r)) <= POLISH_TOL:
-            break
-        z = z - np.linalg.solve(np.array(system.jacobian(z, p)), r)
-    return z
-
-
 def pinned(problem, x) -> np.ndarray:
     """x with a pulse train's lead start exactly 0: the square system pins it, Newton leaves ~1e-25."""
     x = np.array(x, dtype=float)
     if isinstance(problem, Case2):
         x[problem.lead_start_index()] = 0.0
     return x
+
+
+def transition_times(system, x) -> np.ndarray:
+    """The time of every on-board transition (resolve_codegen.edge_time), s: what the quantizer rounds.
+
+    Compared rather than the Solution's edges, which merge edges that meet and
+    snap pulse ends to t_f by relative thresholds, so two roots 1e-13 s apart
+    may list a different number of them.
+    """
+    return np.array([float(resolve_codegen.edge_time(t.time, x, "double")) for t in system.transitions])
 
 
 def ground_text(spec, point: Point, bound) -> str:
@@ -288,40 +279,54 @@ def ground_text(spec, point: Point, bound) -> str:
     return f"the certified optimum is {sol.tf:.6f} s with {sol.times.size} edges ({sol.structure.source} structure)"
 
 
-def judge(spec, solution, system, point: Point, status: str, z, iterations: int, bound) -> Outcome:
-    """One point's outcome: is the on-board answer (status, z) the certified optimum there?"""
+def judge(spec, solution, system, point: Point, status: str, z, iterations: int, bound, explain=True) -> Outcome:
+    """One point's outcome: is the on-board answer (status, z) the certified optimum there?
+
+    A failure's message says what the ground solver finds there unless `explain` is off.
+    """
     from .solve import attempt, bounds_of
 
     tol = TIME_TOL[spec.onboard.precision]
+
+    def ground():
+        return ground_text(spec, point, bound) if explain else "not explained"
+
     if status != "OK":
-        return Outcome(point, status, iterations, None, None, float("inf"),
-                       f"on board {status}; {ground_text(spec, point, bound)}")
+        return Outcome(point, status, iterations, float("inf"), f"on board {status}; {ground()}")
     problem = resolve_codegen.problem_of(scaled_spec(spec, point), solution)
     x = np.asarray(z[:system.n_x], dtype=float)
-    times = problem.edges(x)[0]
     p = problem.params()  # the scaled plant's omegas and target, as the on-board code forms them
-    ref = attempt("onboard", problem, pinned(problem, polish(system, z, p)[:system.n_x]), bounds_of(spec.actuator))
+    root = pinned(problem, resolve_codegen.newton_root(system, z, p)[:system.n_x])
+    ref = attempt("onboard", problem, root, bounds_of(spec.actuator))
     if not ref.certified:
         why = ref.failed or ref.certificate.reason
-        return Outcome(point, status, iterations, None, float(times[-1]), float("inf"),
-                       f"on board {times[-1]:.6f} s, not the certified optimum ({why}); {ground_text(spec, point, bound)}")
-    ref_times = problem.edges(ref.x)[0]
-    error = float(np.max(np.abs(times - ref_times)))
+        return Outcome(point, status, iterations, float("inf"),
+                       f"on board {ref.tf:.6f} s, not the certified optimum ({why}); {ground()}")
+    error = float(np.max(np.abs(transition_times(system, x) - transition_times(system, ref.x))))
     if not error <= tol:
-        return Outcome(point, status, iterations, ref.tf, float(times[-1]), error,
+        return Outcome(point, status, iterations, error,
                        f"on-board edge times {error:.3g} s from the certified optimum's ({ref.tf:.9f} s)")
-    return Outcome(point, status, iterations, ref.tf, float(times[-1]), error, "")
+    return Outcome(point, status, iterations, error, "")
 
 
-def check(spec, solution, files: dict[str, bytes], bound=None) -> list[Outcome]:
-    """Every point's outcome; `files` the rendered re-solver for (spec, solution)."""
+def check(spec, solution, files: dict[str, bytes], bound=None, max_iterations=None) -> list[Outcome]:
+    """Every point's outcome; `files` the rendered re-solver for (spec, solution).
+
+    With `max_iterations` (a finer start table is to follow), stops at the
+    first point that takes more or fails, unexplained, and returns the
+    outcomes so far.
+    """
     system = resolve_codegen.square_system(spec, solution)
     build = OnboardBuild(files, spec.prefix, system.n_z)
     try:
         out = []
         for point in points(spec.onboard, int(spec.sha256[:16], 16)):
             status, z, iterations = build.solve(point)
-            out.append(judge(spec, solution, system, point, status, z, iterations, bound))
+            if max_iterations is not None and iterations > max_iterations:
+                return out
+            out.append(judge(spec, solution, system, point, status, z, iterations, bound, max_iterations is None))
+            if max_iterations is not None and not out[-1].agrees:
+                return out
         return out
     finally:
         build.close()
@@ -364,21 +369,57 @@ def region_text(box: Box, failures: list[Outcome], checked: int) -> str:
     return "\n".join(lines)
 
 
-def verify(spec, solution, files: dict[str, bytes], shrink: bool, bound=None) -> Verification:
-    """The check of the spec's envelope; EnvelopeError unless it passes (or, with `shrink`, a verified box exists)."""
+def failures(outcomes: list[Outcome]) -> list[Outcome]:
+    return [o for o in outcomes if not o.agrees]
+
+
+def with_cells(spec, cells: int):
+    return dataclasses.replace(spec, onboard=dataclasses.replace(spec.onboard, cells=cells))
+
+
+def checked(spec, solution, render, bound):
+    """(spec with its start-table cells chosen, the check's outcomes).
+
+    The spec's onboard.cells, or for 0 the fewest of CELL_CHOICES with which
+    every point agrees within START_ITERATIONS Newton iterations (else the
+    most). `render(spec)` gives the re-solver's files for a spec.
+    """
+    choices = (spec.onboard.cells,) if spec.onboard.cells else CELL_CHOICES
+    for cells in choices:
+        chosen = with_cells(spec, cells)
+        more = START_ITERATIONS if cells != choices[-1] else None  # a finer table follows: stop at the first slow point
+        outcomes = check(chosen, solution, render(chosen), bound, more)
+        if len(outcomes) == len(points(spec.onboard, 0)) and not failures(outcomes) and \
+                max(o.iterations for o in outcomes) <= START_ITERATIONS:
+            break
+    return chosen, outcomes
+
+
+def verify(spec, solution, render, shrink: bool, bound=None):
+    """(Verification, the spec to generate for: cells chosen, with `shrink` perhaps a smaller envelope).
+
+    EnvelopeError unless the declared envelope verifies or, with `shrink`, a
+    verified box holding the nominal design is found (each box tried is
+    checked again with its own start table).
+    """
     o = spec.onboard
     box = declared(o)
-    outcomes = check(spec, solution, files, bound)
-    failures = [x for x in outcomes if not x.agrees]
-    if not failures:
-        return Verification(box, box, o.precision, o.verify_grid, tuple(outcomes))
-    best = largest_box(box, o.verify_grid, outcomes)
-    text = region_text(box, failures, len(outcomes))
-    if not shrink or best is None:
-        hint = (f"\nthe largest verified box holding the nominal design is {best.text()} (--shrink-envelope writes it)"
-                if best is not None else "\nno verified box holds the nominal design")
-        raise EnvelopeError(text + hint)
-    return Verification(box, best, o.precision, o.verify_grid, tuple(outcomes))
+    chosen, outcomes = checked(spec, solution, render, bound)
+    first = len(failures(outcomes))
+    for _ in range(SHRINK_ROUNDS if shrink else 0):
+        best = largest_box(declared(chosen.onboard), o.verify_grid, outcomes) if failures(outcomes) else None
+        if best is None:
+            break
+        chosen, outcomes = checked(with_envelope(spec, best), solution, render, bound)
+    bad = failures(outcomes)
+    if bad:
+        best = largest_box(declared(chosen.onboard), o.verify_grid, outcomes)
+        hint = ("\nno verified box holds the nominal design" if best is None else
+                f"\nthe largest verified box holding the nominal design is {best.text()}"
+                + (" (--shrink-envelope writes it)" if not shrink else ""))
+        raise EnvelopeError(region_text(declared(chosen.onboard), bad, len(outcomes)) + hint)
+    return Verification(box, declared(chosen.onboard), o.precision, o.verify_grid, chosen.onboard.cells,
+                        tuple(outcomes), first), chosen
 
 
 def with_envelope(spec, box: Box):

@@ -26,6 +26,7 @@ multipliers, sign-adjusted, so a change of active set is caught.
 """
 from __future__ import annotations
 
+import itertools
 import re
 import tempfile
 from dataclasses import dataclass
@@ -244,6 +245,49 @@ def square_system(spec, solution) -> SquareSystem:
     return _case2_system(problem, solution, spec)
 
 
+# ------------------------------------------------------------- start table
+
+NEWTON_ITERATIONS = 8
+NEWTON_TOL = 1e-13
+CONTINUATION_STEPS = 8  # from the nominal root to a cell's centre, on the ground
+
+
+def newton_root(system: SquareSystem, z, p) -> np.ndarray:
+    """Newton in double on the square system from z (a float root gains its digits)."""
+    z = np.array(z, dtype=float)
+    for _ in range(NEWTON_ITERATIONS):
+        r = np.array(system.residual(z, p)).ravel()
+        if not np.all(np.isfinite(r)) or np.max(np.abs(r)) <= NEWTON_TOL:
+            break
+        z = z - np.linalg.solve(np.array(system.jacobian(z, p)), r)
+    return z
+
+
+def cell_centres(onboard, cells: int) -> list[tuple[float, ...]]:
+    """Scales at the centre of every start-table cell, in the C's order (row-major, the move's axis last)."""
+    axes = [tuple(r) for r in onboard.frequency_scale] + [tuple(onboard.displacement_scale)]
+    ticks = [[lo + (i + 0.5) * (hi - lo) / cells for i in range(cells)] for lo, hi in axes]
+    return [tuple(c) for c in itertools.product(*ticks)]
+
+
+def start_table(system: SquareSystem, spec, solution, cells: int) -> np.ndarray:
+    """(cells^(n_flex+1), n_z): the root at each cell's centre, followed there from the nominal root.
+
+    A centre the ground continuation does not reach keeps the nominal root;
+    the envelope check (envelope.py) then finds the points of that cell.
+    """
+    problem = problem_of(spec, solution)
+    rows = []
+    for centre in cell_centres(spec.onboard, cells):
+        p = params(problem, spec, centre[:-1], centre[-1])
+        z = system.z0
+        for j in range(1, CONTINUATION_STEPS + 1):
+            z = newton_root(system, z, system.p0 + (p - system.p0) * j / CONTINUATION_STEPS)
+        r = np.array(system.residual(z, p)).ravel()
+        rows.append(z if np.all(np.isfinite(r)) and np.max(np.abs(r)) <= 1e-10 else system.z0)
+    return np.array(rows)
+
+
 # ------------------------------------------------------------ on-board mirror
 
 
@@ -419,7 +463,9 @@ def context(spec, solution, system: SquareSystem, banner: str) -> dict:
         "n_check": system.n_check,
         "n_flex": spec.plant.n_flex,
         "case": system.case,
-        "z0": [c_real(v, prec) for v in system.z0],
+        "cells": o.cells,
+        "n_cells": o.cells ** (spec.plant.n_flex + 1),
+        "start": [[c_real(v, prec) for v in row] for row in start_table(system, spec, solution, o.cells)],
         "omega0": [c_real(spec.plant.omega[m], prec) for m in problem.modes],
         "modes": list(problem.modes),
         "target0": c_real(spec.plant.rigid_target, prec),
@@ -455,6 +501,8 @@ def render(env, spec, solution, banner: str) -> dict[str, bytes]:
     """Every re-solver file, name -> bytes (empty without [onboard])."""
     if spec.onboard is None:
         return {}
+    if spec.onboard.cells < 1:
+        raise ValueError("onboard.cells: the start table is chosen by the envelope check (envelope.verify) first")
     system = square_system(spec, solution)
     files = casadi_sources(system, spec.prefix, spec.onboard.precision, banner)
     ctx = context(spec, solution, system, banner)

@@ -141,9 +141,10 @@ SCHEMA: dict[str, dict[str, Field]] = {
         "frequency_scale": Field("ranges", "lowest and highest scale of the flexible frequencies the spacecraft may re-solve for: [lo, hi] for every flexible mode, or one [lo, hi] per mode", "1", required=True, ge=MIN_SCALE, le=10),
         "displacement_scale": Field("floats", "lowest and highest scale of the rigid move (slew angle) the spacecraft may re-solve for: [lo, hi]", "1", required=True, ge=MIN_SCALE, le=10),
         "precision": Field("str", "real type of the generated re-solver", default="double", choices=("double", "float")),
-        "max_iterations": Field("int", "Newton iteration cap per continuation sub-step", default=20, ge=1, le=200),
+        "max_iterations": Field("int", "Newton iteration cap per sub-step", default=20, ge=1, le=200),
         "tolerance": Field("float", "max-norm of the dimensionless residual that counts as converged; default 1e-12 (double), 2e-5 (float)", "1", gt=0, le=1e-2),
-        "substeps": Field("int", "continuation sub-steps from the nominal parameters to the new ones", default=4, ge=1, le=64),
+        "substeps": Field("int", "continuation sub-steps from the start cell's centre to the new parameters (1: Newton at the new parameters from the cell's root)", default=1, ge=1, le=64),
+        "cells": Field("int", "start-table cells per axis of the envelope; 0: the fewest of 1, 2, 4, 8, 16 with which every checked point converges in at most 4 Newton iterations", default=0, ge=0, le=16),
         "verify_grid": Field("int", "points per axis of the grid on which `generate` verifies the envelope (one axis per flexible mode, one for the move)", default=5, ge=2, le=65),
         "verify_random": Field("int", "random points inside the envelope, off the grid, that `generate` verifies as well", default=8, ge=0, le=10000),
     },
@@ -179,6 +180,7 @@ class Onboard:
     max_iterations: int  # per sub-step
     tolerance: float
     substeps: int
+    cells: int  # start-table cells per axis; 0 until generate chooses them (envelope.py)
     verify_grid: int  # points per axis of the ground check (envelope.py)
     verify_random: int  # random off-grid points of the ground check
 
@@ -563,7 +565,8 @@ def _onboard(o: dict, plant: Plant) -> Onboard:
     tol = float(o.get("tolerance", DEFAULT_TOLERANCE[precision]))
     if tol < MIN_TOLERANCE[precision]:
         raise SpecError("onboard.tolerance", f"must be >= {MIN_TOLERANCE[precision]:g} for precision = {precision!r} (got {tol!r})")
-    return Onboard(freq, disp, precision, o["max_iterations"], tol, o["substeps"], o["verify_grid"], o["verify_random"])
+    return Onboard(freq, disp, precision, o["max_iterations"], tol, o["substeps"], o["cells"], o["verify_grid"],
+                   o["verify_random"])
 
 
 def normalised_hash(doc: dict) -> str:

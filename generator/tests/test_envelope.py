@@ -36,12 +36,17 @@ def test_declared_envelope_verified_and_recorded(tmp_path, capsys, precision, to
     out = tmp_path / "out"
     assert cli.main(["generate", str(spec), "-o", str(out), "--no-bound"]) == 0
     v = json.loads((out / "manifest.json").read_text())["onboard_verification"]
-    assert v["points_checked"] == 3 * 3 + 2 and v["points_failed"] == 0 and not v["shrunk"]
+    assert v["points_checked"] == 3 * 3 + 2 and v["declared_points_failed"] == 0 and not v["shrunk"]
     assert v["verified_envelope"] == v["declared_envelope"] == {"frequency_scale": [[0.8, 1.25]],
                                                                "displacement_scale": [0.5, 2.0]}
     assert v["time_tolerance_s"] == tol and 0 <= v["max_time_error_s"] <= tol
-    assert 1 <= v["max_iterations"] <= 4 * 20
+    # Newton from the start table's root of the point's cell: at most 4 iterations, no continuation walk
+    assert 1 <= v["max_iterations"] <= 4 and v["start_cells_per_axis"] in (1, 2, 4, 8, 16)
     assert "envelope verified at 11 points" in capsys.readouterr().err
+    c = (out / "pc1r_resolve.c").read_text()
+    cells = v["start_cells_per_axis"]
+    assert f"#define PC1R_RESOLVE_CELLS {cells}u" in (out / "pc1r_resolve.h").read_text()
+    assert c.count("\n    { ", c.index("start[PC1R_RESOLVE_CELLS_TOTAL]")) >= cells ** 2
 
 
 def test_times_off_by_more_than_the_tolerance_fail(tmp_path, capsys, monkeypatch):
@@ -67,8 +72,8 @@ def test_plant_whose_structure_changes_fails_naming_the_points(tmp_path, capsys)
 
 
 def test_shrink_envelope_writes_the_largest_verified_box(tmp_path, capsys):
-    # without continuation, 5 Newton iterations do not reach the largest moves at the lowest frequency
-    extra = "substeps = 1\nmax_iterations = 5\nverify_grid = 5\nverify_random = 4\n"
+    # one start root for a wide envelope and 5 Newton iterations: the largest moves are not reached
+    extra = "cells = 1\nmax_iterations = 5\ndisplacement_scale = [0.5, 3.0]\nverify_grid = 5\nverify_random = 4\n"
     spec = _spec(tmp_path, EXAMPLES / "paper_case1_robust.toml", extra)
     assert cli.main(["generate", str(spec), "-o", str(tmp_path / "refused"), "--no-bound"]) == 3
     assert "--shrink-envelope writes it" in capsys.readouterr().err
@@ -76,19 +81,18 @@ def test_shrink_envelope_writes_the_largest_verified_box(tmp_path, capsys):
     assert cli.main(["generate", str(spec), "-o", str(out), "--no-bound", "--shrink-envelope"]) == 0
     assert "ENVELOPE SHRUNK (--shrink-envelope)" in capsys.readouterr().err
     v = json.loads((out / "manifest.json").read_text())["onboard_verification"]
-    assert v["shrunk"] and v["points_failed"] > 0
+    assert v["shrunk"] and v["declared_points_failed"] > 0 and v["points_checked"] == 29
     (flo, fhi), = v["verified_envelope"]["frequency_scale"]
     dlo, dhi = v["verified_envelope"]["displacement_scale"]
-    assert 0.8 <= flo <= 1.0 <= fhi <= 1.25 and 0.5 <= dlo <= 1.0 <= dhi <= 2.0
-    assert (fhi - flo) * (dhi - dlo) < 0.45 * 1.5 and not (flo == 0.8 and dhi == 2.0)
+    assert 0.8 <= flo <= 1.0 <= fhi <= 1.25 and 0.5 <= dlo <= 1.0 <= dhi <= 3.0
+    assert (fhi - flo) * (dhi - dlo) < 0.45 * 2.5
     # the re-solver refuses what lies outside the box it was generated for
     c = (out / "pc1r_resolve.c").read_text()
     assert f"disp_lo = {dlo!r};" in c and f"disp_hi = {dhi!r};" in c
-    assert v["points_in_verified_envelope"] >= 4
 
 
 def _outcome(coords, index, agrees):
-    return envelope.Outcome(envelope.Point(coords, index), "OK", 1, 1.0, 1.0, 0.0, "" if agrees else "x")
+    return envelope.Outcome(envelope.Point(coords, index), "OK", 1, 0.0, "" if agrees else "x")
 
 
 def test_largest_box_by_hand():

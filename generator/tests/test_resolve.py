@@ -26,10 +26,10 @@ def test_onboard_section_parsed_with_defaults():
     o = s.onboard
     assert o.frequency_scale == ((0.8, 1.25),)
     assert o.displacement_scale == (0.5, 2.0)
-    assert (o.precision, o.max_iterations, o.tolerance, o.substeps) == ("double", 20, 1e-12, 4)
+    assert (o.precision, o.max_iterations, o.tolerance, o.substeps, o.cells) == ("double", 20, 1e-12, 1, 0)
     doc = {**_doc(), "onboard": {"frequency_scale": [0.9, 1.1], "displacement_scale": [1.0, 1.0], "precision": "float"}}
     o = spec.parse(doc).onboard
-    assert o.tolerance == spec.DEFAULT_TOLERANCE["float"] and o.substeps == 4 and o.max_iterations == 20
+    assert o.tolerance == spec.DEFAULT_TOLERANCE["float"] and o.substeps == 1 and o.max_iterations == 20
 
 
 def _doc():

@@ -3,6 +3,10 @@
 # float plus expected.h (grid across the envelope, from the Python solver);
 # test_resolve.c is compiled against each. The generated re-solver sources
 # are held to the project's flags, plus -Wdouble-promotion in float builds.
+# Precisions to test (host_tests/target tests float only: the Cortex-M4F's FPU).
+if(NOT DEFINED JETSHAPE_RESOLVE_REALS)
+  set(JETSHAPE_RESOLVE_REALS double float)
+endif()
 if(NOT JETSHAPE_PYTHON)
   message(WARNING "jetshape: JETSHAPE_PYTHON not set; re-solver tests skipped")
   return()
@@ -38,7 +42,10 @@ foreach(_spec IN LISTS _jet_specs)
     DEPENDS "${_spec}" ${_jet_rs_deps}
     COMMENT "jetshape: re-solver and expected grid for ${_name}.toml"
     VERBATIM)
-  foreach(_real double float)
+  # One target runs the generator; the tests of both precisions wait for it
+  # (else each would run the rule itself, concurrently, over the same files).
+  add_custom_target(resolve_sources_${_name} DEPENDS ${_outputs})
+  foreach(_real IN LISTS JETSHAPE_RESOLVE_REALS)
     set(_dir "${_out}/${_real}")
     set(_gen "${_dir}/${_prefix}_resolve.c" "${_dir}/${_prefix}_resolve_casadi.c")
     jet_add_unity_test(NAME test_resolve_${_name}_${_real}
@@ -46,7 +53,13 @@ foreach(_spec IN LISTS _jet_specs)
               "${_dir}/expected.h"
       INCLUDE_DIRS "${_dir}"
       LABELS resolve)
-    if(_real STREQUAL "float")
+    foreach(_test test_resolve_${_name}_${_real} target_test_resolve_${_name}_${_real})
+      if(TARGET ${_test})
+        add_dependencies(${_test} resolve_sources_${_name})
+      endif()
+    endforeach()
+    # (on the target every source already has -Wdouble-promotion, and the test another name)
+    if(_real STREQUAL "float" AND TARGET test_resolve_${_name}_${_real})
       set_source_files_properties(${_gen} TARGET_DIRECTORY test_resolve_${_name}_${_real}
         PROPERTIES COMPILE_OPTIONS "-Wdouble-promotion")
     endif()

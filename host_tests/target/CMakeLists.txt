@@ -160,7 +160,8 @@ else()
 endif()
 
 # The generated-table tests (host_tests/generated/, which runs
-# `jetshape generate` on every example spec): the same CMakeLists.txt, with
+# `jetshape generate` on every example spec) and the re-solver tests
+# (host_tests/resolve/, float): the same CMakeLists.txt files, with
 # jet_add_unity_test meaning "for the target" here.
 option(JETSHAPE_TARGET_GENERATED_TESTS
   "Also run host_tests/generated on the target (needs JETSHAPE_PYTHON with jetshape)" ON)
@@ -174,4 +175,7 @@ if(JETSHAPE_TARGET_GENERATED_TESTS AND EXISTS "${_jet_host_tests}/generated/CMak
     endif()
   endfunction()
   add_subdirectory("${_jet_host_tests}/generated" "${CMAKE_CURRENT_BINARY_DIR}/generated")
+  # The re-solver tests (host_tests/resolve/) in float, the precision of the board's FPU.
+  set(JETSHAPE_RESOLVE_REALS float)
+  add_subdirectory("${_jet_host_tests}/resolve" "${CMAKE_CURRENT_BINARY_DIR}/resolve")
 endif()
