@@ -357,15 +357,23 @@ def onboard_edges(system: SquareSystem, x, spec, real: str):
 _FLOAT_LITERAL = re.compile(r"(?<![\w.])((?:\d+\.\d*|\.\d+)(?:[eE][+-]?\d+)?|\d+[eE][+-]?\d+)(?![\w.])")
 
 
+# C99 <math.h> functions CasADi's code may call; the float build calls their f versions.
+_MATH_CALL = re.compile(r"(?<![\w.])(sin|cos|tan|asin|acos|atan|atan2|sinh|cosh|tanh|exp|log|sqrt|pow|fabs|"
+                        r"floor|ceil|fmin|fmax|fmod|erf|hypot)\(")
+
+
 def _c_float_body(code: str) -> str:
-    """Suffix every floating literal in CasADi's statements with f (comments and directives untouched)."""
+    """CasADi's statements in float: every floating literal suffixed f, every math call its f version
+    (sinf, cosf, ...; comments and directives untouched). Explicit names rather than <tgmath.h>, whose
+    newlib version needs the complex long double functions newlib lacks."""
     out = []
     for line in code.splitlines(keepends=True):
         stripped = line.lstrip()
         if stripped.startswith(("/*", "*", "#")):
             out.append(line)
         else:
-            out.append(_FLOAT_LITERAL.sub(lambda m: m.group(1) + "f", line))
+            line = _FLOAT_LITERAL.sub(lambda m: m.group(1) + "f", line)
+            out.append(_MATH_CALL.sub(lambda m: m.group(1) + "f(", line))
     text = "".join(out)
     for line in text.splitlines():
         if not line.lstrip().startswith(("/*", "*", "#")):
@@ -393,7 +401,7 @@ def casadi_sources(system: SquareSystem, prefix: str, precision: str, banner: st
         "main": False,
         "mex": False,
         "cpp": False,
-        "include_math": False,  # our preamble includes the right one (tgmath.h for float)
+        "include_math": False,  # our preamble includes math.h (float: after the f-suffixing)
         "verbose": False,
         "indent": 2,
     }
@@ -404,14 +412,14 @@ def casadi_sources(system: SquareSystem, prefix: str, precision: str, banner: st
         cg.generate(d + "/")
         c_text = Path(d, f"{base}.c").read_text()
         h_text = Path(d, f"{base}.h").read_text()
-    math_h = "tgmath.h" if precision == "float" else "math.h"
+    math_h = "math.h"
     why = (
         "/*\n"
         " * CasADi's generated functions take (arg, res, iw, w, mem) whether they use\n"
         " * them or not, so -Wunused-parameter is relaxed for this file only (and\n"
         " * only that warning). "
-        + ("Float build: <tgmath.h> makes sin/cos the float versions\n"
-           " * and jetshape suffixed every literal with f: no double arithmetic.\n" if precision == "float"
+        + ("Float build: jetshape made every math call its float version\n"
+           " * (sinf, cosf, ...) and suffixed every literal with f: no double arithmetic.\n" if precision == "float"
            else "Double build.\n")
         + " */\n"
     )

@@ -111,7 +111,8 @@ def test_float_code_has_no_double(generated):
         for ln in body:
             ln = re.sub(r"RS_C\([^)]*\)", "", ln)  # RS_C(x) pastes the f suffix on
             assert not re.search(r"(?<![\w.])(?:\d+\.\d*|\.\d+)(?:[eE][+-]?\d+)?(?![\w.f])", ln), ln
-    assert "#include <tgmath.h>" in f.joinpath("pc1r_resolve_casadi.c").read_text()
+    casadi_c = f.joinpath("pc1r_resolve_casadi.c").read_text()
+    assert "sinf(" in casadi_c and "cosf(" in casadi_c and not re.search(r"(?<![\w.])(sin|cos)\(", casadi_c)
     assert "typedef float pc1r_real_t;" in f.joinpath("pc1r_resolve.h").read_text()
 
 
@@ -129,6 +130,8 @@ def test_casadi_float_literal_rewrite():
     out = resolve_codegen._c_float_body(code)
     assert "a0=2.f;" in out and "5.0000000000000000e-01f" in out and "1.4142135623730951f" in out
     assert "CasADi 3.8.2 */" in out and "*major = 3;" in out
+    calls = resolve_codegen._c_float_body("  a3=sin(a2);\n  a4=casadi_sq(a3);\n  a5=(cos(a4)+sqrt(a5));\n/* sin(x) */\n")
+    assert calls == "  a3=sinf(a2);\n  a4=casadi_sq(a3);\n  a5=(cosf(a4)+sqrtf(a5));\n/* sin(x) */\n"
 
 
 @pytest.fixture(scope="module")
