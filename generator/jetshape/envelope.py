@@ -283,6 +283,8 @@ def judge(spec, solution, system, point: Point, status: str, z, iterations: int,
     """One point's outcome: is the on-board answer (status, z) the certified optimum there?
 
     A failure's message says what the ground solver finds there unless `explain` is off.
+    For a solution shipped uncertified (--allow-uncertified) the certificate is not
+    asked of the on-board roots either, only the independent checks.
     """
     from .solve import attempt, bounds_of
 
@@ -298,7 +300,7 @@ def judge(spec, solution, system, point: Point, status: str, z, iterations: int,
     p = problem.params()  # the scaled plant's omegas and target, as the on-board code forms them
     root = pinned(problem, resolve_codegen.newton_root(system, z, p)[:system.n_x])
     ref = attempt("onboard", problem, root, bounds_of(spec.actuator))
-    if not ref.certified:
+    if not (ref.certified if solution.shippable else ref.failed is None):
         why = ref.failed or ref.certificate.reason
         return Outcome(point, status, iterations, float("inf"),
                        f"on board {ref.tf:.6f} s, not the certified optimum ({why}); {ground()}")
