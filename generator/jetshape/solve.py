@@ -359,7 +359,8 @@ class Attempt:
         return self.failed is None and self.certificate.certified
 
 
-def _attempt(source: str, problem, x: np.ndarray, bounds) -> Attempt:
+def attempt(source: str, problem, x: np.ndarray, bounds) -> Attempt:
+    """x as a candidate root of `problem`: its independent checks and its optimality certificate."""
     checks = check_root(problem, x)
     times, levels = problem.edges(x)
     cert = certify.certify(problem.plant, problem.modes, problem.orders, times, levels, bounds)
@@ -402,7 +403,7 @@ def _structure_search(spec, modes, bounds, bracket, best: Attempt | None):
         bound = lpbound.least_time(spec.plant, modes, spec.orders, bounds, (lower, upper), pieces)
         found = structure.search(spec.plant, modes, spec.orders, bounds, bound)
         if found.x is not None:
-            attempts.append(_attempt("lp", found.problem, found.x, bounds))
+            attempts.append(attempt("lp", found.problem, found.x, bounds))
             attempts += _grown(spec, modes, bounds, attempts[-1])
             if attempts[-1].certified and within(attempts[-1].tf, bound):
                 break
@@ -413,21 +414,21 @@ def _structure_search(spec, modes, bounds, bracket, best: Attempt | None):
     return bound, attempts
 
 
-def _grown(spec, modes, bounds, attempt: Attempt) -> list[Attempt]:
+def _grown(spec, modes, bounds, failed: Attempt) -> list[Attempt]:
     """Attempts on the structures that failed certificates' switching functions ask for, in turn."""
     w = max((float(spec.plant.omega[i]) for i in modes), default=0.0)
     grown = []
     for _ in range(GROW_STEPS):
-        cert = attempt.certificate
-        if attempt.certified or cert.costate is None:
+        cert = failed.certificate
+        if failed.certified or cert.costate is None:
             break
-        count = int(max(MIN_GROW_SAMPLES, np.ceil(attempt.tf * w / (2 * np.pi) * GROW_SAMPLES_PER_PERIOD)))
+        count = int(max(MIN_GROW_SAMPLES, np.ceil(failed.tf * w / (2 * np.pi) * GROW_SAMPLES_PER_PERIOD)))
         found = structure.refine_dropping(*structure.from_costate(
-            spec.plant, modes, spec.orders, bounds, attempt.tf, cert.costate, count))
+            spec.plant, modes, spec.orders, bounds, failed.tf, cert.costate, count))
         if found.x is None:
             break
-        attempt = _attempt("lp", found.problem, found.x, bounds)
-        grown.append(attempt)
+        failed = attempt("lp", found.problem, found.x, bounds)
+        grown.append(failed)
     return grown
 
 
@@ -444,7 +445,7 @@ def solve(spec, bound: bool | None = None) -> Solution:
     bounds = bounds_of(spec.actuator)
     problem = make_problem(spec.plant, spec.actuator, spec.orders, spec.pulses_per_jet)
     roots = find_roots(problem, spec.seeds, spec.seed)
-    attempts = [_attempt("paper", problem, roots.x[0], bounds)] if roots.x else []
+    attempts = [attempt("paper", problem, roots.x[0], bounds)] if roots.x else []
     paper = attempts[0] if attempts else None
     bracket = time_bracket(spec.plant, spec.orders, problem.modes)
     lp = None

@@ -107,6 +107,7 @@ endfunction()
 # ---------------------------------------------------------------------------
 # Tests: the host test sources, unchanged.
 #   test_scheduler.c  - runtime only
+#   test_solver_core.c - the re-solver's LU and Newton, in float
 #   test_table.c      - runtime + the table-image vectors, which Python writes
 #                       at build time as a C header and the test compiles in:
 #                       no file I/O on the target
@@ -120,6 +121,11 @@ endfunction()
 jet_add_target_test(NAME target_test_scheduler
   SOURCES "${_jet_host_tests}/test_scheduler.c"
   LABELS scheduler)
+# The re-solver's solver core in float, the Cortex-M4F's precision.
+jet_add_target_test(NAME target_test_solver_core_float
+  SOURCES "${_jet_host_tests}/test_solver_core.c"
+  LABELS resolve)
+target_compile_definitions(target_test_solver_core_float PRIVATE JET_REAL_FLOAT=1)
 
 if(JETSHAPE_PYTHON)
   set(_jet_vec_python "${JETSHAPE_PYTHON}")
@@ -154,7 +160,8 @@ else()
 endif()
 
 # The generated-table tests (host_tests/generated/, which runs
-# `jetshape generate` on every example spec): the same CMakeLists.txt, with
+# `jetshape generate` on every example spec) and the re-solver tests
+# (host_tests/resolve/, float): the same CMakeLists.txt files, with
 # jet_add_unity_test meaning "for the target" here.
 option(JETSHAPE_TARGET_GENERATED_TESTS
   "Also run host_tests/generated on the target (needs JETSHAPE_PYTHON with jetshape)" ON)
@@ -168,4 +175,7 @@ if(JETSHAPE_TARGET_GENERATED_TESTS AND EXISTS "${_jet_host_tests}/generated/CMak
     endif()
   endfunction()
   add_subdirectory("${_jet_host_tests}/generated" "${CMAKE_CURRENT_BINARY_DIR}/generated")
+  # The re-solver tests (host_tests/resolve/) in float, the precision of the board's FPU.
+  set(JETSHAPE_RESOLVE_REALS float)
+  add_subdirectory("${_jet_host_tests}/resolve" "${CMAKE_CURRENT_BINARY_DIR}/resolve")
 endif()
