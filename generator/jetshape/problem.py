@@ -6,16 +6,25 @@ du_e. For the rest-to-rest move every constraint is a moment of those edges
 
     rigid velocity   sum_e (phi_0 . du_e) (t_f - t_e)          = 0
     rigid position   sum_e (phi_0 . du_e) (t_f - t_e)^2 / 2    = target
-    mode i, order m  sum_e (phi_i . du_e) s_e^m exp(-j w_i s_e) = 0,  s_e = t_e - t_f/2
+    mode i, order m  sum_e (phi_i . du_e) s_e^m exp(-j w_d s_e) d_e = 0,  s_e = t_e - t_f/2
 
-(the order-m line is the m-th frequency derivative of the residual
-vibration). Residuals are made dimensionless: positions relative to the
-target, velocities times t_f / target, and the order-m sum with (w_i s_e)^m.
+with w_d = w_i sqrt(1 - zeta_i^2) and d_e = exp(-zeta_i w_i (t_f - t_e)), the
+decay of a damped mode's ring from t_e to t_f (undamped: w_d = w, d_e = 1).
+The summand is exp(-zeta w t_f / 2) exp(w kappa s_e), kappa = zeta - j w_d / w:
+the common factor does not move the zeros, and with zeta held fixed the m-th
+frequency derivative of exp(w kappa s_e) is (kappa s_e)^m times it, so the
+order-m line is the m-th frequency derivative of the residual vibration once
+the lower orders vanish. Residuals are made dimensionless: positions relative
+to the target, velocities times t_f / target, and the order-m sum with
+(w_i s_e)^m.
 
-Case 1 (one two-sided input) is symmetric about t_f/2, so the velocity,
-the imaginary part of even orders and the real part of odd orders vanish
-identically and the remaining system is square (Eq. 35). Case 2 (two
-one-sided inputs) keeps every real and imaginary part and minimises t_f.
+Case 1 (one two-sided input) on an undamped plant is symmetric about t_f/2,
+so the velocity, the imaginary part of even orders and the real part of odd
+orders vanish identically and the remaining system is square (Eq. 35).
+Damping breaks that symmetry: a damped case 1 is the paper's switch count as
+a general Structure (solve.make_problem), whose full system is square too.
+Case 2 (two one-sided inputs) keeps every real and imaginary part and
+minimises t_f.
 """
 from __future__ import annotations
 
@@ -28,13 +37,21 @@ import numpy as np
 from .plant import Plant
 
 
-def _moment(times, coeffs, omega, center, order, unit=None):
-    """Complex moment sum_e c_e (a s_e)^m exp(-j w s_e), as (real, imag); a = unit, or w by default."""
+def _moment(times, coeffs, omega, center, order, unit=None, zeta=0.0):
+    """Complex moment sum_e c_e (a s_e)^m exp(-j w_d s_e) d_e, as (real, imag); a = unit, or w by default.
+
+    zeta = 0 builds exactly the undamped expression (no decay factor at all).
+    """
     re = 0
     im = 0
     for t, c in zip(times, coeffs):
         ws = omega * (t - center)
         weight = c * (ws if unit is None else unit * (t - center)) ** order if order else c
+        if zeta:
+            # In the damped frequency w_d = w sqrt(1 - zeta^2): ws is w_d s_e and the
+            # decay exp(-zeta w (t_f - t_e)) = exp(-zeta w (2 center - t)).
+            ws = ws * (1.0 - zeta * zeta) ** 0.5
+            weight = weight * ca.exp(-zeta * omega * (2 * center - t))
         re += weight * ca.cos(ws)
         im -= weight * ca.sin(ws)
     return re, im
@@ -64,6 +81,10 @@ class ProblemBase:
     def _param_symbols(self):
         p = ca.SX.sym("p", self.n_params)
         return p, [p[k] for k in range(len(self.modes))], p[len(self.modes)]
+
+    def zeta(self, mode) -> float:
+        """The mode's damping ratio, fixed (the parameters vary only frequencies and the move)."""
+        return float(self.plant.zeta[mode])
 
     def _mode_coeffs(self, mode, deltas):
         gain = self.plant.flex_gain[mode]
@@ -176,7 +197,7 @@ class Case2(ProblemBase):
         for k, mode in enumerate(self.modes):
             coeffs = self._mode_coeffs(mode, deltas)
             for m in range(self.orders[mode] + 1):
-                out += list(_moment(times, coeffs, omegas[k], tf / 2, m))
+                out += list(_moment(times, coeffs, omegas[k], tf / 2, m, zeta=self.zeta(mode)))
         return ca.vertcat(*out)
 
     def ordering_expr(self, x):
@@ -290,7 +311,7 @@ class Structure(ProblemBase):
         for k, mode in enumerate(self.modes):
             coeffs = self._mode_coeffs(mode, deltas)
             for m in range(self.orders[mode] + 1):
-                out += list(_moment(times, coeffs, omegas[k], tf / 2, m, 2 / tf))
+                out += list(_moment(times, coeffs, omegas[k], tf / 2, m, 2 / tf, self.zeta(mode)))
         return ca.vertcat(*out)
 
     @functools.cached_property

@@ -99,8 +99,8 @@ def candidates(spec, solution, time_optimal) -> list[Candidate]:
     for kind, color in styles.items():
         try:
             e = shapers.shaped_bang_bang(plant, act, kind)
-        except NotImplementedError:
-            continue  # EI of a damped mode: no closed form (shapers.py)
+        except ValueError:
+            continue  # heavily damped modes (zeta near 1) have no EI shaper (shapers.ei_damped)
         name = "EI (5 %)" if kind == "EI" else kind
         out.append(Candidate(e.times, e.levels, kind.lower(), f"bang-bang + {name}", {"color": color, "ls": "--"}))
     return [dataclasses.replace(c, band=shapers.insensitivity(plant, act, c.times, c.levels)) for c in out]

@@ -13,16 +13,18 @@ Seering & Singer 1994):
     ZV    amplitudes (1, K) / (1 + K)                 at 0, T_d/2
     ZVD   (1, 2K, K^2) / (1 + K)^2                    at 0, T_d/2, T_d
     ZVDD  (1, 3K, 3K^2, K^3) / (1 + K)^3              at 0, T_d/2, T_d, 3T_d/2
-    EI    ((1 + V)/4, (1 - V)/2, (1 + V)/4)           at 0, T/2, T
-The EI (extra-insensitive) shaper is the undamped closed form of Singhose,
-Seering & Singer, "Residual vibration reduction using vector diagrams to
-generate shaped inputs", ASME J. Mech. Design 116 (1994), with V the vibration
-limit (here 5 %): in the convention where residual vibration is the shaped
-move's amplitude divided by the unshaped move's at the same frequency, the EI
-shaper leaves exactly V at the nominal frequency with zero slope there, and
-two zeros either side, which widens the band under V. Its damped form is only
-known as a curve fit, so damped modes raise NotImplementedError for EI
-(specs reject damping today anyway).
+    EI    ((1 + V)/4, (1 - V)/2, (1 + V)/4)           at 0, T/2, T   (zeta = 0)
+The EI (extra-insensitive) shaper is the one of Singhose, Seering & Singer,
+"Residual vibration reduction using vector diagrams to generate shaped
+inputs", ASME J. Mech. Design 116 (1994), with V the vibration limit (here
+5 %): in the convention where residual vibration is the shaped move's
+amplitude divided by the unshaped move's at the same frequency, the EI shaper
+leaves exactly V at the nominal frequency with zero slope there, and two
+zeros either side, which widens the band under V. Those conditions define it
+for a damped mode too (published only as a curve fit): three impulses, free
+amplitudes and times, and the two zero frequencies are the six unknowns of
+six equations (ei_damped), solved by Newton from the undamped closed form,
+which is their exact solution at zeta = 0.
 
 Edges follow response.py: `times` (E,) from 0 to t_f, `levels` (E, n_inputs)
 held from each edge on, all zero at t_f.
@@ -33,11 +35,13 @@ from dataclasses import dataclass
 from math import comb
 
 import numpy as np
+import scipy.optimize
 
 from .plant import Plant
 from .response import sensitivity_curve
 
 EI_VIBRATION_LIMIT = 0.05
+EI_ZETA_STEP = 0.02  # continuation step of the damped EI (ei_damped)
 # Edge times closer than this (relative to the move's length) are one edge:
 # shifted copies of a switch that land on each other must not leave a
 # zero-length interval.
@@ -108,14 +112,55 @@ def zvdd(omega: float, zeta: float = 0.0) -> Impulses:
 
 
 def ei(omega: float, zeta: float = 0.0, vibration_limit: float = EI_VIBRATION_LIMIT) -> Impulses:
-    """Extra-insensitive shaper, undamped closed form (see module docstring)."""
-    if zeta != 0:
-        raise NotImplementedError("the EI shaper is implemented for undamped modes only (zeta = 0)")
+    """Extra-insensitive shaper: the closed form undamped, ei_damped otherwise (see module docstring)."""
     if not 0 < vibration_limit < 1:
         raise ValueError("the EI vibration limit must be in (0, 1)")
+    if zeta != 0:
+        return ei_damped(omega, zeta, vibration_limit)
     v = vibration_limit
     half = np.pi / omega
     return Impulses(np.array([0.0, half, 2 * half]), np.array([(1 + v) / 4, (1 - v) / 2, (1 + v) / 4]))
+
+
+def _residual_vector(amplitudes, times, w, zeta):
+    """(R, dR/dw) of sum_j A_j e^{-zeta w (t_J - t_j)} e^{i w_d t_j}, the complex residual_ratio."""
+    rate = -zeta * (times[-1] - times) + 1j * np.sqrt(1.0 - zeta * zeta) * times
+    terms = amplitudes * np.exp(w * rate)
+    return np.sum(terms), np.sum(terms * rate)
+
+
+def ei_damped(omega: float, zeta: float, vibration_limit: float = EI_VIBRATION_LIMIT) -> Impulses:
+    """Three-impulse EI of a damped mode, in units where omega = 1 and then scaled.
+
+    Unknowns A_1, A_3 (A_2 = 1 - A_1 - A_3), t_2, t_3 and the zero
+    frequencies w_lo < 1 < w_hi; equations |R(1)|^2 = V^2, d|R|^2/dw (1) = 0,
+    R(w_lo) = 0 and R(w_hi) = 0 (real and imaginary parts).
+    """
+    _damping_factor(omega, zeta)
+    v = vibration_limit
+
+    def unpack(z):
+        a = np.array([z[0], 1.0 - z[0] - z[1], z[1]])
+        return a, np.array([0.0, z[2], z[3]])
+
+    def equations(z, zeta):
+        a, t = unpack(z)
+        r, dr = _residual_vector(a, t, 1.0, zeta)
+        lo, _ = _residual_vector(a, t, z[4], zeta)
+        hi, _ = _residual_vector(a, t, z[5], zeta)
+        return [abs(r) ** 2 - v * v, (np.conj(r) * dr).real, lo.real, lo.imag, hi.real, hi.imag]
+
+    zero = np.arccos(-(1 - v) / (1 + v))  # w T / 2 at the undamped zeros, T = 2 pi
+    z = np.array([(1 + v) / 4, (1 + v) / 4, np.pi, 2 * np.pi, zero / np.pi, 2 - zero / np.pi])
+    # Continuation in zeta from the undamped closed form: Newton's basin shrinks as zeta grows.
+    with np.errstate(all="ignore"):  # a failing continuation may overflow; the check below rejects it
+        for step in np.linspace(0.0, zeta, 1 + int(np.ceil(zeta / EI_ZETA_STEP)))[1:]:
+            z = scipy.optimize.root(lambda y: equations(y, step), z, method="hybr", options={"xtol": 1e-14}).x
+    a, t = unpack(z)
+    # hybr may call a root "not making progress" once it sits on it: judge the residual.
+    if not np.max(np.abs(equations(z, zeta))) <= 1e-12 or np.any(a <= 0) or not 0 < t[1] < t[2]:
+        raise ValueError(f"no damped EI shaper found for zeta = {zeta} and V = {v}")
+    return Impulses(t / omega, a)
 
 
 SHAPERS = {"ZV": zv, "ZVD": zvd, "ZVDD": zvdd, "EI": ei}

@@ -6,15 +6,16 @@ constraint systems have many roots (docs/design.md). The search is bracketed:
   lower bound  the rigid-body bang-bang time 2 sqrt(target / phi_0): no input
                moves the rigid body faster;
   upper bound  the rigid bang-bang convolved with r_i + 1 zero-vibration
-               shapers per mode, t_rigid + sum (r_i + 1) pi / w_i: an
-               admissible input meeting every constraint, so the optimum is
-               no slower.
+               shapers per mode, t_rigid + sum (r_i + 1) pi / w_d,i (w_d the
+               damped frequency): an admissible input meeting every
+               constraint, so the optimum is no slower.
 
 Seeds are drawn deterministically (numpy's PCG64 from the spec's seed) inside
 that bracket, each is refined locally, and every distinct valid root is kept
-and reported. Case 1 is square: damped Newton on all seeds at once. Case 2
-minimises t_f: IPOPT from each seed, then the active constraint set is
-polished with Newton.
+and reported. Case 1 is square: damped Newton on all seeds at once (on a
+damped plant the paper's switch count as a Structure, square too, seeded with
+symmetric switches). Case 2 minimises t_f: IPOPT from each seed, then the
+active constraint set is polished with Newton.
 """
 from __future__ import annotations
 
@@ -26,7 +27,7 @@ import numpy as np
 from . import certify, lpbound, response, structure
 from .errors import NoSolution
 from .plant import Plant
-from .problem import Case1, Case2, constrained_modes
+from .problem import Case1, Case2, Structure, constrained_modes
 from .solution import BoundCheck, Checks, Solution, StructureInfo
 
 NEWTON_ITERATIONS = 80
@@ -58,7 +59,8 @@ def time_bracket(plant: Plant, orders, modes) -> tuple[float, float]:
     """(rigid bang-bang time, zero-vibration-shaped upper bound); see module docstring."""
     gains = np.abs(plant.rigid_gain)
     lower = 2.0 * float(np.sqrt(abs(plant.rigid_target) / np.sum(gains)))
-    upper = rigid_time(plant, int(np.argmax(gains))) + sum((orders[i] + 1) * np.pi / plant.omega[i] for i in modes)
+    wd = plant.omega * np.sqrt(1.0 - plant.zeta * plant.zeta)
+    upper = rigid_time(plant, int(np.argmax(gains))) + sum((orders[i] + 1) * np.pi / wd[i] for i in modes)
     return lower, upper
 
 
@@ -150,6 +152,34 @@ def solve_case1(problem: Case1, seeds: int, rng, p: np.ndarray | None = None) ->
     ok = norm <= ROOT_TOL
     valid = [k for k in np.flatnonzero(ok) if _case1_valid(x[:, k])]
     xs, tfs = _distinct([x[:, k] for k in valid], [2 * x[-1, k] for k in valid])
+    return Roots(x=xs, tf=tfs, seeds=seeds, converged=int(np.sum(ok)))
+
+
+def paper_structure(case1: Case1) -> Structure:
+    """The paper's case-1 switch count with every switch free: a damped optimum is not symmetric."""
+    levels = np.cumsum(case1.pattern())
+    levels[-1] = 0.0
+    return Structure(plant=case1.plant, orders=case1.orders, modes=case1.modes,
+                     levels=tuple((float(v),) for v in levels))
+
+
+def _structure_valid(x: np.ndarray) -> bool:
+    gaps = np.diff(np.concatenate([[0.0], x]))
+    return bool(np.all(np.isfinite(x)) and np.all(gaps > GAP_RTOL * x[-1]))
+
+
+def solve_paper_structure(problem: Structure, seeds: int, rng, p: np.ndarray | None = None) -> Roots:
+    """Newton on the square system of the paper's switch count, from symmetric (undamped-like) seeds."""
+    constraints, constraints_jac, _, _ = problem.functions
+    p = problem.params() if p is None else p
+    case1 = Case1(plant=problem.plant, orders=problem.orders, modes=problem.modes)
+    bracket = time_bracket(problem.plant, problem.orders, problem.modes)
+    tau = _case1_seeds(case1.n_unknowns, seeds, bracket, rng)
+    x0 = np.array([case1.switch_times(tau[:, k])[1:] for k in range(seeds)], dtype=float).T
+    x, norm = newton_batch(constraints, constraints_jac, x0, p)
+    ok = norm <= ROOT_TOL
+    valid = [k for k in np.flatnonzero(ok) if _structure_valid(x[:, k])]
+    xs, tfs = _distinct([x[:, k] for k in valid], [x[-1, k] for k in valid])
     return Roots(x=xs, tf=tfs, seeds=seeds, converged=int(np.sum(ok)))
 
 
@@ -272,7 +302,8 @@ def solve_case2(problem: Case2, seeds: int, rng, p: np.ndarray | None = None) ->
 def make_problem(plant: Plant, actuator: str, orders, pulses: int | None):
     modes, _ = constrained_modes(plant, orders)
     if actuator == "two-sided":
-        return Case1(plant=plant, orders=tuple(orders), modes=modes)
+        case1 = Case1(plant=plant, orders=tuple(orders), modes=modes)
+        return paper_structure(case1) if np.any(plant.zeta[list(modes)] != 0) else case1
     pulses = pulses or 1 + sum(orders[i] for i in modes)
     return Case2(plant=plant, orders=tuple(orders), modes=modes, pulses=pulses)
 
@@ -281,6 +312,8 @@ def find_roots(problem, seeds: int, seed: int) -> Roots:
     rng = np.random.default_rng(seed)
     if isinstance(problem, Case1):
         return solve_case1(problem, seeds, rng)
+    if isinstance(problem, Structure):
+        return solve_paper_structure(problem, seeds, rng)
     return solve_case2(problem, seeds, rng)
 
 

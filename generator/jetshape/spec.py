@@ -89,13 +89,13 @@ SCHEMA: dict[str, dict[str, Field]] = {
         "M": Field("matrix", "mass matrix, symmetric positive definite", "kg", ge=-MAX_VALUE, le=MAX_VALUE),
         "K": Field("matrix", "stiffness matrix, symmetric, exactly one rigid-body mode", "N/m", ge=-MAX_VALUE, le=MAX_VALUE),
         "G": Field("matrix", "input distribution: one column per input", "1", ge=-MAX_VALUE, le=MAX_VALUE),
-        "zeta": Field("floats", "modal damping ratio of each flexible mode (only 0 is solved today)", "1", ge=0, le=0.99),
+        "zeta": Field("floats", "modal damping ratio of each flexible mode, in the order of ascending frequency", "1", ge=0, le=0.99),
         "rigid_gain": Field("float-or-floats", "rigid-mode acceleration per unit of each input (modal form)", "1/s^2 per input", ge=-MAX_VALUE, le=MAX_VALUE),
     },
     "plant.mode": {
         "omega": Field("float", "natural frequency", "rad/s", required=True, ge=MIN_POSITIVE, le=MAX_VALUE),
         "gain": Field("float-or-floats", "modal input gain of each input", "1/s^2 per input", required=True, ge=-MAX_VALUE, le=MAX_VALUE),
-        "zeta": Field("float", "damping ratio (only 0 is solved today)", "1", default=0.0, ge=0, le=0.99),
+        "zeta": Field("float", "damping ratio", "1", default=0.0, ge=0, le=0.99),
     },
     "actuator": {
         "type": Field("str", "input structure", required=True, choices=("two-sided", "one-sided-pair")),
@@ -378,8 +378,6 @@ def _chain_plant(plant: dict, actuator: dict, maneuver: dict) -> Plant:
         if len(actuator["bodies"]) != 2:
             raise SpecError("actuator.bodies", f"must list 2 bodies: the positive jet's, then the negative jet's (got {len(actuator['bodies'])})")
         bodies = [_body_index(f"actuator.bodies[{i}]", b, n) for i, b in enumerate(actuator["bodies"])]
-    for i, z in enumerate(plant.get("zeta", [])):
-        _reject_damping(f"plant.zeta[{i}]", z)
     x_f = _final_position(maneuver, n)
     return from_chain(masses, springs, bodies, x_f, plant.get("zeta"))
 
@@ -400,8 +398,6 @@ def _matrices_plant(plant: dict, actuator: dict, maneuver: dict) -> Plant:
     want = _inputs_for(actuator)
     if g.shape != (n, want):
         raise SpecError("plant.G", f"must be {n}x{want} (one column per input of a {actuator['type']} actuator; got {g.shape[0]}x{g.shape[1]})")
-    for i, z in enumerate(plant.get("zeta", [])):
-        _reject_damping(f"plant.zeta[{i}]", z)
     x_f = _final_position(maneuver, n)
     return from_matrices(m, k, g, x_f, plant.get("zeta"))
 
@@ -422,7 +418,6 @@ def _modal_plant(plant: dict, modes: list, actuator: dict, maneuver: dict) -> Pl
     for i, m in enumerate(checked):
         if len(m["gain"]) != want:
             raise SpecError(f"plant.mode[{i}].gain", f"must give {want} gain(s), one per input (got {len(m['gain'])})")
-        _reject_damping(f"plant.mode[{i}].zeta", m["zeta"])
     return from_modal(
         gains,
         [m["omega"] for m in checked],
@@ -430,12 +425,6 @@ def _modal_plant(plant: dict, modes: list, actuator: dict, maneuver: dict) -> Pl
         maneuver["rigid_displacement"],
         [m["zeta"] for m in checked],
     )
-
-
-def _reject_damping(path: str, zeta: float):
-    # The switch structure of Eq. (35) assumes undamped modes; damped ones are not solved.
-    if zeta != 0:
-        raise SpecError(path, f"damped modes are not solved yet: must be 0 (got {zeta!r})")
 
 
 def _final_position(maneuver: dict, n: int) -> list:

@@ -131,9 +131,42 @@ def test_damped_shapers_cancel_a_damped_mode(kind):
     assert response.residual_amplitude(plant, e.times, e.levels)[0] < 1e-12 * response.residual_amplitude(plant, bb.times, bb.levels)[0] + 1e-15
 
 
-def test_ei_refuses_damping():
-    with pytest.raises(NotImplementedError):
-        shapers.ei(1.0, 0.05)
+def _ei_curve_fit(zeta, v):
+    """Singhose, Seering & Singer's published curve fit of the damped EI shaper (T the period)."""
+    a1 = 0.24968 + 0.24961 * v + 0.80008 * zeta + 1.23328 * v * zeta + 0.49599 * zeta**2 + 3.17316 * v * zeta**2
+    a3 = 0.25149 + 0.21474 * v - 0.83249 * zeta + 1.41498 * v * zeta + 0.85181 * zeta**2 - 4.90094 * v * zeta**2
+    t2 = 0.49990 + 0.46159 * v * zeta + 4.26169 * v * zeta**2 + 1.75345 * v**2 * zeta + 8.57843 * v**2 * zeta**2
+    return np.array([a1, 1 - a1 - a3, a3]), np.array([0.0, t2, 1.0])
+
+
+@pytest.mark.parametrize("zeta", [0.01, 0.02, 0.05, 0.1])
+def test_damped_ei_matches_the_published_curve_fit(zeta):
+    amps, times = _ei_curve_fit(zeta, 0.05)
+    imp = shapers.ei(OMEGA, zeta)
+    period = 2 * np.pi / OMEGA
+    assert np.allclose(imp.amplitudes, amps, atol=2e-3)
+    assert np.allclose(imp.times / period, times, atol=3e-3)
+
+
+@pytest.mark.parametrize("zeta", [0.02, 0.1, 0.3])
+def test_damped_ei_leaves_v_at_the_nominal_frequency_as_a_hump_on_the_damped_plant(zeta):
+    """Read off the exact response of the shaped bang-bang, not the shaper's equations."""
+    def ratio(w):
+        plant = from_modal([1.0], [w], [[0.7]], rigid_target=1.0, zeta=[zeta])
+        bb = shapers.rigid_bang_bang(plant, "two-sided")
+        e = shapers.convolve(bb.times, bb.levels, shaper)
+        return response.residual_amplitude(plant, e.times, e.levels)[0] / response.residual_amplitude(plant, bb.times, bb.levels)[0]
+
+    shaper = shapers.ei(OMEGA, zeta)
+    assert ratio(OMEGA) == pytest.approx(V, rel=1e-9)
+    assert ratio(OMEGA * 1.01) < V and ratio(OMEGA * 0.99) < V
+    dense = [ratio(OMEGA * r) for r in np.linspace(0.7, 1.3, 121)]
+    assert min(dense) < 1e-2 * V  # the two zeros either side
+
+
+def test_ei_reaches_no_shaper_near_critical_damping():
+    with pytest.raises(ValueError, match="zeta = 0.99"):
+        shapers.ei(1.0, 0.99)
 
 
 # ------------------------------------------------ insensitivity widths

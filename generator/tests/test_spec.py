@@ -53,7 +53,9 @@ BAD = [
     (edit(BASE, ["robustness", "order"], 5), "robustness.order", "<= 4"),
     (edit(BASE, ["robustness", "order"], 1.5), "robustness.order", "integer"),
     (edit(BASE, ["robustness", "order"], [1, 1]), "robustness.order", "one order per flexible mode (1"),
-    (edit(BASE, ["plant", "zeta"], [0.02]), "plant.zeta[0]", "must be 0"),
+    (edit(BASE, ["plant", "zeta"], [1.0]), "plant.zeta[0]", ">= 0 and <= 0.99"),
+    (edit(BASE, ["plant", "zeta"], [-0.01]), "plant.zeta[0]", ">= 0 and <= 0.99"),
+    (edit(BASE, ["plant", "zeta"], [0.02, 0.02]), "plant.zeta", "one damping ratio per flexible mode (1)"),
     (edit(BASE, ["solver"], {"seeds": 0}), "solver.seeds", ">= 8"),
     (edit(BASE, ["solver"], {"pulses_per_jet": 2}), "solver.pulses_per_jet", "only for a one-sided-pair"),
     (
@@ -68,7 +70,7 @@ BAD = [
     ),
     (edit(MODAL, ["plant", "mode", 0, "gain"], [0.5, 0.5]), "plant.mode[0].gain", "1 gain(s)"),
     (edit(MODAL, ["plant", "mode", 0, "omega"], -1.0), "plant.mode[0].omega", ">= 1e-09"),
-    (edit(MODAL, ["plant", "mode", 0, "zeta"], 0.1), "plant.mode[0].zeta", "must be 0"),
+    (edit(MODAL, ["plant", "mode", 0, "zeta"], 1.5), "plant.mode[0].zeta", ">= 0 and <= 0.99"),
     (edit(MODAL, ["maneuver"], {"final_position": [1.0]}), "maneuver.final_position", "not allowed"),
 ]
 
