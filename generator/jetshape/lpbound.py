@@ -104,6 +104,11 @@ class _Plant:
         return phi
 
 
+def piece_responses(plant: Plant, modes, orders, tf: float, pieces: int) -> np.ndarray:
+    """(pieces, states, inputs): the augmented state at t_f per unit level on each of `pieces` equal pieces."""
+    return _Plant(plant, modes, orders, [(-1.0, 1.0)] * plant.n_inputs).responses(tf, pieces)
+
+
 def _solve_alpha(p: _Plant, tf: float, pieces: int) -> GridInput | None:
     """The LP at one t_f, or None when it is not solved to VERIFY_TOL (read as: not shown feasible).
 

@@ -60,6 +60,24 @@ class BoundCheck:
 
 
 @dataclass(frozen=True)
+class InsensitivityInfo:
+    """A specified-insensitivity table: the band asked for, the one achieved, and how it was checked."""
+
+    band: tuple[tuple[float, float], ...]  # requested [lo, hi] per flexible mode
+    limit: float  # V
+    worst: float  # max vibration over the continuous band (exact response)
+    worst_at: tuple[int, float]  # (mode, scale) of the worst
+    achieved: tuple[tuple[float, float], ...]  # per constrained mode: the interval around 1 with vibration <= V
+    samples: int  # band samples of the final solve
+    rounds: int  # solves until the continuous band held
+
+    def as_dict(self) -> dict:
+        return {"band": [list(b) for b in self.band], "max_vibration": self.limit, "worst": self.worst,
+                "worst_at": {"mode": self.worst_at[0], "scale": self.worst_at[1]},
+                "achieved": [list(b) for b in self.achieved], "samples": self.samples, "rounds": self.rounds}
+
+
+@dataclass(frozen=True)
 class Solution:
     case: int
     actuator: str
@@ -77,6 +95,7 @@ class Solution:
     spec_sha256: str
     structure: StructureInfo
     bound: BoundCheck | None  # None when the bound was off and not needed
+    insensitivity: InsensitivityInfo | None = None  # a specified-insensitivity table ([robustness].band)
 
     @property
     def shippable(self) -> bool:
@@ -140,7 +159,7 @@ class Solution:
             },
             "bound": None if self.bound is None else self.bound.as_dict(self.tf),
             "shippable": self.shippable,
-        }
+        } | ({} if self.insensitivity is None else {"insensitivity": self.insensitivity.as_dict()})
 
     def _structure_text(self) -> str:
         st = self.structure
@@ -156,6 +175,25 @@ class Solution:
             return "off"
         verdict = "t_f within it" if b.within else "t_f ABOVE IT"
         return f"{b.tf:.6f} s on {b.pieces} pieces ({b.lp_solves} LPs): {verdict} (gap {b.tf - self.tf:.2e} s)"
+
+    def _insensitivity_lines(self) -> list[str]:
+        si, c = self.insensitivity, self.certificate
+        bands = ", ".join(f"[{lo:.4f}, {hi:.4f}]" for lo, hi in (si.band[i] for i in self.modes))
+        achieved = ", ".join(f"[{lo:.4f}, {hi:.4f}]" for lo, hi in si.achieved)
+        mode, scale = si.worst_at
+        return [
+            f"band             {bands} (frequency scales), vibration <= {si.limit:g} of the unshaped bang-bang's",
+            f"band achieved    {achieved}; worst {si.worst:.6f} at scale {scale:.6f} of mode {mode + 1}"
+            f" (exact response, continuous band; {si.samples} samples after {si.rounds} solve(s))",
+            f"candidates       t_f of each seed structure that held the band: {', '.join(f'{t:.4f}' for t in self.roots_tf)}",
+            f"certificate      {'CERTIFIED' if c.certified else 'NOT CERTIFIED'} (KKT of the sampled problem"
+            f" and LP bound; not a proof of global optimality)",
+            f"                 {c.reason}",
+            f"checks           rigid equations {self.checks.constraint_residual:.1e}, position {self.checks.position_error:.1e},"
+            f" velocity {self.checks.final_velocity:.1e}",
+            f"residual vib.    {', '.join(f'{v:.1e}' for v in self.checks.vibration)} at the nominal frequency (relative to the move)",
+            f"LP bound         {self._bound_text()}",
+        ]
 
     def to_json(self) -> str:
         return json.dumps(self.as_dict(), indent=2, allow_nan=False) + "\n"
@@ -173,6 +211,8 @@ class Solution:
             lines += [f"                 u{j + 1}  {a:10.6f}  {w:10.6f}" for j, a, w in self.pulses]
         lines.append("edges            t (s)       level")
         lines += [f"                 {t:10.6f}  {' '.join(f'{v:+.0f}' for v in u)}" for t, u in zip(self.times, self.levels)]
+        if self.insensitivity is not None:
+            return "\n".join(lines + self._insensitivity_lines()) + "\n"
         best = ", ".join(f"{t:.4f}" for t in self.roots_tf[:BEST_REPORTED])
         lines += [
             f"roots            {len(self.roots_tf)} distinct valid roots of the paper's structure from {self.seeds} seeds; best t_f: {best or 'none'}",

@@ -24,11 +24,11 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
-from . import certify, lpbound, response, structure
+from . import certify, insensitive, lpbound, response, structure
 from .errors import NoSolution
 from .plant import Plant
 from .problem import Case1, Case2, Structure, constrained_modes
-from .solution import BoundCheck, Checks, Solution, StructureInfo
+from .solution import BoundCheck, Checks, InsensitivityInfo, Solution, StructureInfo
 
 NEWTON_ITERATIONS = 80
 # Max-norm of the dimensionless residual that counts as a root. The sums of
@@ -449,6 +449,8 @@ def solve(spec, bound: bool | None = None) -> Solution:
     uncertified (Solution.shippable says so) for the caller to refuse;
     NoSolution only when no root passed the independent checks.
     """
+    if spec.band is not None:
+        return solve_insensitive(spec)
     bounds = bounds_of(spec.actuator)
     problem = make_problem(spec.plant, spec.actuator, spec.orders, spec.pulses_per_jet)
     roots = find_roots(problem, spec.seeds, spec.seed)
@@ -466,6 +468,31 @@ def solve(spec, bound: bool | None = None) -> Solution:
     if chosen is None:
         raise NoSolution(_no_root(roots, problem, attempts, lp))
     return _solution(spec, chosen, roots, paper, lp)
+
+
+def solve_insensitive(spec) -> Solution:
+    """Spec with [robustness].band -> the least-t_f bang-bang holding the band (insensitive.py)."""
+    modes, _ = constrained_modes(spec.plant, spec.orders)
+    found = insensitive.solve(spec, modes)
+    problem = Structure(plant=spec.plant, orders=tuple(spec.orders), modes=(), levels=tuple(map(tuple, found.levels)))
+    checks = check_root(problem, found.x)
+    rigid = max(abs(checks.position_error), abs(checks.final_velocity))
+    if checks.constraint_residual > SHIP_RESIDUAL or rigid > SHIP_REST:
+        raise NoSolution(f"robustness.band: the table t_f = {found.times[-1]:.6f} s failed an independent check "
+                         f"(rigid equations {checks.constraint_residual:.2e}, exact simulation {rigid:.2e})")
+    cert = found.certificate
+    chk = found.check
+    return Solution(
+        case=spec.case, actuator=spec.actuator, orders=tuple(spec.orders), modes=modes,
+        times=found.times, levels=found.levels, x=found.x, pulses=(), roots_tf=found.candidates,
+        seeds=spec.seeds, converged=len(found.candidates), checks=checks, certificate=cert,
+        spec_sha256=spec.sha256,
+        structure=StructureInfo(source="band", edges=int(found.times.size), paper_tf=None, paper_certified=False),
+        bound=BoundCheck(tf=cert.lp.tf, infeasible_tf=cert.lp.infeasible_tf, pieces=insensitive.LP_PIECES,
+                         lp_solves=cert.lp.solves, within=cert.lp_within, tolerance=insensitive.LP_RTOL),
+        insensitivity=InsensitivityInfo(band=spec.band, limit=spec.max_vibration, worst=chk.worst, worst_at=chk.at,
+                                        achieved=chk.achieved, samples=len(found.samples), rounds=found.rounds),
+    )
 
 
 def _no_root(roots: Roots, problem, attempts: list[Attempt], lp) -> str:

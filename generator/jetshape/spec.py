@@ -21,6 +21,7 @@ import numpy as np
 from .errors import SpecError
 from .plant import Plant, from_chain, from_matrices, from_modal
 
+DEFAULT_MAX_VIBRATION = 0.05  # [robustness].max_vibration
 MAX_ORDER = 4  # robustness order per mode; beyond this the switch count explodes
 MAX_BODIES = 64
 MAX_TICK_RATE = 1_000_000  # Hz; a faster tick leaves the scheduler ISR no time
@@ -108,6 +109,8 @@ SCHEMA: dict[str, dict[str, Field]] = {
     },
     "robustness": {
         "order": Field("order", "derivative order of robustness per flexible mode: one integer for all, or a list", "1", default=0, ge=0, le=MAX_ORDER),
+        "band": Field("ranges", "specified insensitivity: frequency scales over which the residual vibration must stay <= max_vibration: [lo, hi] for every flexible mode, or one [lo, hi] per mode", "1", ge=MIN_SCALE, le=10),
+        "max_vibration": Field("float", "largest residual vibration on the band, relative to the one the unshaped rigid bang-bang of the same move leaves at the same frequency: > 0 and < 1, default 0.05", "1"),
     },
     "solver": {
         "seeds": Field("int", "number of multi-start seeds", default=256, ge=8, le=100000),
@@ -215,6 +218,8 @@ class Spec:
     onboard: Onboard | None = None  # [onboard]; when present `generate` also writes the re-solver
     bound: bool = True  # [solver].bound: check the solution against the LP bound on the least time
     bound_pieces: int = 800  # [solver].bound_pieces
+    band: tuple[tuple[float, float], ...] | None = None  # [robustness].band per flexible mode (specified insensitivity)
+    max_vibration: float = DEFAULT_MAX_VIBRATION  # [robustness].max_vibration
 
     def require_generation(self) -> None:
         """Raise SpecError naming the first section `jetshape generate` needs and the spec lacks."""
@@ -523,32 +528,54 @@ def _prefix(o: dict) -> str:
     return p
 
 
-def _range(path: str, r: list) -> tuple[float, float]:
+def _range(path: str, r: list, why: str = "the nominal design, where the continuation starts") -> tuple[float, float]:
     if len(r) != 2:
         raise SpecError(path, f"must be [lowest, highest] (got {len(r)} numbers)")
     if r[0] > r[1]:
         raise SpecError(path, f"lowest must not exceed highest (got {r!r})")
     if not r[0] <= 1.0 <= r[1]:
-        raise SpecError(path, f"must contain 1 (the nominal design, where the continuation starts) (got {r!r})")
+        raise SpecError(path, f"must contain 1 ({why}) (got {r!r})")
     return (float(r[0]), float(r[1]))
 
 
+def _mode_ranges(path: str, ranges, plant: Plant, why: str) -> tuple[tuple[float, float], ...]:
+    """One [lo, hi] for every flexible mode (a flat pair) or one per mode."""
+    if isinstance(ranges, tuple):
+        return (_range(path, list(ranges), why),) * plant.n_flex
+    if len(ranges) != plant.n_flex:
+        raise SpecError(path, f"must give one [lo, hi] per flexible mode ({plant.n_flex}; got {len(ranges)})")
+    return tuple(_range(f"{path}[{i}]", r, why) for i, r in enumerate(ranges))
+
+
 def _onboard(o: dict, plant: Plant) -> Onboard:
-    ranges = o["frequency_scale"]
     if plant.n_flex == 0:
         raise SpecError("onboard", "the plant has no flexible mode: nothing to re-solve for")
-    if isinstance(ranges, tuple):
-        freq = (_range("onboard.frequency_scale", list(ranges)),) * plant.n_flex
-    else:
-        if len(ranges) != plant.n_flex:
-            raise SpecError("onboard.frequency_scale", f"must give one [lo, hi] per flexible mode ({plant.n_flex}; got {len(ranges)})")
-        freq = tuple(_range(f"onboard.frequency_scale[{i}]", r) for i, r in enumerate(ranges))
+    freq = _mode_ranges("onboard.frequency_scale", o["frequency_scale"], plant,
+                        "the nominal design, where the continuation starts")
     disp = _range("onboard.displacement_scale", o["displacement_scale"])
     precision = o["precision"]
     tol = float(o.get("tolerance", DEFAULT_TOLERANCE[precision]))
     if tol < MIN_TOLERANCE[precision]:
         raise SpecError("onboard.tolerance", f"must be >= {MIN_TOLERANCE[precision]:g} for precision = {precision!r} (got {tol!r})")
     return Onboard(freq, disp, precision, o["max_iterations"], tol, o["substeps"])
+
+
+def _insensitivity(r: dict, plant: Plant, actuator: str):
+    """(band per flexible mode, V) of a specified-insensitivity request, or (None, default V)."""
+    if "band" not in r:
+        if "max_vibration" in r:
+            raise SpecError("robustness.max_vibration", "only with robustness.band")
+        return None, DEFAULT_MAX_VIBRATION
+    if plant.n_flex == 0:
+        raise SpecError("robustness.band", "the plant has no flexible mode: there is no vibration to bound")
+    if any(r["order"] if isinstance(r["order"], list) else [r["order"]]):
+        raise SpecError("robustness.order", "must be 0 (or absent) with robustness.band: the band replaces the orders")
+    if actuator != "two-sided":
+        raise SpecError("robustness.band", "specified insensitivity is solved for actuator.type = 'two-sided' only")
+    v = r.get("max_vibration", DEFAULT_MAX_VIBRATION)
+    if not 0 < v < 1:
+        raise SpecError("robustness.max_vibration", f"must be > 0 and < 1 (got {shown(v)})")
+    return _mode_ranges("robustness.band", r["band"], plant, "the nominal frequency"), float(v)
 
 
 def normalised_hash(doc: dict) -> str:
@@ -579,6 +606,9 @@ def parse(doc: dict, source: str = "<spec>") -> Spec:
     if form != "modal" and "mode" in doc["plant"]:
         raise SpecError("plant.mode", "only for form = 'modal'")
     _check_plant(plant, actuator["type"], "maneuver.rigid_displacement" if form == "modal" else "maneuver.final_position")
+    band, max_vibration = _insensitivity(sections["robustness"], plant, actuator["type"])
+    if band is not None and "onboard" in sections:
+        raise SpecError("onboard", "the on-board re-solver does not re-solve specified-insensitivity tables (robustness.band)")
     solver = sections["solver"]
     if "pulses_per_jet" in solver and actuator["type"] != "one-sided-pair":
         raise SpecError("solver.pulses_per_jet", "only for a one-sided-pair actuator")
@@ -597,6 +627,8 @@ def parse(doc: dict, source: str = "<spec>") -> Spec:
         jets=_jets(sections["jets"], actuator["type"]) if "jets" in sections else None,
         prefix=_prefix(sections["output"]) if "output" in sections else None,
         onboard=_onboard(sections["onboard"], plant) if "onboard" in sections else None,
+        band=band,
+        max_vibration=max_vibration,
     )
 
 

@@ -1,0 +1,339 @@
+"""Specified insensitivity: the least-time bang-bang whose residual vibration stays <= V over a band.
+
+The vibration of mode i at frequency scale r is A_i(r) / A_i^bb(r): the
+residual amplitude the schedule leaves in the mode with its frequency r w_i,
+over the one the unshaped rigid bang-bang of the same move leaves there (the
+input-shaping convention of shapers.vibration_ratio, docs/spec.md). Both
+amplitudes are |Z| / (w w_d) with Z the order-0 moment of problem.Structure
+(sum_e c_e d_e exp(-j w_d s_e)), so the band constraint at a sample r,
+
+    |Z_i(r)|^2 <= V^2 |Z_i^bb(r)|^2,
+
+is smooth in the edge times. "min t_f subject to the rigid rest-to-rest
+equations and the band constraint at sample scales" is solved by IPOPT on
+bang-bang structures seeded with the robust roots of orders 0, 1 and 2 (the
+paper's structures, whose switch counts they give).
+
+The continuous band: after each solve the vibration is evaluated with the
+exact response (response.py, not the moments) on a dense grid of every band
+and maximised between grid points; every local maximum above V joins the
+samples and the problem is solved again, until the whole band holds
+(MAX_ROUNDS at most). The sampled problem is solved to V (1 - DESIGN_MARGIN)
+so the continuous check can be strict.
+
+What is certified, for this inequality-constrained problem:
+  KKT       grad t_f + J^T mu = 0 with mu >= 0 on the active band samples
+            (least squares, checked apart from IPOPT): a first-order local
+            minimum of the sampled problem;
+  LP bound  the least time of piecewise-constant inputs on a grid that make
+            the move and keep every sample's residual inside a polygon
+            inscribed in its disc |w| <= V A^bb (lpbound-style LP on the
+            state-space plant, sharing nothing with the moments): an
+            upper bound on the least time of the sampled problem. The table
+            is no slower than it.
+Together: no grid input beats the table, and no small change of its switch
+times does; it is not a proof of global optimality over all inputs, which
+the sign test of certify.py gives for the rest-to-rest problems only.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+import scipy.optimize
+
+from . import lpbound, response, shapers
+from .errors import NoSolution
+from .plant import Plant, from_modal
+from .problem import Structure
+
+SAMPLES = 12  # initial band samples per mode, ends included
+DENSE = 400  # points of the exact check per band
+MAX_ROUNDS = 8  # sample refinements before giving up
+DESIGN_MARGIN = 1e-6  # the sampled problem is solved to V (1 - margin)
+ORDERS = (0, 1, 2)  # robust roots whose structures seed the search
+KKT_TOL = 1e-7
+ACTIVE_RTOL = 1e-6  # a band sample within this of its limit is active
+GAP_RTOL = 1e-6
+POLYGON = 24  # sides of the polygon inscribed in each sample's disc (LP bound)
+LP_PIECES = 800
+LP_RTOL = 1e-7  # t_f within this fraction above the LP bound is within it
+LP_TIME_RTOL = 1e-9  # the bisection on the grid's least time stops on a bracket this narrow
+
+
+@dataclass(frozen=True)
+class Check:
+    """The exact (response.py) vibration of a schedule over the requested band."""
+
+    worst: float  # max over modes and the continuous band of A / A_bb
+    at: tuple[int, float]  # (mode, scale) of the worst
+    achieved: tuple[tuple[float, float], ...]  # per constrained mode: largest interval around 1 with vibration <= V
+
+
+@dataclass(frozen=True)
+class Certificate:
+    """KKT of the sampled problem plus the LP bound (see module docstring)."""
+
+    certified: bool
+    stationarity: float  # |grad t_f + J^T mu| at the least-squares multipliers
+    min_multiplier: float  # least multiplier of an active inequality (>= 0 at a KKT point)
+    active: int  # active band samples
+    lp: "LPBound"
+    lp_within: bool
+    reason: str
+
+    def as_dict(self) -> dict:
+        return {"kind": "kkt+lp", "certified": self.certified, "stationarity": self.stationarity,
+                "min_multiplier": self.min_multiplier, "active": self.active, "lp_tf": self.lp.tf,
+                "lp_within": self.lp_within, "reason": self.reason}
+
+
+def bang_bang(plant: Plant, switches: int) -> tuple[tuple[float, ...], ...]:
+    """Levels of a bang-bang with `switches` switches in the direction of the move, then off."""
+    sign = float(np.sign(plant.rigid_gain[0] * plant.rigid_target))
+    return tuple((sign * (-1.0) ** k,) for k in range(switches + 1)) + ((0.0,),)
+
+
+def _mode_plant(plant: Plant, mode: int, scale: float) -> Plant:
+    return from_modal(plant.rigid_gain, [plant.omega[mode] * scale], [plant.flex_gain[mode]], plant.rigid_target,
+                      zeta=[plant.zeta[mode]])
+
+
+def _moment_sq(plant: Plant, mode: int, scale: float, levels, x):
+    """|Z|^2 of one mode at one scale for the Structure `levels` with edge times x (SX or numbers)."""
+    single = _mode_plant(plant, mode, scale)
+    st = Structure(plant=single, orders=(0,), modes=(0,), levels=levels)
+    g = st.constraint_expr(x, st.params())
+    return g[2] ** 2 + g[3] ** 2
+
+
+def _reference_sq(plant: Plant, mode: int, scale: float) -> float:
+    bb = shapers.rigid_bang_bang(plant, "two-sided")
+    levels = tuple((float(v),) for v in bb.levels[:, 0])
+    return float(_moment_sq(plant, mode, scale, levels, ca.DM(bb.times[1:])))
+
+
+class _Sampled:
+    """The NLP of one structure on one set of band samples [(mode, scale)]."""
+
+    def __init__(self, plant: Plant, levels, samples, limit: float):
+        self.plant, self.levels, self.samples = plant, levels, list(samples)
+        n = len(levels) - 1
+        x = ca.SX.sym("x", n)
+        rigid = Structure(plant=plant, orders=(0,) * plant.n_flex, modes=(), levels=levels)
+        self.g_eq = rigid.constraint_expr(x, rigid.params())
+        bound = limit * (1 - DESIGN_MARGIN)
+        self.g_in = ca.vertcat(*[_moment_sq(plant, i, r, levels, x) / _reference_sq(plant, i, r) - bound**2
+                                 for i, r in self.samples])
+        gaps = ca.vertcat(x[0], x[1:] - x[:-1])
+        self.n, self.x = n, x
+        g = ca.vertcat(self.g_eq, self.g_in, gaps)
+        self.n_eq, self.n_in = int(self.g_eq.numel()), int(self.g_in.numel())
+        self.g_fun = ca.Function("g", [x], [g])
+        self.jac_fun = ca.Function("J", [x], [ca.jacobian(g, x)])
+        opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.tol": 1e-12, "ipopt.constr_viol_tol": 1e-12,
+                "ipopt.max_iter": 500, "ipopt.sb": "yes"}
+        self.solver = ca.nlpsol("si", "ipopt", {"x": x, "f": x[n - 1], "g": g}, opts)
+        self.lbg = np.concatenate([np.zeros(self.n_eq), np.full(self.n_in, -np.inf), np.zeros(n)])
+        self.ubg = np.concatenate([np.zeros(self.n_eq), np.zeros(self.n_in), np.full(n, np.inf)])
+
+    def solve(self, x0: np.ndarray) -> np.ndarray | None:
+        sol = self.solver(x0=x0, lbg=self.lbg, ubg=self.ubg)
+        x = np.array(sol["x"]).ravel()
+        g = np.array(self.g_fun(x)).ravel()
+        feasible = (np.max(np.abs(g[: self.n_eq])) <= 1e-10 and np.max(g[self.n_eq : self.n_eq + self.n_in]) <= 1e-10
+                    and np.min(np.diff(np.concatenate([[0.0], x]))) > GAP_RTOL * x[-1])
+        return x if feasible else None
+
+    def kkt(self, x: np.ndarray) -> tuple[float, float, int]:
+        """(stationarity, least active multiplier, active samples) at x, by NNLS on the active inequalities."""
+        g = np.array(self.g_fun(x)).ravel()
+        jac = np.array(self.jac_fun(x))
+        ineq = g[self.n_eq : self.n_eq + self.n_in]
+        active = np.flatnonzero(ineq >= -ACTIVE_RTOL)
+        grad = np.zeros(self.n)
+        grad[-1] = 1.0
+        eq_rows = jac[: self.n_eq]
+        in_rows = jac[self.n_eq + active]
+        # grad + eq^T lam + in^T mu = 0, mu >= 0: lam free (split into two non-negative parts).
+        a = np.vstack([eq_rows, -eq_rows, in_rows]).T
+        mu, res = scipy.optimize.nnls(a, -grad)
+        return float(res), float(np.min(mu[2 * self.n_eq :], initial=np.inf)), int(active.size)
+
+
+def ratio(plant: Plant, mode: int, times, levels, scales) -> np.ndarray:
+    """Exact vibration A / A_bb of one mode at the given frequency scales (response.py via shapers)."""
+    return shapers.vibration_ratio(_mode_plant(plant, mode, 1.0), "two-sided", times, levels, scales)
+
+
+def check(plant: Plant, modes, band, limit: float, times, levels) -> tuple[Check, list[tuple[int, float]]]:
+    """The worst vibration on the continuous band, and the local maxima above the limit.
+
+    A dense grid finds every hump; each is maximised between its grid
+    neighbours (bounded Brent), so a peak between samples is found, not missed.
+    """
+    worst, at, over, achieved = -np.inf, (modes[0], 1.0), [], []
+    for i in modes:
+        lo, hi = band[i]
+        grid = np.linspace(lo, hi, DENSE + 1)
+        v = ratio(plant, i, times, levels, grid)
+        peaks = [k for k in range(v.size) if (k == 0 or v[k] >= v[k - 1]) and (k == v.size - 1 or v[k] >= v[k + 1])]
+        for k in peaks:
+            a, b = grid[max(k - 1, 0)], grid[min(k + 1, grid.size - 1)]
+            res = scipy.optimize.minimize_scalar(lambda r: -ratio(plant, i, times, levels, [r])[0], bounds=(a, b),
+                                                 method="bounded", options={"xatol": 1e-12})
+            r, val = (float(res.x), -float(res.fun)) if -res.fun > v[k] else (float(grid[k]), float(v[k]))
+            if val > worst:
+                worst, at = val, (i, r)
+            if val > limit * (1 - DESIGN_MARGIN / 2):
+                over.append((i, r))
+        b = shapers.insensitivity(_mode_plant(plant, i, 1.0), "two-sided", times, levels, limit)
+        achieved.append((b.low, b.high))
+    return Check(float(worst), at, tuple(achieved)), over
+
+
+def _seeds(spec) -> list[np.ndarray]:
+    """Edge times of the robust roots of orders 0, 1, 2: each a bang-bang seed with its switch count."""
+    from .solve import find_roots, make_problem
+
+    seeds = []
+    for r in ORDERS:
+        problem = make_problem(spec.plant, spec.actuator, (r,) * spec.plant.n_flex, None)
+        roots = find_roots(problem, spec.seeds, spec.seed)
+        if roots.x:
+            seeds.append(np.asarray(problem.edges(roots.x[0])[0], dtype=float))
+    return seeds
+
+
+@dataclass(frozen=True)
+class Result:
+    times: np.ndarray
+    levels: np.ndarray
+    x: np.ndarray
+    samples: tuple[tuple[int, float], ...]
+    check: Check
+    certificate: Certificate
+    rounds: int
+    candidates: tuple[float, ...]  # t_f of each seed's final schedule that held the band
+
+
+def solve(spec, modes) -> Result:
+    """The least-t_f bang-bang meeting the band on the continuous band; NoSolution if none does."""
+    plant, band, limit = spec.plant, spec.band, spec.max_vibration
+    best, tfs = None, []
+    for seed in _seeds(spec):
+        found = _refine(plant, modes, band, limit, seed)
+        if found is not None:
+            tfs.append(float(found[1][-1]))
+            if best is None or found[1][-1] < best[1][-1]:
+                best = found
+    if best is None:
+        raise NoSolution(f"robustness.band: no bang-bang within the search ({len(ORDERS)} structures, "
+                         f"{MAX_ROUNDS} band refinements) keeps the vibration <= {limit:g} on the band")
+    problem, x, samples, chk, rounds = best
+    times, levels = problem.edges(x)
+    cert = _certify(spec, modes, problem, x, samples, times, levels)
+    return Result(times, levels, x, tuple(samples), chk, cert, rounds, tuple(sorted(tfs)))
+
+
+def _refine(plant, modes, band, limit, seed_times):
+    """Solve on the samples, check the continuous band, add the peaks over the limit, repeat."""
+    levels = bang_bang(plant, seed_times.size - 2)
+    samples = [(i, float(r)) for i in modes for r in np.linspace(band[i][0], band[i][1], SAMPLES)]
+    samples += [(i, 1.0) for i in modes]
+    x = seed_times[1:]
+    for rounds in range(1, MAX_ROUNDS + 1):
+        nlp = _Sampled(plant, levels, samples, limit)
+        x = nlp.solve(x)
+        if x is None:
+            return None
+        problem = Structure(plant=plant, orders=(0,) * plant.n_flex, modes=(), levels=levels)
+        times, lv = problem.edges(x)
+        chk, over = check(plant, modes, band, limit, times, lv)
+        if chk.worst <= limit:
+            return problem, x, samples, chk, rounds
+        samples += over
+    return None
+
+
+def _certify(spec, modes, problem, x, samples, times, levels) -> Certificate:
+    nlp = _Sampled(spec.plant, problem.levels, samples, spec.max_vibration)
+    stationarity, min_mu, active = nlp.kkt(x)
+    lp = least_time_bound(spec.plant, samples, spec.max_vibration, float(times[-1]))
+    within = float(times[-1]) <= lp.tf * (1 + LP_RTOL)
+    kkt_ok = stationarity <= KKT_TOL and min_mu >= -KKT_TOL
+    ok = kkt_ok and within
+    if ok:
+        reason = (f"KKT point of the sampled problem ({active} active band samples, multipliers >= 0) and no "
+                  f"slower than the LP bound; the band holds on the continuous band (exact response)")
+    elif not kkt_ok:
+        reason = f"not a KKT point of the sampled problem (stationarity {stationarity:.2e}, least multiplier {min_mu:.2e})"
+    else:
+        reason = f"a grid input is faster: LP bound {lp.tf:.6f} s"
+    return Certificate(ok, stationarity, min_mu, active, lp, within, reason)
+
+
+# ------------------------------------------------------------------ LP bound
+
+
+def _sample_plant(plant: Plant, samples) -> Plant:
+    """One modal plant whose flexible modes are the sampled (mode, scale) copies."""
+    return from_modal(plant.rigid_gain, [plant.omega[i] * r for i, r in samples],
+                      [plant.flex_gain[i] for i, _ in samples], plant.rigid_target,
+                      zeta=[plant.zeta[i] for i, _ in samples])
+
+
+def _lp_alpha(sp: Plant, refs, limit: float, tf: float, pieces: int) -> float:
+    """max alpha: a grid input reaches alpha times the move at rest, each sample's |w| in alpha V A_bb's polygon."""
+    k = sp.n_flex
+    modes = tuple(range(k))
+    phi = lpbound.piece_responses(sp, modes, (0,) * k, tf, pieces)  # (pieces, states, 1)
+    a = phi[:, :, 0].T  # (states, pieces)
+    sigma = sp.zeta * sp.omega
+    wd = sp.omega * np.sqrt(1 - sp.zeta**2)
+    theta = 2 * np.pi * np.arange(POLYGON) / POLYGON
+    rows, rhs = [], []
+    for j in range(k):
+        y, v = a[2 + 2 * j], a[3 + 2 * j]
+        q = (v + sigma[j] * y) / wd[j]  # w = y + i q: the free response's complex amplitude
+        scale = max(float(np.max(np.abs(y))), float(np.max(np.abs(q))), 1e-300)
+        for th in theta:
+            rows.append(np.append((np.cos(th) * y + np.sin(th) * q) / scale, -limit * refs[j] * np.cos(np.pi / POLYGON) / scale))
+            rhs.append(0.0)
+    target = sp.rigid_target
+    a_eq = np.vstack([np.append(a[0] / abs(target), -np.sign(target)), np.append(a[1] * tf / abs(target), 0.0)])
+    cost = np.zeros(pieces + 1)
+    cost[-1] = -1.0
+    res = scipy.optimize.linprog(cost, A_ub=np.array(rows), b_ub=np.array(rhs), A_eq=a_eq, b_eq=np.zeros(2),
+                                 bounds=[(-1.0, 1.0)] * pieces + [(0.0, None)], method="highs")
+    return float(res.x[-1]) if res.status == 0 else 0.0
+
+
+@dataclass(frozen=True)
+class LPBound:
+    tf: float  # the least grid time found feasible
+    infeasible_tf: float  # the largest grid time found infeasible
+    solves: int
+
+
+def least_time_bound(plant: Plant, samples, limit: float, guess: float, pieces: int = LP_PIECES) -> LPBound:
+    """The least grid time with the band constraints at the samples (bisection on alpha >= 1).
+
+    Below the rigid bang-bang time no input makes the move, so the search
+    starts between it and a grid time found feasible above `guess`.
+    """
+    sp = _sample_plant(plant, samples)
+    bb = shapers.rigid_bang_bang(sp, "two-sided")
+    refs = response.residual_amplitude(sp, bb.times, bb.levels)
+    hi, solves = guess * (1 + 1e-3), 1
+    while _lp_alpha(sp, refs, limit, hi, pieces) < 1.0:
+        hi, solves = hi * 1.05, solves + 1
+        if hi > 10 * guess:
+            return LPBound(np.inf, hi, solves)
+    lo = float(bb.tf)
+    while hi - lo > LP_TIME_RTOL * hi:
+        mid = 0.5 * (lo + hi)
+        lo, hi = (lo, mid) if _lp_alpha(sp, refs, limit, mid, pieces) >= 1.0 else (mid, hi)
+        solves += 1
+    return LPBound(hi, lo, solves)

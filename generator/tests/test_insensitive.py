@@ -1,0 +1,162 @@
+"""Specified insensitivity: [robustness] band and max_vibration (docs/spec.md, docs/design.md)."""
+import math
+import tomllib
+
+import numpy as np
+import pytest
+import scipy.integrate
+
+from jetshape import cli, insensitive, shapers, solve
+from jetshape import spec as spec_mod
+from jetshape.problem import Structure
+
+from conftest import EXAMPLES
+
+V = 0.05
+
+
+def _doc(band, **extra):
+    doc = tomllib.loads((EXAMPLES / "paper_case1.toml").read_text())
+    doc["robustness"] = {"band": band, **extra}
+    return doc
+
+
+@pytest.fixture(scope="module")
+def order1_band(paper_solutions):
+    """The 5 % band of the paper's order-1 robust table (the report's measure)."""
+    sol = paper_solutions["paper_case1_robust"]
+    s = spec_mod.load(EXAMPLES / "paper_case1_robust.toml")
+    band = shapers.insensitivity(s.plant, s.actuator, sol.times, sol.levels, V)
+    return band.low, band.high
+
+
+@pytest.fixture(scope="module")
+def si(order1_band):
+    s = spec_mod.parse(_doc(list(order1_band)))
+    return s, solve.solve(s)
+
+
+def _ode_amplitude(stiffness, times, levels):
+    """Flexible-mode amplitude at t_f of the paper's two-mass chain (unit masses), integrated by solve_ivp."""
+    w = math.sqrt(2 * stiffness)
+
+    def rhs(_t, z, u):
+        x1, x2, v1, v2 = z
+        f = stiffness * (x2 - x1)
+        return [v1, v2, u + f, -f]
+
+    z = np.zeros(4)
+    for e in range(len(times) - 1):
+        z = scipy.integrate.solve_ivp(rhs, (times[e], times[e + 1]), z, args=(float(levels[e][0]),),
+                                      method="DOP853", rtol=1e-12, atol=1e-14).y[:, -1]
+    q, qd = (z[0] - z[1]) / math.sqrt(2), (z[2] - z[3]) / math.sqrt(2)  # the mass-normalised flexible coordinate
+    return math.hypot(q, qd / w)
+
+
+def test_si_table_on_the_order1_band_is_certified_and_shorter(si, paper_solutions):
+    s, sol = si
+    assert sol.shippable, sol.refusal()
+    assert sol.certificate.certified and sol.bound.within
+    assert sol.tf < paper_solutions["paper_case1_robust"].tf - 0.1
+    assert sol.tf > paper_solutions["paper_case1"].tf  # the time-optimal table does not hold the band
+
+
+def test_si_table_holds_the_band_by_an_independent_check(si, order1_band):
+    """Dense exact response (shapers.vibration_ratio, the report's measure) and the ODE at the worst point."""
+    s, sol = si
+    lo, hi = order1_band
+    scales = np.linspace(lo, hi, 20001)
+    v = shapers.vibration_ratio(s.plant, s.actuator, sol.times, sol.levels, scales)
+    assert np.max(v) <= V
+    assert np.max(v) > V * (1 - 1e-3)  # the constraint is active: the table spends the allowance
+    bb = shapers.rigid_bang_bang(s.plant, s.actuator)
+    for r in [lo, 1.0, hi, sol.insensitivity.worst_at[1]]:
+        stiff = r * r  # frequency scale r of the chain is stiffness scale r^2
+        ratio = _ode_amplitude(stiff, sol.times, sol.levels) / _ode_amplitude(stiff, bb.times, bb.levels)
+        assert ratio <= V * (1 + 1e-7)
+
+
+def test_si_reports_the_band_achieved(si, order1_band):
+    _, sol = si
+    (lo, hi), = sol.insensitivity.achieved
+    assert lo <= order1_band[0] + 1e-9 and hi >= order1_band[1] - 1e-9
+    text = sol.summary()
+    assert "band achieved" in text and "CERTIFIED" in text
+    assert '"insensitivity"' in sol.to_json()
+
+
+def test_refinement_finds_peaks_between_samples(monkeypatch, order1_band):
+    """With only the band's ends and 1 sampled, the first solve breaks the band between them."""
+    monkeypatch.setattr(insensitive, "SAMPLES", 2)
+    s = spec_mod.parse(_doc(list(order1_band)))
+    sol = solve.solve(s)
+    assert sol.insensitivity.rounds > 1
+    scales = np.linspace(*order1_band, 20001)
+    assert np.max(shapers.vibration_ratio(s.plant, s.actuator, sol.times, sol.levels, scales)) <= V
+
+
+def test_kkt_test_rejects_a_feasible_non_optimal_table(si, paper_solutions):
+    """The order-1 table meets the band but is not a KKT point of the SI problem."""
+    s, _ = si
+    robust = paper_solutions["paper_case1_robust"]
+    problem = Structure(plant=s.plant, orders=(0,), modes=(), levels=insensitive.bang_bang(s.plant, 5))
+    samples = [(0, float(r)) for r in np.linspace(*s.band[0], 12)]
+    cert = insensitive._certify(s, (0,), problem, robust.times[1:], samples, robust.times, robust.levels)
+    assert not cert.certified and "not a KKT point" in cert.reason
+
+
+def test_damped_si_table(tmp_path):
+    doc = _doc([0.85, 1.15])
+    doc["plant"]["zeta"] = [0.02]
+    s = spec_mod.parse(doc)
+    sol = solve.solve(s)
+    assert sol.shippable
+    v = shapers.vibration_ratio(s.plant, s.actuator, sol.times, sol.levels, np.linspace(0.85, 1.15, 20001))
+    assert np.max(v) <= V
+
+
+def _write(tmp_path, doc):
+    import json
+
+    # TOML from a dict without a writer: the keys used here are plain tables, arrays and numbers.
+    lines = []
+    for section, table in doc.items():
+        lines.append(f"[{section}]")
+        for k, val in table.items():
+            lines.append(f"{k} = {json.dumps(val)}")
+    f = tmp_path / "s.toml"
+    f.write_text("\n".join(lines) + "\n")
+    return f
+
+
+def test_no_schedule_meets_the_band_exits_4_naming_the_key(tmp_path, capsys):
+    f = _write(tmp_path, _doc([0.2, 5.0], max_vibration=0.01))
+    assert cli.main(["solve", str(f)]) == 4
+    assert "robustness.band" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("robustness, key, words", [
+    ({"band": [1.05, 1.2]}, "robustness.band", "must contain 1"),
+    ({"band": [0.9, 1.1], "max_vibration": 0.0}, "robustness.max_vibration", "> 0 and < 1"),
+    ({"band": [0.9, 1.1], "max_vibration": 1.0}, "robustness.max_vibration", "> 0 and < 1"),
+    ({"band": [0.9, 1.1], "order": 1}, "robustness.order", "must be 0"),
+    ({"max_vibration": 0.1}, "robustness.max_vibration", "only with robustness.band"),
+    ({"band": [[0.9, 1.1], [0.9, 1.1]]}, "robustness.band", "one [lo, hi] per flexible mode (1"),
+])
+def test_bad_band_exits_2(tmp_path, capsys, robustness, key, words):
+    doc = tomllib.loads((EXAMPLES / "paper_case1.toml").read_text())
+    doc["robustness"] = robustness
+    assert cli.main(["solve", str(_write(tmp_path, doc))]) == 2
+    err = capsys.readouterr().err
+    assert key in err and words in err
+
+
+def test_band_with_a_one_sided_pair_or_onboard_exits_2(tmp_path, capsys):
+    doc = tomllib.loads((EXAMPLES / "paper_case2.toml").read_text())
+    doc["robustness"] = {"band": [0.9, 1.1]}
+    assert cli.main(["solve", str(_write(tmp_path, doc))]) == 2
+    assert "two-sided" in capsys.readouterr().err
+    doc = tomllib.loads((EXAMPLES / "paper_case1_robust.toml").read_text())
+    doc["robustness"] = {"band": [0.9, 1.1]}
+    assert cli.main(["generate", str(_write(tmp_path, doc)), "-o", str(tmp_path / "out")]) == 2
+    assert "onboard" in capsys.readouterr().err
