@@ -16,7 +16,8 @@
 The inputs compared: the rigid bang-bang (the unshaped reference), the
 time-optimal solution, the spec's own (robust) solution, the time-optimal
 input preshaped with ZV (Eq. 41), and the rigid bang-bang shaped with ZV, ZVD,
-EI and ZVDD (shapers.py).
+EI and ZVDD (shapers.py). A specified-insensitivity spec is also compared with
+the robust tables of orders 1 and 2, its band drawn on the vibration plots.
 
 The page opens with the least-time table: the shipped t_f and structure, the
 paper structure's root when another was shipped, and the LP bound. An
@@ -79,16 +80,36 @@ class Candidate(shapers.Edges):
 
 def time_optimal_spec(spec):
     """The same spec without robustness (and with the default pulse count that goes with it)."""
-    return dataclasses.replace(spec, orders=tuple(0 for _ in spec.orders), pulses_per_jet=None)
+    return robust_spec(spec, 0)
 
 
-def candidates(spec, solution, time_optimal) -> list[Candidate]:
+def robust_spec(spec, order: int):
+    """The same spec robust to `order` in every mode, instead of its own robustness (orders or band)."""
+    return dataclasses.replace(spec, orders=tuple(order for _ in spec.orders), pulses_per_jet=None, band=None)
+
+
+# The robust orders an SI table is compared against (docs/report.md).
+SI_COMPARED_ORDERS = (1, 2)
+SI_STYLES = {1: {"color": "tab:pink", "lw": 1.8}, 2: {"color": "tab:cyan", "lw": 1.8}}
+
+
+def candidates(spec, solution, time_optimal, robust=()) -> list[Candidate]:
+    """The inputs compared; `robust` ((order, Solution), ...) are the robust tables an SI table is set against."""
     plant, act = spec.plant, spec.actuator
     bb = shapers.rigid_bang_bang(plant, act)
     out = [Candidate(bb.times, bb.levels, "rigid", "rigid bang-bang (unshaped)", {"color": "0.5", "ls": ":"})]
     out.append(Candidate(time_optimal.times, time_optimal.levels, "time_optimal", "time-optimal",
                          {"color": "tab:blue", "lw": 2.0}, time_optimal.certificate.certified))
-    if any(spec.orders):
+    if spec.band is not None:
+        bands = sorted(set(spec.band[i] for i in solution.modes))
+        label = (f"specified insensitivity (≤ {100 * spec.max_vibration:g} % on "
+                 + ", ".join(f"[{lo:.4g}, {hi:.4g}]" for lo, hi in bands) + ")")
+        out.append(Candidate(solution.times, solution.levels, "insensitive", label,
+                             {"color": "tab:red", "lw": 2.4}, solution.certificate.certified))
+        for order, sol in robust:
+            out.append(Candidate(sol.times, sol.levels, f"robust{order}", f"robust time-optimal (order {order})",
+                                 SI_STYLES[order], sol.certificate.certified))
+    elif any(spec.orders):
         label = f"robust time-optimal (orders {list(spec.orders)})"
         out.append(Candidate(solution.times, solution.levels, "robust", label,
                              {"color": "tab:red", "lw": 2.4}, solution.certificate.certified))
@@ -186,6 +207,8 @@ def sensitivity_figure(spec, cands: list[Candidate], path: Path, stiffness: bool
         ratio = 100.0 * shapers.vibration_ratio(plant, act, c.times, c.levels, freq)
         ax.plot(x, ratio, label=f"{c.label} (t_f {c.tf:.2f} s)", **c.style)
     ax.axhline(100 * shapers.VIBRATION_LIMIT, color="red", lw=1.2, label="5 % limit")
+    if spec.band is not None:
+        _band_marks(ax, spec, stiffness)
     ax.set_ylim(0, SENSITIVITY_YMAX)
     ax.set_xlim(*SENSITIVITY_RANGE)
     ax.set_xlabel("stiffness ratio k / k0 (1)" if stiffness else "frequency ratio ω / ω0 (1)")
@@ -194,6 +217,14 @@ def sensitivity_figure(spec, cands: list[Candidate], path: Path, stiffness: bool
     ax.legend(loc="upper center", fontsize=7, ncol=2)
     fig.tight_layout()
     _save(fig, path)
+
+
+def _band_marks(ax, spec, stiffness: bool) -> None:
+    """The specified-insensitivity band (squared on the stiffness axis) and its vibration limit."""
+    for lo, hi in sorted(set(spec.band)):
+        ax.axvspan(lo**2 if stiffness else lo, hi**2 if stiffness else hi, color="tab:red", alpha=0.08)
+    ax.axhline(100 * spec.max_vibration, color="tab:red", lw=0.8, ls="--",
+               label=f"specified band, ≤ {100 * spec.max_vibration:g} %")
 
 
 def maneuver_time_figure(cands: list[Candidate], path: Path) -> None:
@@ -345,6 +376,8 @@ def _band_text(b: shapers.Band) -> str:
 def _cert_text(c: Candidate) -> str:
     if c.certified is None:
         return "n/a (not a solver solution)"
+    if c.key == "insensitive":
+        return "certified (KKT + LP bound)" if c.certified else "NOT certified"
     return "certified time-optimal" if c.certified else "NOT certified"
 
 
@@ -380,6 +413,8 @@ def least_time_html(solution) -> str:
     """The shipped t_f beside the paper's structure and the independent LP bound."""
     e = html.escape
     st, b = solution.structure, solution.bound
+    if solution.insensitivity is not None:
+        return insensitive_html(solution)
     rows = [("shipped", f"{solution.tf:.6f}", f"{st.edges - 2} switches, "
              + ("the paper's structure" if st.source == "paper" else "the structure the LP bound shows"),
              "certified time-optimal" if solution.certificate.certified else "NOT certified")]
@@ -396,6 +431,35 @@ def least_time_html(solution) -> str:
 {body}
 </table>
 {"<p>The LP bound was off (solver.bound = false) and not needed.</p>" if b is None else ""}"""
+
+
+def _robustness_text(spec) -> str:
+    if spec.band is None:
+        return f"robustness orders {list(spec.orders)}"
+    bands = ", ".join(f"[{lo:g}, {hi:g}]" for lo, hi in sorted(set(spec.band)))
+    return f"specified insensitivity: vibration ≤ {spec.max_vibration:g} on {bands}"
+
+
+def insensitive_html(solution) -> str:
+    """The SI table's t_f, the band asked for and achieved, and what its certificate says."""
+    e = html.escape
+    si, b, c = solution.insensitivity, solution.bound, solution.certificate
+    asked = ", ".join(f"[{lo:.4f}, {hi:.4f}]" for lo, hi in (si.band[i] for i in solution.modes))
+    got = ", ".join(f"[{lo:.4f}, {hi:.4f}]" for lo, hi in si.achieved)
+    rows = [("shipped", f"{solution.tf:.6f}", f"{solution.structure.edges - 2} switches; vibration ≤ {si.limit:g} on {asked}",
+             "certified (KKT + LP bound)" if c.certified else "NOT certified"),
+            ("band achieved", "", f"{got}; worst {si.worst:.6f} at scale {si.worst_at[1]:.6f} (exact response,"
+             f" continuous band)", ""),
+            ("LP bound", f"{b.tf:.6f}", f"least time of grid inputs on {b.pieces} pieces meeting the move and the band"
+             f" at its {si.samples} samples ({b.lp_solves} LPs): an upper bound on the sampled problem's least time",
+             "t_f within it" if b.within else "t_f ABOVE IT")]
+    body = "\n".join("<tr>" + "".join(f"<td>{e(x)}</td>" for x in r) + "</tr>" for r in rows)
+    return f"""<h2>Least time with specified insensitivity</h2>
+<table><tr><th></th><th>t_f (s)</th><th>what</th><th>verdict</th></tr>
+{body}
+</table>
+<p>{e(c.reason)}. The certificate is a KKT point of the problem at the band samples and the LP bound,
+not a proof of global optimality (docs/design.md "Specified insensitivity").</p>"""
 
 
 def index_html(spec, cands: list[Candidate], figures: list[tuple[str, str]], q: Quantized | None = None,
@@ -429,7 +493,7 @@ code {{ font-size: 0.9em; }}
 <h1>jetshape report</h1>
 {''.join(f'<p class="warn">WARNING: {e(w)}</p>' for w in warnings)}
 <p>Spec <code>{e(spec.source)}</code> (SHA-256 of the normalised spec <code>{e(spec.sha256)}</code>),
-{e(spec.actuator)} actuator, robustness orders {e(str(list(spec.orders)))}.</p>
+{e(spec.actuator)} actuator, {e(_robustness_text(spec))}.</p>
 {least_time_html(solution) if solution is not None else ""}
 <h2>Summary</h2>
 <table><tr>{''.join(f'<th>{e(h)}</th>' for h in head)}</tr>
@@ -461,7 +525,8 @@ def write_report(spec, out_dir: Path, solution=None, inputs=()) -> Path:
     """
     outputs.check_folder(out_dir, inputs, marker=MARKER)
     solution = solve(spec) if solution is None else solution
-    time_optimal = solution if not any(spec.orders) else solve(time_optimal_spec(spec))
+    own = any(spec.orders) or spec.band is not None  # the spec's solution is not the time-optimal one
+    time_optimal = solve(time_optimal_spec(spec)) if own else solution
     warnings = []
     if not solution.shippable:
         warnings.append(f"the solution may not ship: {solution.refusal()}")
@@ -469,7 +534,8 @@ def write_report(spec, out_dir: Path, solution=None, inputs=()) -> Path:
         msg = f"the time-optimal comparison solution may not ship: {time_optimal.refusal()}"
         print(f"jetshape: warning: {msg}", file=sys.stderr)
         warnings.append(msg)
-    cands = candidates(spec, solution, time_optimal)
+    robust = [(r, solve(robust_spec(spec, r))) for r in SI_COMPARED_ORDERS] if spec.band is not None else []
+    cands = candidates(spec, solution, time_optimal, robust)
     q = quantized_schedule(spec, solution)
     out_dir = Path(out_dir)
     created = outputs.make_folders(out_dir.parent)

@@ -207,3 +207,38 @@ def test_certified_report_is_quiet(tmp_path, capsys):
     assert cli.main(["report", str(spec_file), "-o", str(tmp_path / "rep")]) == 0
     assert "NOT CERTIFIED" not in capsys.readouterr().err
     assert "WARNING" not in (tmp_path / "rep" / "index.html").read_text()
+
+
+def test_si_report_compares_with_robust_orders_and_shapers_on_one_plot(tmp_path, monkeypatch):
+    """The SI table against the robust orders 1 and 2 and the ZVD/EI-shaped bang-bang, each curve on one figure."""
+    figures = {}
+    original = report._save
+
+    def recording_save(fig, path):
+        figures[path.name] = fig
+        original(fig, path)
+
+    monkeypatch.setattr(report, "_save", recording_save)
+    out = tmp_path / "si"
+    assert cli.main(["report", str(EXAMPLES / "paper_case1_band.toml"), "-o", str(out)]) == 0
+    ax = figures["sensitivity_frequency.png"].get_axes()[0]
+    curves = {}
+    for start in ("specified insensitivity", "robust time-optimal (order 1)", "robust time-optimal (order 2)",
+                  "bang-bang + ZVD (", "bang-bang + EI"):
+        line = _line(ax, start)
+        tf = float(re.search(r"t_f ([0-9.]+) s", line.get_label()).group(1))
+        curves[start] = (tf, line)
+    assert curves["specified insensitivity"][0] < min(tf for k, (tf, _) in curves.items() if k != "specified insensitivity")
+    # The SI curve stays at or under 5 % over its band, the plotted data say (the band is [0.87, 1.12]).
+    x, y = curves["specified insensitivity"][1].get_data()
+    inside = (x >= 0.87) & (x <= 1.12)
+    assert np.max(y[inside]) <= 5.0 + 1e-9
+    page = (out / "index.html").read_text()
+    assert "Least time with specified insensitivity" in page and "band achieved" in page
+    assert "certified (KKT + LP bound)" in page
+
+
+def test_damped_report_has_a_damped_ei_baseline(tmp_path):
+    out = tmp_path / "d"
+    assert cli.main(["report", str(EXAMPLES / "paper_case1_robust_damped.toml"), "-o", str(out)]) == 0
+    assert "bang-bang + EI (5 %)" in (out / "index.html").read_text()
