@@ -12,7 +12,8 @@ amplitudes are |Z| / (w w_d) with Z the order-0 moment of problem.Structure
 is smooth in the edge times. "min t_f subject to the rigid rest-to-rest
 equations and the band constraint at sample scales" is solved by IPOPT on
 bang-bang structures seeded with the robust roots of orders 0, 1 and 2 (the
-paper's structures, whose switch counts they give).
+paper's structures, whose switch counts they give); a pulse the solve shrinks
+to nothing is dropped and the smaller structure solved again.
 
 The continuous band: after each solve the vibration is evaluated with the
 exact response (response.py, not the moments) on a dense grid of every band
@@ -47,6 +48,7 @@ from . import lpbound, response, shapers
 from .errors import NoSolution
 from .plant import Plant, from_modal
 from .problem import Structure
+from .structure import without_shortest
 
 SAMPLES = 12  # initial band samples per mode, ends included
 DENSE = 400  # points of the exact check per band
@@ -138,13 +140,14 @@ class _Sampled:
         self.lbg = np.concatenate([np.zeros(self.n_eq), np.full(self.n_in, -np.inf), np.zeros(n)])
         self.ubg = np.concatenate([np.zeros(self.n_eq), np.zeros(self.n_in), np.full(n, np.inf)])
 
-    def solve(self, x0: np.ndarray) -> np.ndarray | None:
+    def solve(self, x0: np.ndarray) -> tuple[np.ndarray | None, bool]:
+        """(x, collapsed): x None when IPOPT found no feasible point; collapsed when an interval shrank to nothing."""
         sol = self.solver(x0=x0, lbg=self.lbg, ubg=self.ubg)
         x = np.array(sol["x"]).ravel()
         g = np.array(self.g_fun(x)).ravel()
-        feasible = (np.max(np.abs(g[: self.n_eq])) <= 1e-10 and np.max(g[self.n_eq : self.n_eq + self.n_in]) <= 1e-10
-                    and np.min(np.diff(np.concatenate([[0.0], x]))) > GAP_RTOL * x[-1])
-        return x if feasible else None
+        feasible = np.max(np.abs(g[: self.n_eq])) <= 1e-10 and np.max(g[self.n_eq : self.n_eq + self.n_in]) <= 1e-10
+        collapsed = np.min(np.diff(np.concatenate([[0.0], x]))) <= GAP_RTOL * x[-1]
+        return (x if feasible else None), bool(collapsed)
 
     def kkt(self, x: np.ndarray) -> tuple[float, float, int]:
         """(stationarity, least active multiplier, active samples) at x, by NNLS on the active inequalities."""
@@ -238,17 +241,27 @@ def solve(spec, modes) -> Result:
 
 
 def _refine(plant, modes, band, limit, seed_times):
-    """Solve on the samples, check the continuous band, add the peaks over the limit, repeat."""
-    levels = bang_bang(plant, seed_times.size - 2)
+    """Solve on the samples, check the continuous band, add the peaks over the limit, repeat.
+
+    An interval the solve shrinks to nothing is a pulse the structure should
+    not have: it is dropped (structure.without_shortest) and the smaller
+    structure solved from there, which does not count as a round.
+    """
+    problem = Structure(plant=plant, orders=(0,) * plant.n_flex, modes=(), levels=bang_bang(plant, seed_times.size - 2))
     samples = [(i, float(r)) for i in modes for r in np.linspace(band[i][0], band[i][1], SAMPLES)]
     samples += [(i, 1.0) for i in modes]
-    x = seed_times[1:]
-    for rounds in range(1, MAX_ROUNDS + 1):
-        nlp = _Sampled(plant, levels, samples, limit)
-        x = nlp.solve(x)
+    x, rounds = seed_times[1:], 0
+    while rounds < MAX_ROUNDS:
+        x, collapsed = _Sampled(plant, problem.levels, samples, limit).solve(x)
         if x is None:
             return None
-        problem = Structure(plant=plant, orders=(0,) * plant.n_flex, modes=(), levels=levels)
+        if collapsed:
+            smaller = without_shortest(problem, x)
+            if smaller is None:
+                return None
+            problem, x = smaller
+            continue
+        rounds += 1
         times, lv = problem.edges(x)
         chk, over = check(plant, modes, band, limit, times, lv)
         if chk.worst <= limit:

@@ -176,7 +176,7 @@ def _multipliers(jg_fun, x, p, w) -> np.ndarray:
     return np.linalg.lstsq((w[:, None] * np.array(jg_fun(x, p))).T, -grad, rcond=None)[0]
 
 
-def _without_shortest(problem: Structure, x: np.ndarray) -> tuple[Structure, np.ndarray] | None:
+def without_shortest(problem: Structure, x: np.ndarray) -> tuple[Structure, np.ndarray] | None:
     """The structure less its shortest interval: a pulse the LP's switching function only grazed.
 
     Removing interval [t_e, t_e+1) joins its neighbours; when they hold the same
@@ -207,7 +207,7 @@ def search(plant: Plant, modes, orders, bounds, bound: lpbound.Bound) -> Candida
     problem, x0 = from_bound(plant, modes, orders, bounds, bound.grid_input)
     tried = refine(problem, x0)
     while tried.x is None and tried.last is not None and _collapsed(tried.last):
-        smaller = _without_shortest(problem, tried.last)
+        smaller = without_shortest(problem, tried.last)
         if smaller is None:
             break
         problem, x0 = smaller

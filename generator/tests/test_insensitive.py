@@ -160,3 +160,19 @@ def test_band_with_a_one_sided_pair_or_onboard_exits_2(tmp_path, capsys):
     doc["robustness"] = {"band": [0.9, 1.1]}
     assert cli.main(["generate", str(_write(tmp_path, doc)), "-o", str(tmp_path / "out")]) == 2
     assert "onboard" in capsys.readouterr().err
+
+
+def test_per_mode_bands_on_a_three_mode_chain():
+    """A band per flexible mode: each mode holds its own band (exact response), shorter than order 1 (14.665 s)."""
+    doc = tomllib.loads((EXAMPLES / "chain4_robust.toml").read_text())
+    doc.pop("onboard", None)
+    bands = [[0.9, 1.1], [0.95, 1.05], [0.85, 1.15]]
+    doc["robustness"] = {"band": bands}
+    s = spec_mod.parse(doc)
+    sol = solve.solve(s)
+    assert sol.shippable, sol.refusal()
+    assert sol.tf < 14.66
+    for i, (lo, hi) in enumerate(bands):
+        single = insensitive._mode_plant(s.plant, i, 1.0)
+        v = shapers.vibration_ratio(single, s.actuator, sol.times, sol.levels, np.linspace(lo, hi, 4001))
+        assert np.max(v) <= V, i
