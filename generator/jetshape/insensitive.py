@@ -45,7 +45,7 @@ import numpy as np
 import scipy.optimize
 
 from . import lpbound, response, shapers
-from .errors import NoSolution
+from .errors import NoSolution, SpecError
 from .plant import Plant, from_modal
 from .problem import Structure
 from .structure import without_shortest
@@ -78,7 +78,7 @@ class Certificate:
     """KKT of the sampled problem plus the LP bound (see module docstring)."""
 
     certified: bool
-    stationarity: float  # |grad t_f + J^T mu| at the least-squares multipliers
+    stationarity: float  # |grad t_f + J^T mu| at the best multipliers with mu >= 0 (NNLS)
     min_multiplier: float  # least multiplier of an active inequality (>= 0 at a KKT point)
     active: int  # active band samples
     lp: "LPBound"
@@ -120,16 +120,15 @@ class _Sampled:
     """The NLP of one structure on one set of band samples [(mode, scale)]."""
 
     def __init__(self, plant: Plant, levels, samples, limit: float):
-        self.plant, self.levels, self.samples = plant, levels, list(samples)
         n = len(levels) - 1
         x = ca.SX.sym("x", n)
         rigid = Structure(plant=plant, orders=(0,) * plant.n_flex, modes=(), levels=levels)
         self.g_eq = rigid.constraint_expr(x, rigid.params())
         bound = limit * (1 - DESIGN_MARGIN)
         self.g_in = ca.vertcat(*[_moment_sq(plant, i, r, levels, x) / _reference_sq(plant, i, r) - bound**2
-                                 for i, r in self.samples])
+                                 for i, r in samples])
         gaps = ca.vertcat(x[0], x[1:] - x[:-1])
-        self.n, self.x = n, x
+        self.n = n
         g = ca.vertcat(self.g_eq, self.g_in, gaps)
         self.n_eq, self.n_in = int(self.g_eq.numel()), int(self.g_in.numel())
         self.g_fun = ca.Function("g", [x], [g])
@@ -181,6 +180,11 @@ def check(plant: Plant, modes, band, limit: float, times, levels) -> tuple[Check
         lo, hi = band[i]
         grid = np.linspace(lo, hi, DENSE + 1)
         v = ratio(plant, i, times, levels, grid)
+        if not np.all(np.isfinite(v)):
+            r = float(grid[np.flatnonzero(~np.isfinite(v))[0]])
+            raise SpecError(f"robustness.band[{i}]" if len(set(band)) > 1 else "robustness.band",
+                            f"the unshaped bang-bang leaves no vibration in flexible mode {i + 1} at scale {r:.4g}, "
+                            "where the vibration ratio is undefined: narrow the band")
         peaks = [k for k in range(v.size) if (k == 0 or v[k] >= v[k - 1]) and (k == v.size - 1 or v[k] >= v[k + 1])]
         for k in peaks:
             a, b = grid[max(k - 1, 0)], grid[min(k + 1, grid.size - 1)]

@@ -176,3 +176,12 @@ def test_per_mode_bands_on_a_three_mode_chain():
         single = insensitive._mode_plant(s.plant, i, 1.0)
         v = shapers.vibration_ratio(single, s.actuator, sol.times, sol.levels, np.linspace(lo, hi, 4001))
         assert np.max(v) <= V, i
+
+
+def test_band_example_generates_its_table(tmp_path):
+    import json
+
+    out = tmp_path / "out"
+    assert cli.main(["generate", str(EXAMPLES / "paper_case1_band.toml"), "-o", str(out)]) == 0
+    manifest = json.loads((out / "manifest.json").read_text())
+    assert manifest["solution"]["structure"] == "band" and manifest["certified"]
