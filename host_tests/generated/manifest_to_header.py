@@ -29,8 +29,6 @@ def doubles(values) -> str:
 
 def header(m: dict) -> str:
     plant, final = m["plant"], m["predicted"]["final_state"]
-    if any(z != 0.0 for z in plant["zeta"]):
-        raise SystemExit("manifest_to_header: the host simulation covers undamped modes only")
     prefix = m["prefix"]
     n_inputs, n_flex = len(plant["rigid_gain"]), len(plant["omega"])
     jets = {j["side"]: j["input"] for j in m["jets"]}
@@ -77,6 +75,7 @@ def header(m: dict) -> str:
         f"static const jet_edge_t exp_edges[EXP_EDGE_COUNT] = {{\n{edges}\n}};",
         f"static const double exp_rigid_gain[EXP_N_INPUTS] = {{ {doubles(plant['rigid_gain'])} }};",
         f"static const double exp_omega[{max(n_flex, 1)}] = {{ {doubles(plant['omega'])} }};",
+        f"static const double exp_zeta[{max(n_flex, 1)}] = {{ {doubles(plant['zeta'])} }};",
         f"static const double exp_flex_gain[{max(n_flex, 1)}][EXP_N_INPUTS] = {{ {flex_gain} }};",
         f"static const double exp_y[{max(n_flex, 1)}] = {{ {doubles(final['y'])} }};",
         f"static const double exp_y_dot[{max(n_flex, 1)}] = {{ {doubles(final['y_dot'])} }};",

@@ -180,7 +180,11 @@ static void input(const sim_t *s, double u[EXP_N_INPUTS])
     u[EXP_NEGATIVE_INPUT] -= s->on[1] ? 1.0 : 0.0;
 }
 
-/* Exact propagation over h with the present input (undamped modes). */
+/* Exact propagation over h with the present input. A mode y'' + 2 z w y' +
+ * w^2 y = b with sigma = z w, wd = w sqrt(1 - z^2), e = exp(-sigma h),
+ * C = cos(wd h), S = sin(wd h) / wd moves to
+ *   y = e (y0 (C + sigma S) + v0 S) + (b / w^2) (1 - e (C + sigma S)),
+ *   v = e (v0 (C - sigma S) - w^2 y0 S + b S). */
 static void propagate(sim_t *s, double h)
 {
     double u[EXP_N_INPUTS];
@@ -193,18 +197,23 @@ static void propagate(sim_t *s, double h)
     }
     for (i = 0u; i < EXP_N_FLEX; ++i) {
         const double w = exp_omega[i];
-        const double c = cos(w * h);
-        const double sn = sin(w * h);
-        const double half = sin(0.5 * w * h);
+        const double sigma = exp_zeta[i] * w;
+        const double wd = w * sqrt(1.0 - exp_zeta[i] * exp_zeta[i]);
+        const double e = exp(-sigma * h);
+        const double c = cos(wd * h);
+        const double sn = sin(wd * h) / wd;
+        const double half = sin(0.5 * wd * h);
         const double y0 = s->y[i];
         const double v0 = s->yd[i];
+        /* 1 - e (C + sigma S) as (1 - e) + e (2 sin^2(wd h / 2) - sigma S):
+         * no cancellation for small steps. */
+        const double from_rest = -expm1(-sigma * h) + e * (2.0 * half * half - sigma * sn);
         double b = 0.0;
         for (j = 0u; j < EXP_N_INPUTS; ++j) {
             b += exp_flex_gain[i][j] * u[j];
         }
-        /* 1 - cos(wh) as 2 sin^2(wh/2): no cancellation for small steps. */
-        s->y[i] = y0 * c + v0 * sn / w + (b / (w * w)) * 2.0 * half * half;
-        s->yd[i] = v0 * c - w * y0 * sn + b * sn / w;
+        s->y[i] = e * (y0 * (c + sigma * sn) + v0 * sn) + (b / (w * w)) * from_rest;
+        s->yd[i] = e * (v0 * (c - sigma * sn) - w * w * y0 * sn + b * sn);
     }
     s->p += h * (s->v + 0.5 * a * h);
     s->v += a * h;
@@ -313,7 +322,9 @@ static void test_plant_simulation_matches_the_prediction(void)
     TEST_ASSERT_DOUBLE_WITHIN(tol(EXP_RIGID_VELOCITY, floor_v), EXP_RIGID_VELOCITY, s.v);
     for (i = 0u; i < EXP_N_FLEX; ++i) {
         const double w = exp_omega[i];
-        const double amplitude = sqrt(s.y[i] * s.y[i] + (s.yd[i] / w) * (s.yd[i] / w));
+        /* Envelope of the free (decaying) vibration after t_f. */
+        const double q = (s.yd[i] + exp_zeta[i] * w * s.y[i]) / (w * sqrt(1.0 - exp_zeta[i] * exp_zeta[i]));
+        const double amplitude = sqrt(s.y[i] * s.y[i] + q * q);
         TEST_ASSERT_DOUBLE_WITHIN(tol(exp_y[i], floor_y), exp_y[i], s.y[i]);
         TEST_ASSERT_DOUBLE_WITHIN(tol(exp_y_dot[i], w * floor_y), exp_y_dot[i], s.yd[i]);
         /* The residual vibration itself: strictly relative. */

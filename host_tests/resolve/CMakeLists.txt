@@ -38,6 +38,9 @@ foreach(_spec IN LISTS _jet_specs)
     DEPENDS "${_spec}" ${_jet_rs_deps}
     COMMENT "jetshape: re-solver and expected grid for ${_name}.toml"
     VERBATIM)
+  # One target owns the command: the double and the float test both use its
+  # outputs, and two targets running one custom command race in a parallel build.
+  add_custom_target(generate_resolve_${_name} DEPENDS ${_outputs})
   foreach(_real double float)
     set(_dir "${_out}/${_real}")
     set(_gen "${_dir}/${_prefix}_resolve.c" "${_dir}/${_prefix}_resolve_casadi.c")
@@ -46,6 +49,7 @@ foreach(_spec IN LISTS _jet_specs)
               "${_dir}/expected.h"
       INCLUDE_DIRS "${_dir}"
       LABELS resolve)
+    add_dependencies(test_resolve_${_name}_${_real} generate_resolve_${_name})
     if(_real STREQUAL "float")
       set_source_files_properties(${_gen} TARGET_DIRECTORY test_resolve_${_name}_${_real}
         PROPERTIES COMPILE_OPTIONS "-Wdouble-promotion")

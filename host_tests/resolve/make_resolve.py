@@ -6,7 +6,9 @@ writes OUT_DIR/double/ and OUT_DIR/float/ (what `jetshape generate` writes
 for the spec with [onboard].precision set to each), and in each an
 expected.h: a grid across the spec's envelope with the switch times from the
 Python solver, reached by continuation from the nominal root along an
-independent path (case 1: solve.newton_batch; case 2: IPOPT from the previous
+independent path (case 1: solve.newton_batch on the problem's square
+equations, Eq. 35 or, for a damped plant, the paper's switch count with
+every switch free; case 2: IPOPT from the previous
 sub-step, then solve.polish_case2, each point checked as a KKT point with
 solve.is_local_minimum), the on-board ticks and edges the nearest rule gives
 for those times (resolve_codegen.onboard_edges, in the build's real type),
@@ -22,13 +24,16 @@ from pathlib import Path
 import numpy as np
 
 from jetshape import codegen, resolve_codegen, solve as solve_mod, spec as spec_mod
+from jetshape.problem import Structure
 
 GRID = {1: (41, 11), 2: (21, 7)}  # (frequency scales, displacements) per case
 SUBSTEPS = 4
 
 
 def case1_expected(problem, spec, points):
-    residual, jacobian = problem.functions
+    # Case1.functions is (residual, jacobian); a damped case 1's Structure starts with its (square) equations.
+    residual, jacobian = problem.functions[:2]
+    valid = solve_mod._structure_valid if isinstance(problem, Structure) else solve_mod._case1_valid
     x = np.repeat(np.asarray(problem_root(spec))[:, None], len(points), axis=1)
     p0 = problem.params()
     for j in range(1, SUBSTEPS + 1):
@@ -40,7 +45,7 @@ def case1_expected(problem, spec, points):
                 raise SystemExit(f"python continuation failed at {pt}: residual {norm[0]:.2e}")
             x[:, k] = xk[:, 0]
     for k, pt in enumerate(points):
-        if not solve_mod._case1_valid(x[:, k]):
+        if not valid(x[:, k]):
             raise SystemExit(f"switch times out of order at {pt}: the envelope is too wide")
     return x.T
 
