@@ -18,6 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
+from . import dispersion as dispersion_mod
 from .errors import SpecError
 from .plant import Plant, from_chain, from_matrices, from_modal
 
@@ -47,7 +48,7 @@ MAX_OMEGA_T = 1e4
 # spec, required (with an error naming them) by Spec.require_generation().
 GENERATION_SECTIONS = ("timing", "jets", "output")
 # Sections checked (and defaulted) only when present.
-OPTIONAL_SECTIONS = GENERATION_SECTIONS + ("onboard",)
+OPTIONAL_SECTIONS = GENERATION_SECTIONS + ("onboard", "dispersion")
 # Smallest [onboard].tolerance each precision can reach on these residuals (O(1) sums of cosines).
 MIN_TOLERANCE = {"double": 1e-15, "float": 1e-6}
 DEFAULT_TOLERANCE = {"double": 1e-12, "float": 2e-5}
@@ -153,6 +154,9 @@ SCHEMA: dict[str, dict[str, Field]] = {
     },
 }
 
+# --- Monte Carlo dispersions of the quantized schedule (jetshape montecarlo); optional ---
+SCHEMA["dispersion"] = dispersion_mod.fields(Field)
+
 REQUIRED_SECTIONS = ("plant", "actuator", "maneuver")
 
 
@@ -220,6 +224,8 @@ class Spec:
     bound_pieces: int = 800  # [solver].bound_pieces
     band: tuple[tuple[float, float], ...] | None = None  # [robustness].band per flexible mode (specified insensitivity)
     max_vibration: float = DEFAULT_MAX_VIBRATION  # [robustness].max_vibration
+    # [dispersion], its documented defaults when the spec has none (jetshape montecarlo).
+    dispersion: dispersion_mod.Dispersion | None = None
 
     def require_generation(self) -> None:
         """Raise SpecError naming the first section `jetshape generate` needs and the spec lacks."""
@@ -322,6 +328,8 @@ def _check_name(path: str, v) -> str:
 
 
 def _cut(key: str) -> str:
+    """A key as messages show it: on one line (control characters escaped), at most 48 characters."""
+    key = key if key.isprintable() else key.encode("unicode_escape").decode("ascii")
     return key if len(key) <= 48 else key[:45] + "..."
 
 
@@ -629,7 +637,14 @@ def parse(doc: dict, source: str = "<spec>") -> Spec:
         onboard=_onboard(sections["onboard"], plant) if "onboard" in sections else None,
         band=band,
         max_vibration=max_vibration,
+        dispersion=_dispersion(doc.get("dispersion", {}), sections.get("timing")),
     )
+
+
+def _dispersion(table, timing: dict | None) -> dispersion_mod.Dispersion:
+    checked = _check_table("dispersion", table, SCHEMA["dispersion"])
+    delays = (timing["open_delay"], timing["close_delay"]) if timing else (None, None)
+    return dispersion_mod.from_table(checked, *delays, given=set(table))
 
 
 MAX_SPEC_BYTES = 4 << 20  # a 64-body spec in matrix form is under 200 kB
@@ -683,6 +698,11 @@ def _long_integer_line(text: str) -> int:
 
 
 def load(path: str | Path) -> Spec:
+    return parse(read(path), str(path))
+
+
+def read(path: str | Path) -> dict:
+    """The TOML document of a spec file, not yet checked; SpecError when it cannot be read."""
     p = Path(path)
     try:
         with open(p, "rb") as f:
@@ -708,4 +728,4 @@ def load(path: str | Path) -> Spec:
     except ValueError as e:  # tomllib passes on int()'s limit on digits
         where = key_at(text.split("\n"), _long_integer_line(text))
         raise SpecError(f"{p}: {where}", f"a number jetshape cannot read ({e})") from None
-    return parse(doc, str(p))
+    return doc
