@@ -22,6 +22,7 @@ from . import dispersion as dispersion_mod
 from .errors import SpecError
 from .plant import Plant, from_chain, from_matrices, from_modal
 
+DEFAULT_MAX_VIBRATION = 0.05  # [robustness].max_vibration
 MAX_ORDER = 4  # robustness order per mode; beyond this the switch count explodes
 MAX_BODIES = 64
 MAX_TICK_RATE = 1_000_000  # Hz; a faster tick leaves the scheduler ISR no time
@@ -90,13 +91,13 @@ SCHEMA: dict[str, dict[str, Field]] = {
         "M": Field("matrix", "mass matrix, symmetric positive definite", "kg", ge=-MAX_VALUE, le=MAX_VALUE),
         "K": Field("matrix", "stiffness matrix, symmetric, exactly one rigid-body mode", "N/m", ge=-MAX_VALUE, le=MAX_VALUE),
         "G": Field("matrix", "input distribution: one column per input", "1", ge=-MAX_VALUE, le=MAX_VALUE),
-        "zeta": Field("floats", "modal damping ratio of each flexible mode (only 0 is solved today)", "1", ge=0, le=0.99),
+        "zeta": Field("floats", "modal damping ratio of each flexible mode, in the order of ascending frequency", "1", ge=0, le=0.99),
         "rigid_gain": Field("float-or-floats", "rigid-mode acceleration per unit of each input (modal form)", "1/s^2 per input", ge=-MAX_VALUE, le=MAX_VALUE),
     },
     "plant.mode": {
         "omega": Field("float", "natural frequency", "rad/s", required=True, ge=MIN_POSITIVE, le=MAX_VALUE),
         "gain": Field("float-or-floats", "modal input gain of each input", "1/s^2 per input", required=True, ge=-MAX_VALUE, le=MAX_VALUE),
-        "zeta": Field("float", "damping ratio (only 0 is solved today)", "1", default=0.0, ge=0, le=0.99),
+        "zeta": Field("float", "damping ratio", "1", default=0.0, ge=0, le=0.99),
     },
     "actuator": {
         "type": Field("str", "input structure", required=True, choices=("two-sided", "one-sided-pair")),
@@ -109,6 +110,8 @@ SCHEMA: dict[str, dict[str, Field]] = {
     },
     "robustness": {
         "order": Field("order", "derivative order of robustness per flexible mode: one integer for all, or a list", "1", default=0, ge=0, le=MAX_ORDER),
+        "band": Field("ranges", "specified insensitivity: frequency scales over which the residual vibration must stay <= max_vibration: [lo, hi] for every flexible mode, or one [lo, hi] per mode", "1", ge=MIN_SCALE, le=10),
+        "max_vibration": Field("float", "largest residual vibration on the band, relative to the one the unshaped rigid bang-bang of the same move leaves at the same frequency: > 0 and < 1, default 0.05", "1"),
     },
     "solver": {
         "seeds": Field("int", "number of multi-start seeds", default=256, ge=8, le=100000),
@@ -225,6 +228,8 @@ class Spec:
     onboard: Onboard | None = None  # [onboard]; when present `generate` also writes the re-solver
     bound: bool = True  # [solver].bound: check the solution against the LP bound on the least time
     bound_pieces: int = 800  # [solver].bound_pieces
+    band: tuple[tuple[float, float], ...] | None = None  # [robustness].band per flexible mode (specified insensitivity)
+    max_vibration: float = DEFAULT_MAX_VIBRATION  # [robustness].max_vibration
     # [dispersion], its documented defaults when the spec has none (jetshape montecarlo).
     dispersion: dispersion_mod.Dispersion | None = None
 
@@ -392,8 +397,6 @@ def _chain_plant(plant: dict, actuator: dict, maneuver: dict) -> Plant:
         if len(actuator["bodies"]) != 2:
             raise SpecError("actuator.bodies", f"must list 2 bodies: the positive jet's, then the negative jet's (got {len(actuator['bodies'])})")
         bodies = [_body_index(f"actuator.bodies[{i}]", b, n) for i, b in enumerate(actuator["bodies"])]
-    for i, z in enumerate(plant.get("zeta", [])):
-        _reject_damping(f"plant.zeta[{i}]", z)
     x_f = _final_position(maneuver, n)
     return from_chain(masses, springs, bodies, x_f, plant.get("zeta"))
 
@@ -414,8 +417,6 @@ def _matrices_plant(plant: dict, actuator: dict, maneuver: dict) -> Plant:
     want = _inputs_for(actuator)
     if g.shape != (n, want):
         raise SpecError("plant.G", f"must be {n}x{want} (one column per input of a {actuator['type']} actuator; got {g.shape[0]}x{g.shape[1]})")
-    for i, z in enumerate(plant.get("zeta", [])):
-        _reject_damping(f"plant.zeta[{i}]", z)
     x_f = _final_position(maneuver, n)
     return from_matrices(m, k, g, x_f, plant.get("zeta"))
 
@@ -436,7 +437,6 @@ def _modal_plant(plant: dict, modes: list, actuator: dict, maneuver: dict) -> Pl
     for i, m in enumerate(checked):
         if len(m["gain"]) != want:
             raise SpecError(f"plant.mode[{i}].gain", f"must give {want} gain(s), one per input (got {len(m['gain'])})")
-        _reject_damping(f"plant.mode[{i}].zeta", m["zeta"])
     return from_modal(
         gains,
         [m["omega"] for m in checked],
@@ -444,12 +444,6 @@ def _modal_plant(plant: dict, modes: list, actuator: dict, maneuver: dict) -> Pl
         maneuver["rigid_displacement"],
         [m["zeta"] for m in checked],
     )
-
-
-def _reject_damping(path: str, zeta: float):
-    # The switch structure of Eq. (35) assumes undamped modes; damped ones are not solved.
-    if zeta != 0:
-        raise SpecError(path, f"damped modes are not solved yet: must be 0 (got {zeta!r})")
 
 
 def _final_position(maneuver: dict, n: int) -> list:
@@ -548,26 +542,30 @@ def _prefix(o: dict) -> str:
     return p
 
 
-def _range(path: str, r: list) -> tuple[float, float]:
+def _range(path: str, r: list, why: str = "the nominal design, where the continuation starts") -> tuple[float, float]:
     if len(r) != 2:
         raise SpecError(path, f"must be [lowest, highest] (got {len(r)} numbers)")
     if r[0] > r[1]:
         raise SpecError(path, f"lowest must not exceed highest (got {r!r})")
     if not r[0] <= 1.0 <= r[1]:
-        raise SpecError(path, f"must contain 1 (the nominal design, where the continuation starts) (got {r!r})")
+        raise SpecError(path, f"must contain 1 ({why}) (got {r!r})")
     return (float(r[0]), float(r[1]))
 
 
+def _mode_ranges(path: str, ranges, plant: Plant, why: str) -> tuple[tuple[float, float], ...]:
+    """One [lo, hi] for every flexible mode (a flat pair) or one per mode."""
+    if isinstance(ranges, tuple):
+        return (_range(path, list(ranges), why),) * plant.n_flex
+    if len(ranges) != plant.n_flex:
+        raise SpecError(path, f"must give one [lo, hi] per flexible mode ({plant.n_flex}; got {len(ranges)})")
+    return tuple(_range(f"{path}[{i}]", r, why) for i, r in enumerate(ranges))
+
+
 def _onboard(o: dict, plant: Plant) -> Onboard:
-    ranges = o["frequency_scale"]
     if plant.n_flex == 0:
         raise SpecError("onboard", "the plant has no flexible mode: nothing to re-solve for")
-    if isinstance(ranges, tuple):
-        freq = (_range("onboard.frequency_scale", list(ranges)),) * plant.n_flex
-    else:
-        if len(ranges) != plant.n_flex:
-            raise SpecError("onboard.frequency_scale", f"must give one [lo, hi] per flexible mode ({plant.n_flex}; got {len(ranges)})")
-        freq = tuple(_range(f"onboard.frequency_scale[{i}]", r) for i, r in enumerate(ranges))
+    freq = _mode_ranges("onboard.frequency_scale", o["frequency_scale"], plant,
+                        "the nominal design, where the continuation starts")
     disp = _range("onboard.displacement_scale", o["displacement_scale"])
     precision = o["precision"]
     tol = float(o.get("tolerance", DEFAULT_TOLERANCE[precision]))
@@ -575,6 +573,24 @@ def _onboard(o: dict, plant: Plant) -> Onboard:
         raise SpecError("onboard.tolerance", f"must be >= {MIN_TOLERANCE[precision]:g} for precision = {precision!r} (got {tol!r})")
     return Onboard(freq, disp, precision, o["max_iterations"], tol, o["substeps"], o["cells"], o["verify_grid"],
                    o["verify_random"])
+
+
+def _insensitivity(r: dict, plant: Plant, actuator: str):
+    """(band per flexible mode, V) of a specified-insensitivity request, or (None, default V)."""
+    if "band" not in r:
+        if "max_vibration" in r:
+            raise SpecError("robustness.max_vibration", "only with robustness.band")
+        return None, DEFAULT_MAX_VIBRATION
+    if plant.n_flex == 0:
+        raise SpecError("robustness.band", "the plant has no flexible mode: there is no vibration to bound")
+    if any(r["order"] if isinstance(r["order"], list) else [r["order"]]):
+        raise SpecError("robustness.order", "must be 0 (or absent) with robustness.band: the band replaces the orders")
+    if actuator != "two-sided":
+        raise SpecError("robustness.band", "specified insensitivity is solved for actuator.type = 'two-sided' only")
+    v = r.get("max_vibration", DEFAULT_MAX_VIBRATION)
+    if not 0 < v < 1:
+        raise SpecError("robustness.max_vibration", f"must be > 0 and < 1 (got {shown(v)})")
+    return _mode_ranges("robustness.band", r["band"], plant, "the nominal frequency"), float(v)
 
 
 def normalised_hash(doc: dict) -> str:
@@ -605,6 +621,9 @@ def parse(doc: dict, source: str = "<spec>") -> Spec:
     if form != "modal" and "mode" in doc["plant"]:
         raise SpecError("plant.mode", "only for form = 'modal'")
     _check_plant(plant, actuator["type"], "maneuver.rigid_displacement" if form == "modal" else "maneuver.final_position")
+    band, max_vibration = _insensitivity(sections["robustness"], plant, actuator["type"])
+    if band is not None and "onboard" in sections:
+        raise SpecError("onboard", "the on-board re-solver does not re-solve specified-insensitivity tables (robustness.band)")
     solver = sections["solver"]
     if "pulses_per_jet" in solver and actuator["type"] != "one-sided-pair":
         raise SpecError("solver.pulses_per_jet", "only for a one-sided-pair actuator")
@@ -623,6 +642,8 @@ def parse(doc: dict, source: str = "<spec>") -> Spec:
         jets=_jets(sections["jets"], actuator["type"]) if "jets" in sections else None,
         prefix=_prefix(sections["output"]) if "output" in sections else None,
         onboard=_onboard(sections["onboard"], plant) if "onboard" in sections else None,
+        band=band,
+        max_vibration=max_vibration,
         dispersion=_dispersion(doc.get("dispersion", {}), sections.get("timing")),
     )
 
