@@ -10,8 +10,9 @@ their index, so each can be solved again by hand.
 
     .venv/bin/python bench/random_plants.py [--count N] [--workers W] [--seeds S] [--json FILE]
 
-Not part of bench/run (10^4 plants take hours on two cores); its figures in
-bench/RESULTS.md are pasted from a run of this script, command included.
+Not part of bench/run (10^4 plants take about 8 hours on one core); its
+figures in bench/RESULTS.md ("Random-plant sweep") are pasted from a run of
+this script, command included.
 """
 from __future__ import annotations
 
