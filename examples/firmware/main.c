@@ -137,7 +137,7 @@ static int resolve(void)
     if (st != JET_RESOLVE_OK) {
         return 1;
     }
-    for (i = 0u; i < PC1R_RESOLVE_N_X; ++i) {
+    for (i = 0u; i < result.n_x; ++i) {
         printf("resolve x%lu=%.17g\n", (unsigned long)i, (double)result.x[i]);
     }
     return 0;

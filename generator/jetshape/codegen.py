@@ -19,7 +19,7 @@ from pathlib import Path
 import jinja2
 
 from . import quantize as quantize_mod
-from . import resolve_codegen
+from . import resolve_cells, resolve_codegen
 from . import envelope, outputs, resources, uplink, versions
 
 MANIFEST_SCHEMA = "jetshape.manifest/1"
@@ -257,13 +257,17 @@ def manifest(spec, solution, schedule, files: dict[str, bytes], verification=Non
 # ------------------------------------------------------------------ output
 
 
-def render(spec, solution, schedule, verification=None) -> dict[str, bytes]:
-    """Every generated file, name -> bytes; manifest.json last."""
+def render(spec, solution, schedule, verification=None, optima=None) -> dict[str, bytes]:
+    """Every generated file, name -> bytes; manifest.json last.
+
+    `optima` (resolve_cells.GroundOptima) keeps the ground optima the
+    envelope check solved at the start-table cells' centres.
+    """
     env = environment()
     ctx = context(spec, solution, schedule)
     files = {name: WRITERS[template](env, ctx) for template, name in file_names(spec.prefix).items()}
     # [onboard]: the re-solver (resolve_codegen.py, docs/resolve.md).
-    files.update(resolve_codegen.render(env, spec, solution, ctx["banner"]))
+    files.update(resolve_codegen.render(env, spec, solution, ctx["banner"], optima))
     files["manifest.json"] = manifest(spec, solution, schedule, files, verification)
     return files
 
@@ -320,23 +324,31 @@ def write_outputs(out_dir: str | Path, files: dict[str, bytes], inputs=()) -> tu
     return removed, kept
 
 
-def verify_envelope(spec, solution, shrink: bool = False, bound=None):
+def verify_envelope(spec, solution, shrink: bool = False, bound=None, optima=None):
     """(Verification, spec to generate for): the [onboard] envelope checked on the ground (envelope.py)."""
     env = environment()
-    return envelope.verify(spec, solution, lambda s: resolve_codegen.render(env, s, solution, banner(s)), shrink, bound)
+    optima = optima or resolve_cells.GroundOptima(bound)
+
+    def build(s):
+        table = resolve_cells.start_table(s, solution, s.onboard.cells, optima)
+        return resolve_codegen.render(env, s, solution, banner(s), table=table), table
+
+    return envelope.verify(spec, solution, build, shrink, bound)
 
 
-def generate(spec, solution, shrink_envelope: bool = False, bound=None):
+def generate(spec, solution, shrink_envelope: bool = False, bound=None, optima=None):
     """(files, verification): every generated file, and the envelope check (None without [onboard]).
 
     With [onboard] the envelope must verify (envelope.EnvelopeError if not);
     with `shrink_envelope` the files are generated for the largest verified
-    box instead. `bound` is passed to the ground solves of the check.
+    box instead. `bound` is passed to the ground solves of the check;
+    `optima` (resolve_cells.GroundOptima) keeps them for the caller.
     """
     spec.require_generation()
     schedule = quantize_mod.quantize(spec, solution)
     verification = None
+    optima = optima or resolve_cells.GroundOptima(bound)
     if spec.onboard is not None:
-        verification, spec = verify_envelope(spec, solution, shrink_envelope, bound)
-    return render(spec, solution, schedule, verification), verification
+        verification, spec = verify_envelope(spec, solution, shrink_envelope, bound, optima)
+    return render(spec, solution, schedule, verification, optima), verification
 

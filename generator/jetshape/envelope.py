@@ -14,8 +14,12 @@ answer must be the certified optimum at that point:
      the schedule time-optimal over every switch structure);
   2. the time of every on-board transition (each jet opening or closing)
      must be within TIME_TOL of the certified root's;
-  3. the on-board solve must have taken at most MAX_NEWTON_ITERATIONS
-     Newton iterations (what a re-solve is promised to cost).
+  3. the on-board solve must have reached its answer in at most
+     MAX_NEWTON_ITERATIONS Newton iterations.
+
+The answer is the root of one of the switch structures of the start table
+(resolve_cells.py): the one the on-board code reports, whose square system
+the ground polishes and certifies.
 
 Where the on-board solve fails, or its root does not certify, the full
 ground solver (solve.solve, multi-start plus the LP bound's structure
@@ -38,8 +42,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import resolve_codegen, resources
-from .problem import Case2
+from . import resolve_cells, resolve_codegen, resources
 from .errors import EnvelopeError, NoSolution
 
 TIME_TOL = {"double": 1e-9, "float": 1e-4}  # s: an on-board edge time this close to the ground's agrees
@@ -92,7 +95,9 @@ class Point:
 class Outcome:
     point: Point
     status: str  # the on-board status name ("OK", "E_ORDERING", ...)
-    iterations: int  # on-board Newton iterations
+    iterations: int  # on-board Newton iterations to the answer
+    solves: int  # starts the on-board code solved from (the cell's)
+    structure: int  # the answer's switch structure (its index in the start table)
     error: float  # s, largest transition-time difference from the certified root (inf: none to compare)
     why: str  # empty when the two agree
 
@@ -108,6 +113,7 @@ class Verification:
     precision: str
     grid: int
     cells: int  # start-table cells per axis
+    structures: int  # switch structures of the start table
     outcomes: tuple[Outcome, ...]  # the check of the verified envelope
     declared_failures: int  # points of the declared envelope's check that failed
 
@@ -119,6 +125,7 @@ class Verification:
         """The manifest's "onboard_verification": what was checked where, and how well it agreed."""
         errors = [o.error for o in self.outcomes]
         iterations = [o.iterations for o in self.outcomes]
+        structures = sorted({o.structure for o in self.outcomes})
         return {
             "declared_envelope": self.declared.as_dict(),
             "verified_envelope": self.verified.as_dict(),
@@ -133,6 +140,9 @@ class Verification:
             "max_iterations": int(max(iterations)),
             "iterations_allowed": MAX_NEWTON_ITERATIONS,
             "mean_iterations": float(np.mean(iterations)),
+            "max_solves": int(max(o.solves for o in self.outcomes)),
+            "switch_structures": self.structures,
+            "structures_answering": len(structures),
         }
 
 
@@ -159,8 +169,7 @@ def declared(onboard) -> Box:
 
 def scaled_spec(spec, point: Point):
     """The spec whose plant has the point's frequencies and move: what the ground solves."""
-    plant = spec.plant.with_frequency_scale(point.freq).with_target(spec.plant.rigid_target * point.disp)
-    return dataclasses.replace(spec, plant=plant)
+    return resolve_cells.scaled_spec(spec, point.freq, point.disp)
 
 
 # ------------------------------------------------------- the on-board code
@@ -172,8 +181,9 @@ SHIM = r"""
 
 static PREFIX_resolve_work_t work;
 
-/* The generated re-solver, seen from Python: scales in; status, the square system's unknowns and iterations out. */
-int32_t jetshape_envelope_solve(const double *freq, double disp, double *z, uint32_t *iterations)
+/* The generated re-solver, seen from Python: scales in; status, the answer's square-system unknowns,
+ * its structure, iterations to it and starts solved out. */
+int32_t jetshape_envelope_solve(const double *freq, double disp, double *z, uint32_t *counts)
 {
     PREFIX_real_t f[UPPER_RESOLVE_N_FLEX];
     PREFIX_resolve_result_t out;
@@ -184,9 +194,11 @@ int32_t jetshape_envelope_solve(const double *freq, double disp, double *z, uint
     }
     st = PREFIX_resolve_solve(f, (PREFIX_real_t)disp, &work, &out);
     for (i = 0u; i < UPPER_RESOLVE_N_Z; ++i) {
-        z[i] = (double)work.z[i];
+        z[i] = (double)work.root[i];
     }
-    *iterations = out.iterations;
+    counts[0] = out.structure;
+    counts[1] = out.iterations;
+    counts[2] = out.solves;
     return (int32_t)st;
 }
 
@@ -213,7 +225,7 @@ class OnboardBuild:
     """
 
     def __init__(self, files: dict[str, bytes], prefix: str, n_z: int):
-        self.n_z = n_z
+        self.n_z = n_z  # the largest of the structures
         self._dir = tempfile.TemporaryDirectory(prefix="jetshape-envelope-")
         d = Path(self._dir.name)
         for name, data in files.items():
@@ -237,27 +249,19 @@ class OnboardBuild:
         self._lib.jetshape_envelope_status.restype = ctypes.c_char_p
         self._lib.jetshape_envelope_status.argtypes = [ctypes.c_int32]
 
-    def solve(self, point: Point) -> tuple[str, np.ndarray, int]:
-        """(status name, z, iterations) of the on-board re-solve at the point."""
+    def solve(self, point: Point) -> tuple[str, np.ndarray, tuple[int, int, int]]:
+        """(status name, z, (structure, iterations, solves)) of the on-board re-solve at the point."""
         freq = (ctypes.c_double * len(point.freq))(*point.freq)
         z = (ctypes.c_double * self.n_z)()
-        iterations = ctypes.c_uint32(0)
-        st = self._lib.jetshape_envelope_solve(freq, point.disp, z, ctypes.byref(iterations))
-        return self._lib.jetshape_envelope_status(st).decode(), np.array(z[:]), int(iterations.value)
+        counts = (ctypes.c_uint32 * 3)()
+        st = self._lib.jetshape_envelope_solve(freq, point.disp, z, counts)
+        return self._lib.jetshape_envelope_status(st).decode(), np.array(z[:]), tuple(int(c) for c in counts)
 
     def close(self) -> None:
         self._dir.cleanup()
 
 
 # ---------------------------------------------------------------- the check
-
-def pinned(problem, x) -> np.ndarray:
-    """x with a pulse train's lead start exactly 0: the square system pins it, Newton leaves ~1e-25."""
-    x = np.array(x, dtype=float)
-    if isinstance(problem, Case2):
-        x[problem.lead_start_index()] = 0.0
-    return x
-
 
 def transition_times(system, x) -> np.ndarray:
     """The time of every on-board transition (resolve_codegen.edge_time), s: what the quantizer rounds.
@@ -282,58 +286,62 @@ def ground_text(spec, point: Point, bound) -> str:
     return f"the certified optimum is {sol.tf:.6f} s with {sol.times.size} edges ({sol.structure.source} structure)"
 
 
-def judge(spec, solution, system, point: Point, status: str, z, iterations: int, bound, explain=True) -> Outcome:
-    """One point's outcome: is the on-board answer (status, z) the certified optimum there?
+def judge(spec, solution, table, point: Point, status: str, z, counts, bound, explain=True) -> Outcome:
+    """One point's outcome: is the on-board answer (status, z, counts) the certified optimum there?
 
+    `counts` is (structure, iterations, solves) as the on-board code reports
+    them; `table` the start table (resolve_cells.StartTable) it was built with.
     A failure's message says what the ground solver finds there unless `explain` is off.
     For a solution shipped uncertified (--allow-uncertified) the certificate is not
     asked of the on-board roots either, only the independent checks.
     """
-    from .solve import attempt, bounds_of
-
+    structure, iterations, solves = counts
     tol = TIME_TOL[spec.onboard.precision]
+
+    def outcome(error, why):
+        return Outcome(point, status, iterations, solves, structure, error, why)
 
     def ground():
         return ground_text(spec, point, bound) if explain else "not explained"
 
     if status != "OK":
-        return Outcome(point, status, iterations, float("inf"), f"on board {status}; {ground()}")
-    problem = resolve_codegen.problem_of(scaled_spec(spec, point), solution)
-    x = np.asarray(z[:system.n_x], dtype=float)
-    p = problem.params()  # the scaled plant's omegas and target, as the on-board code forms them
-    root = pinned(problem, resolve_codegen.newton_root(system, z, p)[:system.n_x])
-    ref = attempt("onboard", problem, root, bounds_of(spec.actuator))
+        return outcome(float("inf"), f"on board {status}; {ground()}")
+    system = table.systems[structure]
+    z = np.asarray(z[:system.n_z], dtype=float)
+    # the root polished in double at the scaled plant's omegas and target, as the on-board code forms them
+    ref = resolve_cells.ground_attempt(spec, system, point.freq, point.disp, z)
+    if ref is None:
+        return outcome(float("inf"), f"on board a root of structure {structure} that, polished, leaves it; {ground()}")
+    x = z[:system.n_x]
     if not (ref.certified if solution.shippable else ref.failed is None):
         why = ref.failed or ref.certificate.reason
-        return Outcome(point, status, iterations, float("inf"),
-                       f"on board {ref.tf:.6f} s, not the certified optimum ({why}); {ground()}")
+        return outcome(float("inf"), f"on board {ref.tf:.6f} s (structure {structure}), not the certified "
+                                     f"optimum ({why}); {ground()}")
     error = float(np.max(np.abs(transition_times(system, x) - transition_times(system, ref.x))))
     if not error <= tol:
-        return Outcome(point, status, iterations, error,
-                       f"on-board edge times {error:.3g} s from the certified optimum's ({ref.tf:.9f} s)")
+        return outcome(error, f"on-board edge times {error:.3g} s from the certified optimum's ({ref.tf:.9f} s)")
     if iterations > MAX_NEWTON_ITERATIONS:
-        return Outcome(point, status, iterations, error,
-                       f"on board the certified optimum, but after {iterations} Newton iterations "
-                       f"(at most {MAX_NEWTON_ITERATIONS} verify; a finer start table, onboard.cells, needs fewer)")
-    return Outcome(point, status, iterations, error, "")
+        return outcome(error, f"on board the certified optimum, but after {iterations} Newton iterations "
+                              f"(at most {MAX_NEWTON_ITERATIONS} verify; a finer start table, onboard.cells, needs fewer)")
+    return outcome(error, "")
 
 
-def check(spec, solution, files: dict[str, bytes], bound=None, max_iterations=None) -> list[Outcome]:
-    """Every point's outcome; `files` the rendered re-solver for (spec, solution).
+def check(spec, solution, built, bound=None, max_iterations=None) -> list[Outcome]:
+    """Every point's outcome; `built` = (files, start table), the rendered re-solver for (spec, solution).
 
     With `max_iterations` (a finer start table is to follow), stops at the
     first point that takes more or fails, unexplained, and returns the
     outcomes so far.
     """
-    system = resolve_codegen.square_system(spec, solution)
-    build = OnboardBuild(files, spec.prefix, system.n_z)
+    files, table = built
+    build = OnboardBuild(files, spec.prefix, max(s.n_z for s in table.systems))
     try:
         out = []
         for point in points(spec.onboard, int(spec.sha256[:16], 16)):
-            status, z, iterations = build.solve(point)
-            if max_iterations is not None and iterations > max_iterations:
+            status, z, counts = build.solve(point)
+            if max_iterations is not None and counts[1] > max_iterations:
                 return out
-            out.append(judge(spec, solution, system, point, status, z, iterations, bound, max_iterations is None))
+            out.append(judge(spec, solution, table, point, status, z, counts, bound, max_iterations is None))
             if max_iterations is not None and not out[-1].agrees:
                 return out
         return out
@@ -391,16 +399,18 @@ def checked(spec, solution, render, bound):
 
     The spec's onboard.cells, or for 0 the fewest of CELL_CHOICES with which
     every point agrees within MAX_NEWTON_ITERATIONS Newton iterations (else
-    the most, whose slow points are failures). `render(spec)` gives the re-solver's files for a spec.
+    the most, whose slow points are failures). `render(spec)` gives the re-solver's
+    (files, start table) for a spec.
     """
     choices = (spec.onboard.cells,) if spec.onboard.cells else CELL_CHOICES
     for cells in choices:
         chosen = with_cells(spec, cells)
         more = MAX_NEWTON_ITERATIONS if cells != choices[-1] else None  # a finer table follows: stop at the first slow point
-        outcomes = check(chosen, solution, render(chosen), bound, more)
+        built = render(chosen)
+        outcomes = check(chosen, solution, built, bound, more)
         if len(outcomes) == len(points(spec.onboard, 0)) and not failures(outcomes):
             break
-    return chosen, outcomes
+    return chosen, outcomes, len(built[1].systems)
 
 
 def verify(spec, solution, render, shrink: bool, bound=None):
@@ -412,13 +422,13 @@ def verify(spec, solution, render, shrink: bool, bound=None):
     """
     o = spec.onboard
     box = declared(o)
-    chosen, outcomes = checked(spec, solution, render, bound)
+    chosen, outcomes, structures = checked(spec, solution, render, bound)
     first = len(failures(outcomes))
     for _ in range(SHRINK_ROUNDS if shrink else 0):
         best = largest_box(declared(chosen.onboard), o.verify_grid, outcomes) if failures(outcomes) else None
         if best is None:
             break
-        chosen, outcomes = checked(with_envelope(spec, best), solution, render, bound)
+        chosen, outcomes, structures = checked(with_envelope(spec, best), solution, render, bound)
     bad = failures(outcomes)
     if bad:
         best = largest_box(declared(chosen.onboard), o.verify_grid, outcomes)
@@ -427,7 +437,7 @@ def verify(spec, solution, render, shrink: bool, bound=None):
                 + (" (--shrink-envelope writes it)" if not shrink else ""))
         raise EnvelopeError(region_text(declared(chosen.onboard), bad, len(outcomes)) + hint)
     return Verification(box, declared(chosen.onboard), o.precision, o.verify_grid, chosen.onboard.cells,
-                        tuple(outcomes), first), chosen
+                        structures, tuple(outcomes), first), chosen
 
 
 def with_envelope(spec, box: Box):

@@ -150,7 +150,7 @@ SCHEMA: dict[str, dict[str, Field]] = {
         "tolerance": Field("float", "max-norm of the dimensionless residual that counts as converged; default 1e-12 (double), 2e-5 (float)", "1", gt=0, le=1e-2),
         "substeps": Field("int", "continuation sub-steps from the start cell's centre to the new parameters, each predicted by the cell's slope (1: Newton at the new parameters from the cell's root moved along its slope)", default=1, ge=1, le=64),
         "cells": Field("int", "start-table cells per axis of the envelope; 0: the fewest of 1, 2, 4, 8, 16 with which every checked point converges in at most 4 Newton iterations", default=0, ge=0, le=16),
-        "verify_grid": Field("int", "points per axis of the grid on which `generate` verifies the envelope (one axis per flexible mode, one for the move)", default=5, ge=2, le=65),
+        "verify_grid": Field("int", "points per axis of the grid on which `generate` verifies the envelope (one axis per flexible mode, one for the move; the default 6 puts no interior point on a corner of the start-table cells, where starts are anchored)", default=6, ge=2, le=65),
         "verify_random": Field("int", "random points inside the envelope, off the grid, that `generate` verifies as well", default=8, ge=0, le=10000),
     },
     "output": {

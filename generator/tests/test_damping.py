@@ -14,7 +14,7 @@ import pytest
 import scipy.integrate
 import scipy.linalg
 
-from jetshape import cli, resolve_codegen, solve
+from jetshape import cli, resolve_system, solve
 from jetshape import spec as spec_mod
 from jetshape.problem import Structure
 
@@ -197,7 +197,7 @@ def test_onboard_resolver_follows_the_damped_ground_solution(damped):
     import dataclasses
 
     s, sol = damped["paper_case1_robust"]
-    system = resolve_codegen.square_system(s, sol)
+    system = resolve_system.square_system(s, sol)
     assert np.max(np.abs(np.array(system.residual(system.z0, system.p0)))) < 1e-11
     p = system.p0.copy()
     p[:-1] *= 1.05

@@ -3,7 +3,9 @@ import json
 import re
 from pathlib import Path
 
+import numpy as np
 import pytest
+import scipy.integrate
 
 from jetshape import cli, envelope
 
@@ -46,7 +48,7 @@ def test_declared_envelope_verified_and_recorded(tmp_path, capsys, precision, to
     c = (out / "pc1r_resolve.c").read_text()
     cells = v["start_cells_per_axis"]
     assert f"#define PC1R_RESOLVE_CELLS {cells}u" in (out / "pc1r_resolve.h").read_text()
-    assert c.count("\n    { ", c.index("start[PC1R_RESOLVE_CELLS_TOTAL]")) >= cells ** 2
+    assert c.count("\n    { ", c.index("start[PC1R_RESOLVE_N_STARTS]")) >= cells ** 2
 
 
 def test_times_off_by_more_than_the_tolerance_fail(tmp_path, capsys, monkeypatch):
@@ -58,17 +60,83 @@ def test_times_off_by_more_than_the_tolerance_fail(tmp_path, capsys, monkeypatch
     assert "on-board edge times" in capsys.readouterr().err
 
 
-def test_plant_whose_structure_changes_fails_naming_the_points(tmp_path, capsys):
-    spec = _spec(tmp_path, HUB, "verify_grid = 2\nverify_random = 0\n")
+def test_hub_plant_with_one_cell_fails_naming_the_points(tmp_path, capsys):
+    """One start cell for the hub plant, checked at the envelope's corners: the cell holds every structure
+    optimal at its centre and corners, but the 11-edge one is anchored at the centre, too far from the
+    corner (0.8, 2) for Newton. The message names that point and the optimum the ground finds there."""
+    spec = _spec(tmp_path, HUB, "cells = 1\nverify_grid = 2\nverify_random = 0\n")
     out = tmp_path / "out"
     assert cli.main(["generate", str(spec), "-o", str(out)]) == 3
     err = capsys.readouterr().err
     assert "on-board envelope not verified, nothing written" in err
-    assert re.search(r"at [1-4] of 4 checked points", err)
-    # a corner the continuation from the nominal design does not reach, with the optimum the ground finds there
-    assert "frequency scale 0.8, displacement scale 0.5: on board E_" in err
-    assert "the certified optimum is 6.66363" in err
+    assert re.search(r"at [1-3] of 4 checked points", err)
+    assert "frequency scale 0.8, displacement scale 2: on board E_" in err
+    assert "the certified optimum is 12.58336" in err and "11 edges" in err
     assert not out.exists()
+
+
+def _ode_final_state(times, levels, t_f, freq_scale, disp_scale):
+    """The hub plant M x'' + K x = G u (the spec's matrices, written out here; the frequency scaled by
+    scaling K by its square) under the bang-bang input with these edges, integrated by DOP853 to t_f:
+    (error from the scaled final position, velocity) of the hub angle and appendage deflection."""
+    m = np.array([[311.3842, 25.4184], [25.4184, 49.5436]])
+    k = np.array([[0.0, 0.0], [0.0, 200.0]]) * freq_scale ** 2
+    g = np.array([2.0, 0.0])
+    target = np.array([0.1, 0.0]) * disp_scale
+
+    def u(t):
+        i = int(np.searchsorted(times, t, side="right")) - 1
+        return float(levels[max(i, 0)]) if t < t_f else 0.0
+
+    def rhs(t, y):
+        return np.concatenate([y[2:], np.linalg.solve(m, g * u(t) - k @ y[:2])])
+
+    y = np.zeros(4)
+    for a, b in zip(times[:-1], times[1:]):  # one integration per constant piece: no step across an edge
+        y = scipy.integrate.solve_ivp(rhs, (a, b), y, method="DOP853", rtol=1e-11, atol=1e-13).y[:, -1]
+    return y[:2] - target, y[2:]
+
+
+def test_structures_per_cell_give_the_certified_optimum_on_the_hub_plant():
+    """The hub plant's declared envelope, across which its least-time structure changes (7 to 13 edges):
+    generation verifies it with a structure per cell, and at the point where one structure's
+    continuation gave 11.523 s the on-board answer is the least-time schedule, checked apart from
+    the generator by an ODE of the plant and by the LP's least time on a grid."""
+    from jetshape import codegen, lpbound, resolve_cells, resolve_system, solve as solve_mod, spec as spec_mod
+
+    s = spec_mod.load(HUB)
+    sol = solve_mod.solve(s)
+    optima = resolve_cells.GroundOptima()
+    files, verification = codegen.generate(s, sol, optima=optima)
+    v = verification.as_dict()
+    assert v["points_checked"] == 6 * 6 + 8 and v["declared_points_failed"] == 0 and not v["shrunk"]
+    assert v["max_iterations"] <= 4 and v["max_time_error_s"] <= 1e-9
+    assert v["switch_structures"] >= 3 and v["structures_answering"] >= 3 and v["max_solves"] >= 2
+    assert re.search(r"#define HUB_RESOLVE_N_STRUCTURES [3-9]u", files["hub_resolve.h"].decode())
+
+    # the generated C at frequency x0.9, move x1.5, through the envelope check's build of it
+    chosen = envelope.with_cells(s, verification.cells)
+    table = resolve_cells.start_table(chosen, sol, verification.cells, optima)
+    build = envelope.OnboardBuild(files, "hub", max(sy.n_z for sy in table.systems))
+    try:
+        status, z, (structure, iterations, solves) = build.solve(envelope.Point((0.9, 1.5), None))
+    finally:
+        build.close()
+    assert status == "OK" and iterations <= 4
+    system = table.systems[structure]
+    scaled = resolve_cells.scaled_spec(s, (0.9,), 1.5)
+    problem = resolve_system.problem_of(scaled, system.solution)
+    times, levels = problem.edges(z[:system.n_x])
+    t_f = float(times[-1])
+    assert t_f < 11.5  # not the 11.523 s of the nominal structure's branch
+    err, vel = _ode_final_state(np.asarray(times), np.asarray(levels)[:, 0], t_f, 0.9, 1.5)
+    assert np.max(np.abs(err)) < 1e-7 and np.max(np.abs(vel)) < 1e-7
+    # the LP's least time on a grid of piecewise-constant inputs (HiGHS): the optimum is no slower,
+    # and beats it only by the grid's coarseness
+    bracket = solve_mod.time_bracket(scaled.plant, scaled.orders, problem.modes)
+    bound = lpbound.least_time(scaled.plant, problem.modes, scaled.orders, solve_mod.bounds_of(s.actuator), bracket,
+                               solve_mod._pieces(scaled, problem.modes, bracket))
+    assert solve_mod.within(t_f, bound) and t_f >= 0.99 * bound.tf
 
 
 def test_shrink_envelope_writes_the_largest_verified_box(tmp_path, capsys):
@@ -96,7 +164,7 @@ def test_shrink_envelope_writes_the_largest_verified_box(tmp_path, capsys):
 
 
 def _outcome(coords, index, agrees):
-    return envelope.Outcome(envelope.Point(coords, index), "OK", 1, 0.0, "" if agrees else "x")
+    return envelope.Outcome(envelope.Point(coords, index), "OK", 1, 1, 0, 0.0, "" if agrees else "x")
 
 
 def test_largest_box_by_hand():

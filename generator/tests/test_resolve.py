@@ -7,7 +7,7 @@ import subprocess
 import numpy as np
 import pytest
 
-from jetshape import cli, codegen, quantize, resolve_codegen, spec, versions
+from jetshape import cli, codegen, quantize, resolve_cells, resolve_codegen, resolve_system, spec, versions
 
 from conftest import EXAMPLES, ROOT
 
@@ -138,13 +138,13 @@ def test_casadi_float_literal_rewrite():
 def case1(paper_solutions):
     s = spec.load(SPEC1)
     sol = paper_solutions["paper_case1_robust"]
-    return s, sol, resolve_codegen.square_system(s, sol)
+    return s, sol, resolve_system.square_system(s, sol)
 
 
 def test_onboard_ticks_equal_quantize_py_nearest_rule(case1):
     """The mirror of the C quantizer, in double, is quantize.py's nearest rule on the same times."""
     s, sol, system = case1
-    problem = resolve_codegen.make_problem(s.plant, s.actuator, s.orders, s.pulses_per_jet)
+    problem = resolve_system.make_problem(s.plant, s.actuator, s.orders, s.pulses_per_jet)
     rng = np.random.default_rng(1)
     for k in range(200):
         x = sol.x * rng.uniform(0.9, 1.1) + rng.uniform(-1e-3, 1e-3, sol.x.size) * (k > 0)
@@ -164,7 +164,7 @@ def test_case1_square_system_is_the_problem_residual(case1):
 
 def test_case2_kkt_system_well_conditioned(paper_solutions):
     s = spec.load(EXAMPLES / "paper_case2_robust.toml")
-    system = resolve_codegen.square_system(s, paper_solutions["paper_case2_robust"])
+    system = resolve_system.square_system(s, paper_solutions["paper_case2_robust"])
     # 9 decision unknowns + 6 equalities + lead pin + one active end gap.
     assert (system.n_x, system.n_z) == (9, 17)
     assert np.max(np.abs(np.array(system.residual(system.z0, system.p0)))) < 1e-11
@@ -198,7 +198,7 @@ def test_structure_kkt_system_follows_the_ground_solution(tmp_path, name, scale)
         levels = tuple(tuple(float(v) for v in row) for row in sol.levels)
         sol = dataclasses.replace(sol, structure=dataclasses.replace(sol.structure, source="lp"), x=sol.times[1:])
         assert Structure(plant=s.plant, orders=s.orders, modes=sol.modes, levels=levels).n_constraints == 4
-    system = resolve_codegen.square_system(s, sol)
+    system = resolve_system.square_system(s, sol)
     assert np.max(np.abs(np.array(system.residual(system.z0, system.p0)))) < 1e-11
     assert np.isfinite(system.condition) and np.min(np.array(system.check(system.z0))) > 0
     p = system.p0.copy()
@@ -210,20 +210,42 @@ def test_structure_kkt_system_follows_the_ground_solution(tmp_path, name, scale)
 
 @pytest.mark.parametrize("name", ["paper_case1_robust", "paper_case2_robust"])
 def test_start_table_slopes_are_the_roots_derivatives(paper_solutions, name):
-    """Each cell's stored dz/dp against central differences of roots found by Newton at p +- h
-    (an independent computation: no sensitivity formula), and its root a root at the cell's centre."""
+    """Each start's stored dz/dp against central differences of roots found by Newton at p +- h
+    (an independent computation: no sensitivity formula), and its root a root at its anchor, the cell's centre."""
     s = spec.load(EXAMPLES / f"{name}.toml")
     sol = paper_solutions[name]
-    system = resolve_codegen.square_system(s, sol)
-    problem = resolve_codegen.problem_of(s, sol)
-    roots, slopes = resolve_codegen.start_table(system, s, sol, 2)
-    centres = resolve_codegen.cell_centres(s.onboard, 2)
-    assert roots.shape == (len(centres), system.n_z) and slopes.shape == (len(centres), system.n_z, system.n_p)
-    for centre, root, slope in zip(centres, roots, slopes):
-        p = resolve_codegen.params(problem, s, centre[:-1], centre[-1])
-        assert np.max(np.abs(np.array(system.residual(root, p)))) < 1e-10
+    problem = resolve_system.problem_of(s, sol)
+    table = resolve_cells.start_table(s, sol, 2)
+    centres = resolve_cells.cell_centres(s.onboard, 2)
+    # the paper's plants keep one structure over the envelope: one start per cell
+    assert len(table.systems) == 1 and [len(c) for c in table.cells] == [1] * len(centres)
+    system = table.systems[0]
+    for centre, (start,) in zip(centres, table.cells):
+        p = resolve_system.params(problem, s, centre[:-1], centre[-1])
+        assert np.array_equal(start.p, p) and start.slope.shape == (system.n_z, system.n_p)
+        assert np.max(np.abs(np.array(system.residual(start.z, p)))) < 1e-10
         for j in range(system.n_p):
             h = 1e-6 * abs(p[j])
             step = np.eye(system.n_p)[j] * h
-            diff = (_newton(system, root, p + step) - _newton(system, root, p - step)) / (2 * h)
-            assert np.allclose(slope[:, j], diff, rtol=1e-5, atol=1e-6 * np.max(np.abs(diff)))
+            diff = (_newton(system, start.z, p + step) - _newton(system, start.z, p - step)) / (2 * h)
+            assert np.allclose(start.slope[:, j], diff, rtol=1e-5, atol=1e-6 * np.max(np.abs(diff)))
+
+
+def test_neighbours_of_a_cell():
+    """Cells within one on every axis, row-major with the move's axis last (as the C numbers them)."""
+    assert resolve_cells.neighbours(0, 3, 2) == [1, 3, 4]
+    assert resolve_cells.neighbours(4, 3, 2) == [0, 1, 2, 3, 5, 6, 7, 8]
+    assert resolve_cells.neighbours(5, 3, 2) == [1, 2, 4, 7, 8]
+    assert resolve_cells.neighbours(0, 1, 3) == []
+    assert len(resolve_cells.neighbours(13, 3, 3)) == 26
+
+
+def test_reach_stops_where_the_root_is_lost(case1):
+    """Followed into parameters where Newton cannot keep the root, reach returns the last root it held."""
+    s, sol, system = case1
+    far = system.p0 * np.array([1.0, 1e6])  # a move a million times longer: the first steps are already lost
+    assert resolve_cells.reach(system, system.z0, system.p0, far) is None
+    assert resolve_cells.follow(system, system.z0, system.p0, far) is None
+    near = system.p0 * np.array([1.02, 1.0])
+    z, p = resolve_cells.reach(system, system.z0, system.p0, near)
+    assert p is near and np.max(np.abs(np.array(system.residual(z, p)))) < 1e-10

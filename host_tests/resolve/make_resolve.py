@@ -23,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-from jetshape import codegen, envelope, resolve_codegen, solve as solve_mod, spec as spec_mod
+from jetshape import codegen, envelope, resolve_codegen, resolve_system, solve as solve_mod, spec as spec_mod
 from jetshape.problem import Structure
 
 GRID = {1: (41, 11), 2: (21, 7)}  # (frequency scales, displacements) per case
@@ -39,7 +39,7 @@ def case1_expected(problem, spec, points):
     for j in range(1, SUBSTEPS + 1):
         # newton_batch takes one p for all columns; step each point by itself.
         for k, pt in enumerate(points):
-            p = p0 + (resolve_codegen.params(problem, spec, *pt) - p0) * j / SUBSTEPS
+            p = p0 + (resolve_system.params(problem, spec, *pt) - p0) * j / SUBSTEPS
             xk, norm = solve_mod.newton_batch(residual, jacobian, x[:, k : k + 1], p, iterations=8)
             if not norm[0] <= solve_mod.ROOT_TOL:
                 raise SystemExit(f"python continuation failed at {pt}: residual {norm[0]:.2e}")
@@ -56,7 +56,7 @@ def case2_expected(problem, spec, points):
     x0 = np.asarray(problem_root(spec))
     out = []
     for pt in points:
-        target = resolve_codegen.params(problem, spec, *pt)
+        target = resolve_system.params(problem, spec, *pt)
         # IPOPT can wander to a slower local minimum along a path; keep the
         # least t_f over two sub-step counts (more if neither is a KKT point).
         best = None
@@ -131,7 +131,7 @@ def header(spec, system, points, xs, outside, real, prefix) -> str:
         f"#define RS(name) {prefix}_resolve_##name", f"typedef {prefix}_real_t rs_real_t;",
         f"typedef {prefix}_resolve_work_t rs_work_t;", f"typedef {prefix}_resolve_result_t rs_result_t;",
         f"#define RS_N_FLEX {P}_RESOLVE_N_FLEX", f"#define RS_N_X {P}_RESOLVE_N_X",
-        f"#define RS_N_TRANSITIONS {P}_RESOLVE_N_TRANSITIONS", f"#define RS_MAX_EDGES {P}_RESOLVE_MAX_EDGES",
+        f"#define RS_N_TRANSITIONS {P}_RESOLVE_N_TRANSITIONS", f"#define RS_N_STRUCTURES {P}_RESOLVE_N_STRUCTURES", f"#define RS_MAX_EDGES {P}_RESOLVE_MAX_EDGES",
         f"#define RS_IMAGE_MAX {P}_RESOLVE_IMAGE_MAX", f"#define RS_TABLE {prefix}_edges",
         f"#define RS_IS_FLOAT {1 if real == 'float' else 0}",
         f"#define RS_TOL {'1e-4' if real == 'float' else '1e-9'}",
@@ -182,7 +182,7 @@ def main(spec_path: str, out_dir: str) -> int:
         files, _ = codegen.generate(spec, sol)
         out = Path(out_dir) / real
         codegen.write_outputs(out, files)
-        system = resolve_codegen.square_system(spec, sol)
+        system = resolve_system.square_system(spec, sol)
         (out / "expected.h").write_text(header(spec, system, points, xs, outside_points(spec), real, spec.prefix))
     return 0
 

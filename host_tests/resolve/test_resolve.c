@@ -51,6 +51,10 @@ static void test_grid_converges_and_matches_python(void)
         load_point(exp_point[k].freq, freq);
         st = RS(solve)(freq, (rs_real_t)exp_point[k].disp, &work, &res);
         TEST_ASSERT_EQUAL_INT_MESSAGE(JET_RESOLVE_OK, st, jet_resolve_status_name(st));
+        /* these examples' optimum keeps one switch structure over the envelope */
+        TEST_ASSERT_EQUAL_UINT32(0u, res.structure);
+        TEST_ASSERT_EQUAL_UINT32(RS_N_X, res.n_x);
+        TEST_ASSERT_TRUE(res.solves >= 1u && res.iterations_total >= res.iterations);
         for (i = 0u; i < RS_N_X; ++i) {
             const double err = fabs((double)res.x[i] - exp_point[k].x[i]);
             if (err > worst) {
@@ -78,11 +82,15 @@ static void test_ticks_bit_identical_to_python_rule(void)
         for (i = 0u; i < RS_N_X; ++i) {
             x[i] = (rs_real_t)exp_point[k].x[i];
         }
-        TEST_ASSERT_EQUAL_INT(JET_RESOLVE_OK, RS(ticks)(x, tick));
+        TEST_ASSERT_EQUAL_INT(JET_RESOLVE_OK, RS(ticks)(0u, x, tick, &count));
+        TEST_ASSERT_EQUAL_UINT32(RS_N_TRANSITIONS, count);
         for (i = 0u; i < RS_N_TRANSITIONS; ++i) {
             TEST_ASSERT_TRUE(tick[i] == exp_point[k].tick[i]);
         }
-        st = RS(quantize)(x, &work, edge, &count);
+        /* a structure the table does not have is refused */
+        TEST_ASSERT_EQUAL_INT(JET_RESOLVE_E_SIZE, RS(ticks)(RS_N_STRUCTURES, x, tick, &count));
+        TEST_ASSERT_EQUAL_UINT32(0u, count);
+        st = RS(quantize)(0u, x, &work, edge, &count);
         if (exp_point[k].edges_ok) {
             TEST_ASSERT_EQUAL_INT(JET_RESOLVE_OK, st);
             TEST_ASSERT_EQUAL_UINT32(exp_point[k].edge_count, count);
