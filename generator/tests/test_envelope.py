@@ -1,6 +1,8 @@
 """The [onboard] envelope check of `jetshape generate` (envelope.py, docs/resolve.md "What is verified")."""
 import json
 import re
+import shutil
+import subprocess
 from pathlib import Path
 
 import numpy as np
@@ -9,7 +11,7 @@ import scipy.integrate
 
 from jetshape import cli, envelope
 
-from conftest import EXAMPLES
+from conftest import EXAMPLES, ROOT
 
 SPECS = Path(__file__).parent / "specs"
 HUB = SPECS / "hub_appendage_onboard.toml"
@@ -97,7 +99,22 @@ def _ode_final_state(times, levels, t_f, freq_scale, disp_scale):
     return y[:2] - target, y[2:]
 
 
-def test_structures_per_cell_give_the_certified_optimum_on_the_hub_plant():
+def _compiles_warning_free(files, tmp_path):
+    """The generated sources under the project's warning flags, for the host and (when installed) the Cortex-M4F."""
+    d = tmp_path / "src"
+    d.mkdir()
+    for name, data in files.items():
+        (d / name).write_bytes(data)
+    flags = ["-std=c99", "-Wall", "-Wextra", "-Wpedantic", "-Wconversion", "-Wshadow", "-Wdouble-promotion", "-Werror",
+             "-O2", f"-I{ROOT / 'firmware'}", f"-I{d}"]
+    arm = ["-mcpu=cortex-m4", "-mthumb", "-mfloat-abi=hard", "-mfpu=fpv4-sp-d16"]
+    compilers = [("cc", [])] + ([("arm-none-eabi-gcc", arm)] if shutil.which("arm-none-eabi-gcc") else [])
+    for cc, extra in compilers:
+        for name in sorted(n for n in files if n.endswith(".c")):
+            subprocess.run([cc, *flags, *extra, "-c", str(d / name), "-o", str(tmp_path / f"{name}.o")], check=True)
+
+
+def test_structures_per_cell_give_the_certified_optimum_on_the_hub_plant(tmp_path):
     """The hub plant's declared envelope, across which its least-time structure changes (7 to 13 edges):
     generation verifies it with a structure per cell, and at the point where one structure's
     continuation gave 11.523 s the on-board answer is the least-time schedule, checked apart from
@@ -113,6 +130,7 @@ def test_structures_per_cell_give_the_certified_optimum_on_the_hub_plant():
     assert v["max_iterations"] <= 4 and v["max_time_error_s"] <= 1e-9
     assert v["switch_structures"] >= 3 and v["structures_answering"] >= 3 and v["max_solves"] >= 2
     assert re.search(r"#define HUB_RESOLVE_N_STRUCTURES [3-9]u", files["hub_resolve.h"].decode())
+    _compiles_warning_free(files, tmp_path)
 
     # the generated C at frequency x0.9, move x1.5, through the envelope check's build of it
     chosen = envelope.with_cells(s, verification.cells)
