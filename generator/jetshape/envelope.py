@@ -125,7 +125,6 @@ class Verification:
         """The manifest's "onboard_verification": what was checked where, and how well it agreed."""
         errors = [o.error for o in self.outcomes]
         iterations = [o.iterations for o in self.outcomes]
-        structures = sorted({o.structure for o in self.outcomes})
         return {
             "declared_envelope": self.declared.as_dict(),
             "verified_envelope": self.verified.as_dict(),
@@ -142,7 +141,7 @@ class Verification:
             "mean_iterations": float(np.mean(iterations)),
             "max_solves": int(max(o.solves for o in self.outcomes)),
             "switch_structures": self.structures,
-            "structures_answering": len(structures),
+            "structures_answering": len({o.structure for o in self.outcomes}),
         }
 
 

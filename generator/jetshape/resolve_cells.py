@@ -166,8 +166,7 @@ def ground_attempt(spec, system: SquareSystem, freq_scale, disp_scale, z):
 def _certified_root(spec, systems: list, point, p, optima, known: dict) -> tuple[int, np.ndarray] | None:
     """_find_certified_root, once per point and GroundOptima."""
     if point not in optima.roots:
-        found = _find_certified_root(spec, systems, point, p, optima, known)
-        optima.roots[point] = None if found is None else (systems[found[0]], found[1])
+        optima.roots[point] = _find_certified_root(spec, systems, point, p, optima, known)
     if optima.roots[point] is None:
         return None
     system, z = optima.roots[point]
@@ -176,11 +175,11 @@ def _certified_root(spec, systems: list, point, p, optima, known: dict) -> tuple
     return k, z
 
 
-def _find_certified_root(spec, systems: list, point, p, optima, known: dict) -> tuple[int, np.ndarray] | None:
-    """(structure, root) of the certified optimum at the point (scales), or None where the ground certifies none.
+def _find_certified_root(spec, systems: list, point, p, optima, known: dict) -> tuple[SquareSystem, np.ndarray] | None:
+    """(system, root) of the certified optimum at the point (scales), or None where the ground certifies none.
 
     A structure already found is followed here from its last certified root
-    (`known`: structure -> (root, p), updated) and kept if it certifies: the
+    (`known`: structure -> (root, p)) and kept if it certifies: the
     certificate proves it time-optimal over every structure. Otherwise the
     full ground solve says which structure is optimal; one constraining
     other modes, or with no regular square system, is not used.
@@ -189,8 +188,7 @@ def _find_certified_root(spec, systems: list, point, p, optima, known: dict) -> 
         z = follow(systems[k], zk, pk, p)
         ref = None if z is None else ground_attempt(spec, systems[k], point[:-1], point[-1], z)
         if ref is not None and ref.certified:
-            known[k] = (z, p)
-            return k, z
+            return systems[k], z
     found = optima.at(spec, point)
     if found is None:
         return None
@@ -201,12 +199,9 @@ def _find_certified_root(spec, systems: list, point, p, optima, known: dict) -> 
         return None
     if system.modes != systems[0].modes:
         return None
-    k = _structure_of(systems, system)
-    z = systems[k].root_from(ground.x, p)
-    if not _reached(systems[k], z, p):
-        return None
-    known[k] = (z, p)
-    return k, z
+    system = systems[_structure_of(systems, system)]  # the table's own system of that structure
+    z = system.root_from(ground.x, p)
+    return (system, z) if _reached(system, z, p) else None
 
 
 def lattice(onboard, cells: int) -> list[tuple[float, ...]]:
@@ -243,10 +238,9 @@ def start_table(spec, solution, cells: int, optima: GroundOptima | None = None) 
         return resolve_system.params(problem, spec, point[:-1], point[-1])
 
     def certified(points):
-        out = []
-        for q in points:
-            out.append(_certified_root(spec, systems, q, p_of(q), optima, known) if solution.shippable else None)
-        return out
+        if not solution.shippable:
+            return [None] * len(points)
+        return [_certified_root(spec, systems, q, p_of(q), optima, known) for q in points]
 
     known = {0: (nominal.z0, nominal.p0)}
     centres, lattice_points = cell_centres(spec.onboard, cells), lattice(spec.onboard, cells)
