@@ -1,11 +1,11 @@
-# jetshape: `make demo` runs the paper's robust case, `make test` runs every test.
+# jetshape: `make demo` runs the paper's robust case, `make check` the quick tests, `make test` every test.
 PYTHON ?= python3
 VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 BUILD  := build
 
-.PHONY: demo test pytest ctest target-test example-firmware build-step-test consumer-test sanitize fuzz size bench clean
+.PHONY: demo check test pytest pytest-quick ctest target-test example-firmware build-step-test consumer-test sanitize fuzz size bench clean
 
 # Editable install: the venv runs this checkout's generator, templates and runtime.
 # Exact versions from constraints.txt; pyproject.toml has the ranges a user's pip may pick from.
@@ -27,11 +27,24 @@ demo: $(STAMP)
 	$(VENV)/bin/jetshape report examples/paper_case1_robust.toml -o $(BUILD)/report
 
 # A step whose tool is missing prints one SKIPPED line (host_tests/need-tools.sh);
-# with JETSHAPE_REQUIRE_ALL_TOOLS=1 (set by .ci/run) it fails instead.
-test: pytest fuzz sanitize build-step-test target-test example-firmware consumer-test ctest
+# with JETSHAPE_REQUIRE_ALL_TOOLS=1 (set by .ci/run) it fails instead. Every step
+# runs even after one fails; scripts/run-steps prints each one's result and time.
+TEST_STEPS  := pytest fuzz sanitize build-step-test target-test example-firmware consumer-test ctest
+CHECK_STEPS := pytest-quick ctest
 
+test: $(STAMP)
+	@MAKE="$(MAKE)" scripts/run-steps $(TEST_STEPS)
+
+check: $(STAMP)
+	@MAKE="$(MAKE)" scripts/run-steps $(CHECK_STEPS)
+
+# pytest-xdist spreads the tests over the cores; `slow` marks the long numerical sweeps.
+PYTEST_JOBS ?= auto
 pytest: $(STAMP)
-	$(PY) -m pytest -q
+	$(PY) -m pytest -q -n $(PYTEST_JOBS)
+
+pytest-quick: $(STAMP)
+	$(PY) -m pytest -q -n $(PYTEST_JOBS) -m "not slow"
 
 ctest: $(STAMP)
 	JETSHAPE_PYTHON=$(abspath $(PY)) host_tests/run-host-tests

@@ -54,9 +54,10 @@ def test_declared_envelope_verified_and_recorded(tmp_path, capsys, precision, to
 
 
 def test_times_off_by_more_than_the_tolerance_fail(tmp_path, capsys, monkeypatch):
-    """Float on-board times are ~1e-6 s from the certified optimum's: within 1e-4 s, not within 1e-7 s."""
+    """Float on-board times are ~1e-6 s from the certified optimum's: within 1e-4 s, not within 1e-7 s.
+    One start cell: with `cells = 0` generation would try every cell count before failing, to the same end."""
     monkeypatch.setitem(envelope.TIME_TOL, "float", 1e-7)
-    extra = 'precision = "float"\ntolerance = 2e-5\nverify_grid = 2\nverify_random = 0\n'
+    extra = 'precision = "float"\ntolerance = 2e-5\ncells = 1\nverify_grid = 2\nverify_random = 0\n'
     spec = _spec(tmp_path, EXAMPLES / "paper_case1_robust.toml", extra)
     assert cli.main(["generate", str(spec), "-o", str(tmp_path / "out"), "--no-bound"]) == 3
     assert "on-board edge times" in capsys.readouterr().err
