@@ -175,7 +175,8 @@ class UplinkCommand:
 
     @staticmethod
     def add_parser(sub):
-        s = sub.add_parser("uplink", help="write the binary table image of a spec for uplink (docs/table-format.md)")
+        s = sub.add_parser("uplink", help="write the binary table image of a spec for uplink (docs/table-format.md), "
+                                          "also as a cFE table file and/or CCSDS packets (docs/uplink.md)")
         s.add_argument("spec", help="spec file (TOML) with [timing], [jets] and [output]")
         s.add_argument("-o", "--output", required=True, help="image file to write (e.g. table.bin)")
         s.add_argument("--spacecraft-id", type=_u32, required=True)
@@ -185,12 +186,14 @@ class UplinkCommand:
         s.add_argument("--limits-out", help="also write the on-board limits this spec implies (JSON)")
         s.add_argument("--key-file", help="authenticate the image (format v2, HMAC-SHA-256) with this key file "
                                           "(docs/table-format.md, \"Key files\"; `jetshape keygen` makes one); never kept in the image or the C")
+        add_packaging_options(s)
         add_solve_options(s)
 
     @staticmethod
     def run(args) -> int:
         from .uplink import write_uplink
 
+        packaging = _packaging(args)  # bad packaging options are refused before the solve
         outputs.check_file(args.output, [args.spec])
         if args.limits_out is not None:
             outputs.check_file(args.limits_out, [args.spec])
@@ -201,12 +204,94 @@ class UplinkCommand:
         try:
             schedule = write_uplink(*solved, args.output, spacecraft_id=args.spacecraft_id,
                                     table_id=args.table_id, version=args.version,
-                                    thruster_config_id=args.thruster_config, limits_out=args.limits_out, key=key)
+                                    thruster_config_id=args.thruster_config, limits_out=args.limits_out, key=key,
+                                    packaging=packaging)
         except table.TableImageError as e:
             print(f"jetshape uplink: the image would be rejected on board: {e}", file=sys.stderr)
             return EXIT_CHECK
-        print(f"jetshape: wrote {args.output} ({len(schedule.ticks)} edges, version {args.version})", file=sys.stderr)
+        kind = ("a cFE table file" if args.format == "cfe-tbl" else "an image") + (
+            f" in CCSDS packets of APID {args.ccsds}" if args.ccsds is not None else "")
+        print(f"jetshape: wrote {args.output}: {kind} ({len(schedule.ticks)} edges, version {args.version})",
+              file=sys.stderr)
         return 0
+
+
+def _ranged(low: int, high: int):
+    def parse(text: str) -> int:
+        try:
+            value = int(text, 0)
+        except ValueError:
+            value = None
+        if value is None or not low <= value <= high:
+            raise argparse.ArgumentTypeError(f"must be an integer {low} .. {high} (got {text})")
+        return value
+    return parse
+
+
+def _checked_text(problem):
+    def parse(text: str) -> str:
+        message = problem(text)
+        if message:
+            raise argparse.ArgumentTypeError(message)
+        return text
+    return parse
+
+
+def add_packaging_options(s) -> None:
+    """uplink's cFE table file and CCSDS packet options (docs/uplink.md)."""
+    from . import ccsds, cfe
+
+    s.add_argument("--format", choices=["image", "cfe-tbl"], default="image",
+                   help="image: the jetshape table image (default); cfe-tbl: that image as the data of a cFE table "
+                        "file (cFE FS header and table header, spacecraft id from --spacecraft-id)")
+    s.add_argument("--cfe-table-name", type=_checked_text(cfe.table_name_problem), metavar="APP.TABLE",
+                   help=f"with --format cfe-tbl (required): the table's registered name, application name 1.."
+                        f"{cfe.APP_NAME_MAX} and table name 1..{cfe.TABLE_NAME_MAX} characters")
+    s.add_argument("--cfe-processor-id", type=_u32, help=f"with --format cfe-tbl: the FS header's processor id, {U32} (default 0)")
+    s.add_argument("--cfe-application-id", type=_u32, help=f"with --format cfe-tbl: the FS header's application id, {U32} (default 0)")
+    s.add_argument("--cfe-description", type=_checked_text(cfe.description_problem),
+                   help=f"with --format cfe-tbl: the FS header's description, printable ASCII, at most "
+                        f"{cfe.DESCRIPTION_LEN - 1} characters (default \"jetshape jet table\")")
+    s.add_argument("--ccsds", type=_ranged(0, ccsds.MAX_APID), metavar="APID",
+                   help=f"write the file as CCSDS telecommand Space Packets of this APID (0 .. {ccsds.MAX_APID}; "
+                        f"needs jetshape[ccsds])")
+    s.add_argument("--ccsds-max-data", type=_ranged(1, ccsds.MAX_DATA_LEN), metavar="BYTES",
+                   help=f"with --ccsds: bytes of the file per packet, 1 .. {ccsds.MAX_DATA_LEN} "
+                        f"(default {ccsds.DEFAULT_DATA_LEN})")
+    s.add_argument("--ccsds-first-count", type=_ranged(0, ccsds.SEQ_MODULO - 1), metavar="N",
+                   help=f"with --ccsds: the first packet's sequence count, 0 .. {ccsds.SEQ_MODULO - 1} (default 0)")
+
+
+def _packaging(args):
+    """The uplink.Packaging the options ask for; an option that does not go with the others is exit 2."""
+    from . import ccsds
+    from .uplink import CfeFile, Packaging, Packets
+
+    cfe_options = {"--cfe-table-name": args.cfe_table_name, "--cfe-processor-id": args.cfe_processor_id,
+                   "--cfe-application-id": args.cfe_application_id, "--cfe-description": args.cfe_description}
+    ccsds_options = {"--ccsds-max-data": args.ccsds_max_data, "--ccsds-first-count": args.ccsds_first_count}
+    for option, value in cfe_options.items():
+        if value is not None and args.format != "cfe-tbl":
+            raise SpecError(option, "goes with --format cfe-tbl")
+    for option, value in ccsds_options.items():
+        if value is not None and args.ccsds is None:
+            raise SpecError(option, "goes with --ccsds APID")
+    cfe_file = packets = None
+    if args.format == "cfe-tbl":
+        if args.cfe_table_name is None:
+            raise SpecError("--cfe-table-name", "is required with --format cfe-tbl (the table's registered "
+                                                "name, APP.TABLE)")
+        given = {k: v for k, v in (("processor_id", args.cfe_processor_id), ("application_id", args.cfe_application_id),
+                                   ("description", args.cfe_description)) if v is not None}
+        cfe_file = CfeFile(args.cfe_table_name, **given)
+    if args.ccsds is not None:
+        if not ccsds.available():
+            raise SpecError("--ccsds", "needs the spacepackets library, which is not installed: "
+                                       "pip install 'jetshape[ccsds]'")
+        given = {k: v for k, v in (("max_data", args.ccsds_max_data), ("first_count", args.ccsds_first_count))
+                 if v is not None}
+        packets = Packets(args.ccsds, **given)
+    return Packaging(cfe_file, packets)
 
 
 def _key(path):
@@ -223,8 +308,10 @@ def _open_jets(mask: int) -> str:
     return ",".join(str(j) for j in range(32) if mask >> j & 1) or "-"
 
 
-def _inspect_text(path: str, size: int, found: table.Inspection, out) -> None:
+def _inspect_text(path: str, size: int, found: table.Inspection, out, layers=()) -> None:
     print(f"{path}: {size} bytes", file=out)
+    for layer in layers:
+        print(f"  in                 {layer.summary()}", file=out)
     image = found.image
     if image is not None:
         print(f"  format             {image.format_major}.{image.format_minor}", file=out)
@@ -246,8 +333,9 @@ def _inspect_text(path: str, size: int, found: table.Inspection, out) -> None:
     print(f"  status             {found.status}: {found.reason}", file=out)
 
 
-def _inspect_json(path: str, size: int, found: table.Inspection) -> dict:
+def _inspect_json(path: str, size: int, found: table.Inspection, layers=()) -> dict:
     return {
+        "layers": [layer.summary_dict() for layer in layers],
         "schema": "jetshape.inspect/1",
         "file": path,
         "bytes": size,
@@ -270,8 +358,9 @@ class InspectCommand:
     @staticmethod
     def add_parser(sub):
         s = sub.add_parser("inspect", help="decode a table image and apply the on-board rules (exit 0 valid, 3 not)",
-                           description="Decode and check a jetshape table image.")
-        s.add_argument("image", help="table image file (.bin)")
+                           description="Decode and check a jetshape table image, also inside a cFE table file "
+                                       "and/or CCSDS packets (told apart by their first bytes, docs/uplink.md).")
+        s.add_argument("image", help="table image file (.bin), cFE table file (.tbl) or CCSDS packet stream")
         s.add_argument("--limits", help="on-board limits (JSON or TOML); without it only the format rules 1-8 are checked")
         s.add_argument("--active-version", type=_u32, default=0,
                        help=f"version floor, {U32}: the image must be newer (default 0)")
@@ -294,11 +383,17 @@ class InspectCommand:
             except (OSError, ValueError, TypeError) as e:
                 print(f"jetshape inspect: bad limits file {args.limits}: {e}", file=sys.stderr)
                 return EXIT_SPEC
-        found = table.inspect(data, limits, args.active_version, key)
+        from . import ccsds, unwrap
+
+        if ccsds.is_stream(data) and not ccsds.available():
+            print(f"jetshape inspect: {args.image} starts as CCSDS packets; reading them needs the spacepackets "
+                  f"library, which is not installed: pip install 'jetshape[ccsds]'", file=sys.stderr)
+            return EXIT_SPEC
+        layers, found = unwrap.inspect(data, limits, args.active_version, key)
         if args.json:
-            print(json.dumps(_inspect_json(str(args.image), len(data), found), indent=2))
+            print(json.dumps(_inspect_json(str(args.image), len(data), found, layers), indent=2))
         else:
-            _inspect_text(args.image, len(data), found, sys.stdout)
+            _inspect_text(args.image, len(data), found, sys.stdout, layers)
         return 0 if found.status == "OK" else EXIT_CHECK
 
 

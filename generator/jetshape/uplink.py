@@ -3,13 +3,16 @@
 The spec's solution is quantized exactly as `generate` does; the on-board
 limits the spec implies (jets, their opposing pairs, minimum on/off ticks,
 tick rate) are derived, and the image is written only if it passes those
-limits under the same rules the spacecraft applies (table.validate).
+limits under the same rules the spacecraft applies (table.validate). It may
+be written as the data of a cFE table file and/or cut into CCSDS packets
+(`Packaging`).
 """
 from __future__ import annotations
 
 import json
+from dataclasses import dataclass
 
-from . import outputs, table
+from . import ccsds, cfe, outputs, table, unwrap
 from .quantize import Schedule, limit_ticks, quantize
 
 
@@ -43,18 +46,60 @@ def limits_for(spec, spacecraft_id: int, table_id: int, thruster_config_id: int)
     )
 
 
+@dataclass(frozen=True)
+class CfeFile:
+    """The cFE table file the image goes into: its table name "APP.TABLE" and header ids."""
+
+    table_name: str
+    processor_id: int = 0
+    application_id: int = 0
+    description: str = "jetshape jet table"
+
+
+@dataclass(frozen=True)
+class Packets:
+    """The CCSDS telecommand packets the file is cut into."""
+
+    apid: int
+    max_data: int = ccsds.DEFAULT_DATA_LEN
+    first_count: int = 0
+
+
+@dataclass(frozen=True)
+class Packaging:
+    """What goes around the image: nothing, a cFE table file, CCSDS packets, or packets of a cFE file."""
+
+    cfe_file: CfeFile | None = None
+    packets: Packets | None = None
+
+    def wrap(self, image: bytes, spacecraft_id: int) -> bytes:
+        data = image
+        if self.cfe_file is not None:
+            f = self.cfe_file
+            data = cfe.encode(cfe.TableFile(f.table_name, spacecraft_id, f.processor_id, f.application_id,
+                                            f.description, data))
+        if self.packets is not None:
+            p = self.packets
+            data = ccsds.segment(data, p.apid, max_data=p.max_data, first_count=p.first_count)
+        if not unwrap.round_trips(data, image):  # self-check: what we write is what was meant
+            raise RuntimeError("internal error: the uplink file does not take apart into its image")
+        return data
+
+
 def write_uplink(spec, solution, path, *, spacecraft_id: int, table_id: int, version: int,
-                 thruster_config_id: int, limits_out=None, key: table.TableKey | None = None) -> Schedule:
+                 thruster_config_id: int, limits_out=None, key: table.TableKey | None = None,
+                 packaging: Packaging = Packaging()) -> Schedule:
     """Write the image of the spec's quantized schedule to `path` (and its limits as JSON to `limits_out`).
 
-    With `key` the image is authenticated (format v2). Both files are written
+    With `key` the image is authenticated (format v2); `packaging` puts it
+    into a cFE table file and/or CCSDS packets. Both files are written
     or neither: table.TableImageError when the image
     would be rejected on board, QualityError when the quantized schedule
     breaks the spec's figure limits, OutputError when a file cannot be written.
     """
     schedule = quantize(spec, solution)
     limits = limits_for(spec, spacecraft_id, table_id, thruster_config_id)
-    files = {path: table.build_image(
+    image = table.build_image(
         zip(schedule.ticks, schedule.masks),
         spacecraft_id=spacecraft_id,
         table_id=table_id,
@@ -63,7 +108,8 @@ def write_uplink(spec, solution, path, *, spacecraft_id: int, table_id: int, ver
         tick_rate_hz=schedule.tick_rate,
         limits=limits,
         key=key,
-    )}
+    )
+    files = {path: packaging.wrap(image, spacecraft_id)}
     if limits_out is not None:
         files[limits_out] = json.dumps(limits.to_dict(), indent=2, sort_keys=True) + "\n"
     outputs.write_files(files)
