@@ -178,7 +178,7 @@ class UplinkCommand:
         s = sub.add_parser("uplink", help="write the binary table image of a spec for uplink (docs/table-format.md), "
                                           "also as a cFE table file and/or CCSDS packets (docs/uplink.md)")
         s.add_argument("spec", help="spec file (TOML) with [timing], [jets] and [output]")
-        s.add_argument("-o", "--output", required=True, help="image file to write (e.g. table.bin)")
+        s.add_argument("-o", "--output", required=True, help="file to write (e.g. table.bin; switch.tbl with --format cfe-tbl)")
         s.add_argument("--spacecraft-id", type=_u32, required=True)
         s.add_argument("--table-id", type=_u32, required=True)
         s.add_argument("--version", type=_u32, required=True, help="monotonic table version (must exceed the active one)")
@@ -247,9 +247,9 @@ def add_packaging_options(s) -> None:
     s.add_argument("--cfe-table-name", type=_checked_text(cfe.table_name_problem), metavar="APP.TABLE",
                    help=f"with --format cfe-tbl (required): the table's registered name, application name 1.."
                         f"{cfe.APP_NAME_MAX} and table name 1..{cfe.TABLE_NAME_MAX} characters")
-    s.add_argument("--cfe-processor-id", type=_u32, help=f"with --format cfe-tbl: the FS header's processor id, {U32} (default 0)")
-    s.add_argument("--cfe-application-id", type=_u32, help=f"with --format cfe-tbl: the FS header's application id, {U32} (default 0)")
-    s.add_argument("--cfe-description", type=_checked_text(cfe.description_problem),
+    s.add_argument("--cfe-processor-id", type=_u32, metavar="N", help=f"with --format cfe-tbl: the FS header's processor id, {U32} (default 0)")
+    s.add_argument("--cfe-application-id", type=_u32, metavar="N", help=f"with --format cfe-tbl: the FS header's application id, {U32} (default 0)")
+    s.add_argument("--cfe-description", type=_checked_text(cfe.description_problem), metavar="TEXT",
                    help=f"with --format cfe-tbl: the FS header's description, printable ASCII, at most "
                         f"{cfe.DESCRIPTION_LEN - 1} characters (default \"jetshape jet table\")")
     s.add_argument("--ccsds", type=_ranged(0, ccsds.MAX_APID), metavar="APID",

@@ -74,3 +74,20 @@ def _has_mbedtls(cc: str, d: Path) -> bool:
                      'mbedtls_sha256_init(&c); mbedtls_sha256_free(&c); return 0; }\n')
     return subprocess.run([cc, str(probe), "-o", str(d / "probe"), "-lmbedcrypto"],
                           capture_output=True).returncode == 0
+
+
+UPLINK_IDS = ["--spacecraft-id", "7", "--table-id", "1", "--version", "3", "--thruster-config", "0x22"]
+
+
+def assert_uplink_refused(tmp_path, capsys, options, message) -> None:
+    """`uplink` of a paper spec with these options exits 2 saying `message`, and writes nothing into tmp_path."""
+    from jetshape import cli
+
+    try:
+        status = cli.main(["uplink", str(EXAMPLES / "paper_case1.toml"), "-o", str(tmp_path / "out"),
+                           *UPLINK_IDS, *options])
+    except SystemExit as e:  # refused by argparse
+        status = e.code
+    assert status == 2
+    assert message in capsys.readouterr().err
+    assert list(tmp_path.iterdir()) == []

@@ -9,7 +9,7 @@ import json
 import pytest
 
 from jetshape import ccsds, cli, table
-from conftest import EXAMPLES
+from conftest import EXAMPLES, assert_uplink_refused
 
 IDS = ["--spacecraft-id", "7", "--table-id", "1", "--version", "3", "--thruster-config", "0x22"]
 FIRST, CONTINUATION, LAST, UNSEGMENTED = 0b01, 0b00, 0b10, 0b11
@@ -187,13 +187,7 @@ def test_inspect_of_packets_without_spacepackets_is_exit_2(uplinked, monkeypatch
     (["--ccsds-max-data", "100"], "--ccsds-max-data: goes with --ccsds APID"),
 ])
 def test_bad_ccsds_options_exit_2_before_the_solve_and_write_nothing(tmp_path, capsys, bad, message):
-    try:
-        status = cli.main(["uplink", str(EXAMPLES / "paper_case1.toml"), "-o", str(tmp_path / "t"), *IDS, *bad])
-    except SystemExit as e:
-        status = e.code
-    assert status == 2
-    assert message in capsys.readouterr().err
-    assert list(tmp_path.iterdir()) == []
+    assert_uplink_refused(tmp_path, capsys, bad, message)
 
 
 def test_uplink_ccsds_without_spacepackets_is_exit_2(tmp_path, monkeypatch, capsys):

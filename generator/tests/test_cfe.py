@@ -23,7 +23,7 @@ from jetshape import spec as spec_mod
 from jetshape.quantize import quantize
 from jetshape.solve import solve
 from jetshape.testing import vectors as V
-from conftest import EXAMPLES
+from conftest import EXAMPLES, assert_uplink_refused
 
 # cFE v7.0.1: CFE_FS_Header_t and CFE_TBL_File_Hdr_t, (offset, size) of every field.
 CFE_FS_HEADER = {"ContentType": (0, 4), "SubType": (4, 4), "Length": (8, 4), "SpacecraftID": (12, 4),
@@ -209,13 +209,7 @@ def test_inspect_refuses_a_cfe_header_for_another_spacecraft(cfe_upload, tmp_pat
     (["--format", "tbl"], "invalid choice"),
 ])
 def test_bad_cfe_options_exit_2_before_the_solve_and_write_nothing(tmp_path, capsys, bad, message):
-    try:
-        status = cli.main(["uplink", str(EXAMPLES / "paper_case1.toml"), "-o", str(tmp_path / "t.tbl"), *IDS, *bad])
-    except SystemExit as e:
-        status = e.code
-    assert status == 2
-    assert message in capsys.readouterr().err
-    assert list(tmp_path.iterdir()) == []
+    assert_uplink_refused(tmp_path, capsys, bad, message)
 
 
 # --------------------------------------------------------------------------
