@@ -7,6 +7,8 @@ sequence count 14; data length = bytes - 1, 16), not through spacepackets.
 import json
 
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from jetshape import ccsds, cli, table
 from conftest import EXAMPLES, assert_uplink_refused
@@ -196,3 +198,32 @@ def test_uplink_ccsds_without_spacepackets_is_exit_2(tmp_path, monkeypatch, caps
                      "--ccsds", "1"]) == 2
     assert "pip install 'jetshape[ccsds]'" in capsys.readouterr().err
     assert list(tmp_path.iterdir()) == []
+
+
+@settings(max_examples=300, deadline=None, derandomize=True, database=None)
+@given(data=st.binary(min_size=1, max_size=300), max_data=st.integers(1, 64), first=st.integers(0, 16383),
+       ops=st.lists(st.tuples(st.sampled_from(["drop", "copy", "swap"]), st.integers(0, 10**6), st.integers(0, 10**6)),
+                    max_size=4))
+def test_a_damaged_stream_is_refused_unless_only_exact_copies_were_added(data, max_data, first, ops):
+    """Model: the stream is accepted, as the original file, exactly when dropping each later copy of a packet gives
+    back the packets as sent."""
+    sent = _packets(ccsds.segment(data, 77, max_data=max_data, first_count=first))
+    got = list(sent)
+    for op, i, j in ops:
+        if not got:
+            break
+        i, j = i % len(got), j % (len(got) + 1)
+        if op == "drop":
+            del got[i]
+        elif op == "copy":
+            got.insert(j, got[i])
+        else:
+            j %= len(got)
+            got[i], got[j] = got[j], got[i]
+    firsts = list(dict.fromkeys(got))  # each packet where it first arrived
+    if firsts == sent:
+        assert ccsds.reassemble(b"".join(got)).data == data
+    else:
+        with pytest.raises(table.TableImageError) as e:
+            ccsds.reassemble(b"".join(got))
+        assert e.value.status in ("E_CCSDS_LOST", "E_CCSDS_ORDER", "E_CCSDS_SEGMENT", "E_CCSDS_TRUNCATED")
