@@ -39,8 +39,12 @@ def _sp():
 
 
 def is_stream(data: bytes) -> bool:
-    """Could be a packet stream: a packet header of version 0 (a jetshape image or a cFE file starts otherwise)."""
-    return len(data) >= HEADER_LEN and data[0] >> 5 == 0
+    """Starts as the packets `segment` writes: version 0, telecommand, no secondary header (first byte 0x10..0x17).
+
+    A jetshape image starts 'J', a cFE file 'c'; a file that starts otherwise
+    is read as an image, whose rules say what is wrong with it.
+    """
+    return len(data) >= HEADER_LEN and data[0] >> 3 == 0b00010
 
 
 def packet_count(size: int, max_data: int) -> int:

@@ -227,3 +227,15 @@ def test_a_damaged_stream_is_refused_unless_only_exact_copies_were_added(data, m
         with pytest.raises(table.TableImageError) as e:
             ccsds.reassemble(b"".join(got))
         assert e.value.status in ("E_CCSDS_LOST", "E_CCSDS_ORDER", "E_CCSDS_SEGMENT", "E_CCSDS_TRUNCATED")
+
+
+@pytest.mark.parametrize("first_bytes", [b"\0\0\0\0", b"\x08\x2a\xc0\x00", b"\x18\x2a\xc0\x00"])
+def test_a_file_not_starting_as_our_packets_is_read_as_an_image(uplinked, tmp_path, capsys, first_bytes):
+    """All zeros, a telemetry packet, a packet with a secondary header: E_MAGIC, not a packet complaint."""
+    image = b"".join(p[6] for p in _headers(uplinked[1].read_bytes()))
+    f = tmp_path / "t.bin"
+    f.write_bytes(first_bytes + image[4:])
+    capsys.readouterr()
+    assert cli.main(["inspect", str(f), "--json"]) == 3
+    report = json.loads(capsys.readouterr().out)
+    assert (report["status"], report["layers"]) == ("E_MAGIC", [])
