@@ -357,6 +357,8 @@ class InspectCommand:
 
     @staticmethod
     def add_parser(sub):
+        from . import cfe
+
         s = sub.add_parser("inspect", help="decode a table image and apply the on-board rules (exit 0 valid, 3 not)",
                            description="Decode and check a jetshape table image, also inside a cFE table file "
                                        "and/or CCSDS packets (told apart by their first bytes, docs/uplink.md).")
@@ -366,6 +368,9 @@ class InspectCommand:
                        help=f"version floor, {U32}: the image must be newer (default 0)")
         s.add_argument("--key-file", help="the spacecraft's key (docs/table-format.md, \"Key files\"; `jetshape keygen` makes one): checks the MAC of an "
                                           "authenticated (v2) image, with --limits")
+        s.add_argument("--cfe-table-name", type=_checked_text(cfe.table_name_problem), metavar="APP.TABLE",
+                       help="the name the table is registered under on board: the file must be a cFE table file "
+                            "for that table")
         s.add_argument("--json", action="store_true", help="print JSON")
 
     @staticmethod
@@ -389,7 +394,7 @@ class InspectCommand:
             print(f"jetshape inspect: {args.image} starts as CCSDS packets; reading them needs the spacepackets "
                   f"library, which is not installed: pip install 'jetshape[ccsds]'", file=sys.stderr)
             return EXIT_SPEC
-        layers, found = unwrap.inspect(data, limits, args.active_version, key)
+        layers, found = unwrap.inspect(data, limits, args.active_version, key, args.cfe_table_name)
         if args.json:
             print(json.dumps(_inspect_json(str(args.image), len(data), found, layers), indent=2))
         else:

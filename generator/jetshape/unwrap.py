@@ -36,19 +36,28 @@ def unwrap(data: bytes) -> Opened:
 
 
 def inspect(data: bytes, limits: table.OnboardLimits | None = None, active_version: int = 0,
-            key: table.TableKey | None = None) -> tuple[tuple, table.Inspection]:
+            key: table.TableKey | None = None, cfe_table_name: str | None = None) -> tuple[tuple, table.Inspection]:
     """(layers, what `jetshape inspect` reports about the image inside them).
 
     A valid image in a cFE file for another spacecraft is E_CFE_SPACECRAFT.
+    With `cfe_table_name` (the name registered on board) the file must be a
+    cFE table file for that table, as Table Services requires.
     """
     opened = unwrap(data)
+    files = [layer for layer in opened.layers if isinstance(layer, cfe.TableFile)]
+    if opened.error is None and cfe_table_name is not None:
+        if not files:
+            opened = replace(opened, error=table.TableImageError(
+                "E_CFE_CONTENT_TYPE", f"not a cFE table file; expected one for table {cfe_table_name}"))
+        elif files[0].table_name != cfe_table_name:
+            opened = replace(opened, error=table.TableImageError(
+                "E_CFE_TABLE_NAME", f"a file for table {files[0].table_name}, expected {cfe_table_name}"))
     if opened.error is not None:
         e = opened.error
         return opened.layers, table.Inspection(e.status, e.message, limits is not None, None, None, None)
     found = table.inspect(opened.image, limits, active_version, key)
-    for layer in opened.layers:
-        if (isinstance(layer, cfe.TableFile) and found.status == "OK" and found.image is not None
-                and layer.spacecraft_id != found.image.spacecraft_id):
+    for layer in files:
+        if found.status == "OK" and found.image is not None and layer.spacecraft_id != found.image.spacecraft_id:
             found = replace(found, status="E_CFE_SPACECRAFT",
                             reason=f"the cFE header names spacecraft {layer.spacecraft_id}, the table "
                                    f"{found.image.spacecraft_id}")

@@ -318,3 +318,23 @@ def test_writer_matches_cfe_headers_compiled(tmp_path):
         "file.ApplicationID": str(0x10003), "file.TimeSeconds": "0", "file.TimeSubSeconds": "0",
         "file.Description": "robust order 2", "file.Reserved": "0", "file.Offset": "0",
         "file.NumBytes": str(len(image)), "file.TableName": "JET_APP.SWITCH"}
+
+
+def test_inspect_checks_the_registered_table_name(cfe_upload, capsys):
+    out, limits = cfe_upload
+    cases = [(["--cfe-table-name", "JET_APP.SWITCH"], 0, "status             OK"),
+             (["--cfe-table-name", "JET_APP.OTHER"], 3, "E_CFE_TABLE_NAME: a file for table JET_APP.SWITCH, expected JET_APP.OTHER")]
+    for options, code, shown in cases:
+        assert cli.main(["inspect", str(out), "--limits", str(limits), *options]) == code
+        assert shown in capsys.readouterr().out
+
+
+def test_inspect_with_a_table_name_refuses_a_bare_image(tmp_path, capsys):
+    f = tmp_path / "t.bin"
+    f.write_bytes(_valid_image())
+    assert cli.main(["inspect", str(f), "--cfe-table-name", "JET_APP.SWITCH"]) == 3
+    assert "E_CFE_CONTENT_TYPE: not a cFE table file; expected one for table JET_APP.SWITCH" in capsys.readouterr().out
+    assert cli.main(["inspect", str(f)]) == 0
+    with pytest.raises(SystemExit) as e:
+        cli.main(["inspect", str(f), "--cfe-table-name", "NODOT"])
+    assert e.value.code == 2
