@@ -335,7 +335,6 @@ def _inspect_text(path: str, size: int, found: table.Inspection, out, layers=())
 
 def _inspect_json(path: str, size: int, found: table.Inspection, layers=()) -> dict:
     return {
-        "layers": [layer.summary_dict() for layer in layers],
         "schema": "jetshape.inspect/1",
         "file": path,
         "bytes": size,
@@ -345,6 +344,7 @@ def _inspect_json(path: str, size: int, found: table.Inspection, layers=()) -> d
         "checked": "all" if found.all_rules else "format",
         "crc32": f"{found.crc_trailer:#010x}" if found.crc_trailer is not None else None,
         "table": found.image.summary_dict() if found.image is not None else None,
+        "layers": [layer.summary_dict() for layer in layers],
     }
 
 
