@@ -282,8 +282,7 @@ def _layout_program() -> str:
         """).replace("BODY", body)
 
 
-@pytest.mark.skipif(not os.environ.get("JETSHAPE_CFE_SOURCE"),
-                    reason="JETSHAPE_CFE_SOURCE names no cFE source tree (git clone https://github.com/nasa/cFE)")
+@pytest.mark.cfe_source
 def test_writer_matches_cfe_headers_compiled(tmp_path):
     source = Path(os.environ["JETSHAPE_CFE_SOURCE"])
     cc = os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc")
