@@ -12,7 +12,7 @@ BUILD  := build
 $(STAMP): pyproject.toml constraints.txt firmware/cmake/VERSION
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
-	$(PY) -m pip install --quiet -c constraints.txt -e '.[test,report]'
+	$(PY) -m pip install --quiet -c constraints.txt -e '.[test,report,basilisk]'
 	touch $(STAMP)
 
 CC      ?= cc

@@ -492,7 +492,7 @@ COMMANDS = [SolveCommand, GenerateCommand, UplinkCommand, InspectCommand, Keygen
 
 
 class _PrintAndExit(argparse.Action):
-    """--version and --cmake-dir: print one line, exit 0, no command needed."""
+    """--version, --cmake-dir and --constraints: print one line, exit 0, no command needed."""
 
     def __init__(self, option_strings, dest, text, **kwargs):
         super().__init__(option_strings, dest, nargs=0, **kwargs)
@@ -513,6 +513,12 @@ def _cmake_dir() -> str:
     from .resources import cmake_dir
 
     return str(cmake_dir())
+
+
+def _constraints() -> str:
+    from .resources import constraints_file
+
+    return str(constraints_file())
 
 
 def _quiet_stdout() -> None:
@@ -544,6 +550,9 @@ def _main(argv) -> int:
     parser.add_argument("--version", action=_PrintAndExit, text=_version, help="print the version and exit")
     parser.add_argument("--cmake-dir", action=_PrintAndExit, text=_cmake_dir,
                         help="print the folder of jetshapeConfig.cmake (for find_package(jetshape)) and exit")
+    parser.add_argument("--constraints", action=_PrintAndExit, text=_constraints,
+                        help="print the path of the exact versions jetshape was tested with, bsk included "
+                             "(for pip install -c) and exit")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     for command in COMMANDS:
         command.add_parser(sub)

@@ -41,6 +41,11 @@ def package_dir() -> Path:
     return _directory("jetshape")
 
 
+def constraints_file() -> Path:
+    """The exact versions jetshape was tested with, bsk included (pip install -c FILE)."""
+    return package_dir() / "constraints.txt"
+
+
 def runtime_version() -> int:
     """JETSHAPE_RUNTIME_VERSION of the runtime this generator ships with (jet_version.h)."""
     text = (runtime_dir() / RUNTIME_VERSION_HEADER).read_text(encoding="utf-8")
