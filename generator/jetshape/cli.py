@@ -20,6 +20,7 @@ from __future__ import annotations
 import argparse
 import importlib.util
 import json
+import math
 import os
 import signal
 import sys
@@ -487,8 +488,60 @@ class SweepCommand:
         return 0
 
 
+def _frequency_scale(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not 0.1 <= value <= 10:
+        raise argparse.ArgumentTypeError(f"must be a number 0.1 .. 10 (got {text})")
+    return value
+
+
+class FlyCommand:
+    """The quantized table flown in Basilisk against the exact response (docs/fly.md)."""
+
+    name = "fly"
+
+    @staticmethod
+    def add_parser(sub):
+        s = sub.add_parser("fly", help="fly the quantized table in Basilisk and compare with the exact response "
+                                       "(docs/fly.md; needs jetshape[basilisk])")
+        s.add_argument("spec", help="spec file (TOML) with [timing], [jets], [output]")
+        s.add_argument("--frequency-scale", type=_frequency_scale, default=1.0, metavar="S",
+                       help="fly a mistuned plant: every flexible frequency times S (0.1 .. 10, default 1)")
+        s.add_argument("--json", action="store_true", help="print JSON (schema jetshape.fly/1)")
+        s.add_argument("-o", "--output", help="write to this file instead of standard output")
+        s.add_argument("--plot", help="also write the flight against the exact response to this PNG file")
+        add_solve_options(s)
+
+    @staticmethod
+    def run(args) -> int:
+        for module, extra in (("Basilisk", "basilisk"), ("matplotlib", "report")):
+            if (module == "Basilisk" or args.plot is not None) and importlib.util.find_spec(module) is None:
+                print(f"jetshape fly: needs {module}, which is not installed: pip install 'jetshape[{extra}]'",
+                      file=sys.stderr)
+                return EXIT_SPEC
+        from . import fly
+        from .quantize import quantize
+
+        for path in (args.output, args.plot):
+            if path is not None:
+                outputs.check_file(path, [args.spec])
+        if args.output is not None and args.plot is not None and outputs.same_file(args.output, args.plot):
+            raise OutputError(args.plot, "is also the result file (-o); give another file")
+        spec, solution = solved_spec(args, generation=True)
+        schedule = quantize(spec, solution)
+        flight = fly.fly(spec, schedule, args.frequency_scale)
+        result = fly.as_dict(spec, schedule, flight, solution.tf)
+        if args.plot is not None:
+            fly.plot(flight, args.plot)
+        _emit(args.output, json.dumps(result, indent=2) + "\n" if args.json else fly.summary(result))
+        return 0
+
+
 COMMANDS = [SolveCommand, GenerateCommand, UplinkCommand, InspectCommand, KeygenCommand, ReportCommand,
-            MontecarloCommand, SweepCommand]
+            MontecarloCommand, SweepCommand, FlyCommand]
 
 
 class _PrintAndExit(argparse.Action):
