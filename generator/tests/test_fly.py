@@ -97,9 +97,10 @@ def test_basilisk_ends_where_the_exact_response_does(name):
     np.testing.assert_allclose(coarse["exact"]["vibration"], schedule.after.vibration, atol=1e-9)
 
 
-def _chain_spec(tmp_path, order: int):
-    text = (EXAMPLES / "paper_case1_robust.toml").read_text().split("[onboard]")[0]
-    text = text.replace("order = 1", f"order = {order}").replace('prefix = "pc1r"', f'prefix = "o{order}"')
+def _hub_spec(tmp_path, order: int):
+    """The hub + appendage plant with a table of robustness order `order`."""
+    text = (EXAMPLES / "hub_appendage_robust.toml").read_text()
+    text = text.replace("order = 1", f"order = {order}").replace('prefix = "hub1r"', f'prefix = "o{order}"')
     path = tmp_path / f"order{order}.toml"
     path.write_text(text)
     return spec.load(path)
@@ -110,7 +111,7 @@ def _chain_spec(tmp_path, order: int):
 def test_the_robust_table_leaves_a_tenth_of_the_time_optimal_ones_vibration_at_minus_20_percent(tmp_path):
     vibration = {}
     for order in (0, 2):
-        s = _chain_spec(tmp_path, order)
+        s = _hub_spec(tmp_path, order)
         assert s.orders == (order,)
         solution = solve.solve(s)
         result = _flown(s, quantize.quantize(s, solution), solution.tf, STEP, scale=0.8)
