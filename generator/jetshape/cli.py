@@ -387,6 +387,15 @@ def _progress(args, total: int, unit: str):
     return tqdm(total=total, unit=unit, unit_scale=True, file=sys.stderr, disable=args.no_progress, smoothing=0.1)
 
 
+def check_output_and_plot(args) -> None:
+    """-o and --plot: each a file jetshape may replace, and not the same one."""
+    for path in (args.output, args.plot):
+        if path is not None:
+            outputs.check_file(path, [args.spec])
+    if args.output is not None and args.plot is not None and outputs.same_file(args.output, args.plot):
+        raise OutputError(args.plot, "is also the result file (-o); give another file")
+
+
 class MontecarloCommand:
     name = "montecarlo"
 
@@ -413,11 +422,7 @@ class MontecarloCommand:
             print("jetshape montecarlo: --plot needs matplotlib, which is not installed: pip install 'jetshape[report]'",
                   file=sys.stderr)
             return EXIT_SPEC
-        for path in (args.output, args.plot):
-            if path is not None:
-                outputs.check_file(path, [args.spec])
-        if args.output is not None and args.plot is not None and outputs.same_file(args.output, args.plot):
-            raise OutputError(args.plot, "is also the result file (-o); give another file")
+        check_output_and_plot(args)
         load(args.spec).require_generation()  # a bad spec is refused before a cluster starts
         with Engine(args.scheduler, args.workers) as engine:  # and a bad --scheduler before the solve
             spec, solution = solved_spec(args, generation=True)
@@ -525,11 +530,7 @@ class FlyCommand:
         from . import fly
         from .quantize import quantize
 
-        for path in (args.output, args.plot):
-            if path is not None:
-                outputs.check_file(path, [args.spec])
-        if args.output is not None and args.plot is not None and outputs.same_file(args.output, args.plot):
-            raise OutputError(args.plot, "is also the result file (-o); give another file")
+        check_output_and_plot(args)
         spec, solution = solved_spec(args, generation=True)
         schedule = quantize(spec, solution)
         flight = fly.fly(spec, schedule, args.frequency_scale)

@@ -75,6 +75,13 @@ def test_a_frequency_scale_out_of_range_exits_2(scale, capsys):
     assert e.value.code == 2 and "--frequency-scale: must be a number 0.1 .. 10" in capsys.readouterr().err
 
 
+@needs_basilisk
+def test_the_plot_and_the_result_must_be_two_files(tmp_path, capsys):
+    same = tmp_path / "out"
+    assert cli.main(["fly", str(EXAMPLES / "paper_case1_robust.toml"), "-o", str(same), "--plot", str(same)]) == 2
+    assert "is also the result file (-o)" in capsys.readouterr().err and not same.exists()
+
+
 def _flown(s, schedule, tf, step, scale=1.0):
     return fly.as_dict(s, schedule, fly.fly(s, schedule, scale, step), tf)
 
