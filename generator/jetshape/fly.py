@@ -237,7 +237,7 @@ class _Scenario:
     def __init__(self, real: Realization, schedule: Schedule, step_ns: int):
         from Basilisk.architecture import messaging
         from Basilisk.simulation import linearTranslationOneDOFStateEffector as lt
-        from Basilisk.simulation import spacecraft
+        from Basilisk.simulation import spacecraft, svIntegrators
         from Basilisk.simulation import thrusterDynamicEffector as td
         from Basilisk.utilities import SimulationBaseClass
 
@@ -247,6 +247,9 @@ class _Scenario:
         self.sc = spacecraft.Spacecraft()
         self.sc.hub.mHub = real.hub_mass
         self.sc.hub.IHubPntBc_B = (np.eye(3) * total).tolist()  # no torque ever acts: any inertia
+        # RK4 by name, not by default: the tests' tolerance is its error bound (docs/fly.md).
+        self.integrator = svIntegrators.svIntegratorRK4(self.sc)
+        self.sc.setIntegrator(self.integrator)
         self.bodies = []
         for m, k, c in zip(real.masses, real.stiffness, real.damping):
             body = lt.LinearTranslationOneDOFStateEffector()
@@ -288,13 +291,13 @@ class _Scenario:
         self.sim.ConfigureStopTime(t_ns)
         self.sim.ExecuteSimulation()
 
-    def command(self, t: float, pulses: list[Pulse]) -> None:
-        """Each thruster's on-time from t: the rest of its pulse, or 0."""
-        now = self.sim.TotalSim.CurrentNanos
+    def command(self, now_ns: int, pulses: list[Pulse]) -> None:
+        """Each thruster's on-time from now: the rest of its pulse, or 0 (on the ns clock events are exact)."""
         for effector, msg, payload, jets in self.sets.values():
-            payload.OnTimeRequest = [next((p.end - t for p in pulses if p.jet == j and p.start <= t < p.end), 0.0)
+            payload.OnTimeRequest = [next(((_nanos(p.end) - now_ns) / NANO for p in pulses
+                                           if p.jet == j and _nanos(p.start) <= now_ns < _nanos(p.end)), 0.0)
                                      for j in jets]
-            msg.write(payload, now)
+            msg.write(payload, now_ns)
 
     def state(self) -> tuple[np.ndarray, np.ndarray]:
         """(q, q') in the coordinates (x, rho_1..rho_N)."""
@@ -321,16 +324,16 @@ def fly(spec: Spec, schedule: Schedule, frequency_scale: float = 1.0, max_step: 
     coast = COAST_PERIODS * 2.0 * math.pi / slowest if math.isfinite(slowest) else 0.0
     t_end_ns = (_nanos(events[-1] + coast) // step_ns + 1) * step_ns
     samples = {int(n) // step_ns * step_ns for n in np.linspace(0, t_end_ns, PLOT_SAMPLES)} | {t_end_ns}
-    stops = sorted(samples | {_nanos(t) for t in events})
-    scenario = _Scenario(real, schedule, step_ns)
     event_ns = {_nanos(t) for t in events}
+    stops = sorted(samples | event_ns)
+    scenario = _Scenario(real, schedule, step_ns)
     times, q, q_dot = [], [], []
     for stop in stops:
-        # A command at 0 is in place before the first step (one written after it would be read a step late).
+        # The commands of time 0 go in before the first step: written after it, Basilisk never fired them.
         if stop > 0:
             scenario.run_to(stop)
         if stop in event_ns:
-            scenario.command(stop / NANO, flown)
+            scenario.command(stop, flown)
         if stop in samples:
             pos, vel = scenario.state()
             times.append(stop / NANO)

@@ -11,15 +11,14 @@ from conftest import EXAMPLES
 
 needs_basilisk = pytest.mark.skipif(importlib.util.find_spec("Basilisk") is None,
                                     reason="bsk (jetshape[basilisk]) is not installed")
-# Basilisk switches a thrust edge within one integration step: its end state
-# differs from the exact one by C * step (C ~ 0.8 per second of flight for
-# these plants, relative to the move). At 1 ms that is under 1e-3, and the
-# bound below leaves a factor of 2; a table error of one tick (1 ms of thrust)
-# or a wrong valve delay does not shrink with the step and fails the
-# extrapolated check, which removes the first-order term: 2 d(h/2) - d(h).
+# Basilisk's RK4 with a fixed step h on which every valve event falls: its
+# global error on a mode of frequency w over a flight of T seconds is about
+# T w^5 h^4 / 120 of the amplitude, 5e-12 for the fastest of these plants
+# (w = 2.1 rad/s, T = 15 s, h = 1 ms); rounding over 15000 steps adds some
+# 1e-13. The tolerance leaves a factor of 100 over both; a table one tick
+# off (1 ms of thrust) moves these figures by about 1e-3.
 STEP = 1e-3
-TOL_AT_STEP = 2e-3
-TOL_EXTRAPOLATED = 2e-5
+TOLERANCE = 1e-9
 FIGURES = ("position_error", "velocity_error", "vibration")
 
 
@@ -93,15 +92,14 @@ def test_basilisk_ends_where_the_exact_response_does(name):
     s = spec.load(EXAMPLES / f"{name}.toml")
     solution = solve.solve(s)
     schedule = quantize.quantize(s, solution)
-    coarse, fine = (_flown(s, schedule, solution.tf, h) for h in (STEP, STEP / 2))
-    assert coarse["integration_step_s"] == STEP and fine["integration_step_s"] == STEP / 2
+    result = _flown(s, schedule, solution.tf, STEP)
+    assert result["integration_step_s"] == STEP
     for key in FIGURES:
-        d_coarse, d_fine = np.atleast_1d(coarse["difference"][key]), np.atleast_1d(fine["difference"][key])
-        assert np.all(np.abs(d_coarse) <= TOL_AT_STEP), (key, d_coarse)
-        assert np.all(np.abs(2 * d_fine - d_coarse) <= TOL_EXTRAPOLATED), (key, d_coarse, d_fine)
+        difference = np.atleast_1d(result["difference"][key])
+        assert np.all(np.abs(difference) <= TOLERANCE), (key, difference)
     # the exact figures are the quantized table's own (quantize.Figures)
-    assert coarse["exact"]["position_error"] == pytest.approx(schedule.after.position_error, abs=1e-9)
-    np.testing.assert_allclose(coarse["exact"]["vibration"], schedule.after.vibration, atol=1e-9)
+    assert result["exact"]["position_error"] == pytest.approx(schedule.after.position_error, abs=1e-9)
+    np.testing.assert_allclose(result["exact"]["vibration"], schedule.after.vibration, atol=1e-9)
 
 
 def _hub_spec(tmp_path, order: int):
@@ -122,7 +120,7 @@ def test_the_robust_table_leaves_a_tenth_of_the_time_optimal_ones_vibration_at_m
         assert s.orders == (order,)
         solution = solve.solve(s)
         result = _flown(s, quantize.quantize(s, solution), solution.tf, STEP, scale=0.8)
-        assert abs(result["difference"]["vibration"][0]) <= TOL_AT_STEP
+        assert abs(result["difference"]["vibration"][0]) <= TOLERANCE
         vibration[order] = result["basilisk"]["vibration"][0]
     assert vibration[0] >= 10 * vibration[2], vibration
 
@@ -136,4 +134,4 @@ def test_the_command_flies_the_hub_plant_with_json_and_plot(tmp_path, capsys):
     assert result["schema"] == "jetshape.fly/1" and result["frequency_scale"] == 1.0
     assert plot.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert [b["mode"] for b in result["realization"]["bodies"]] == [1]
-    assert abs(result["basilisk"]["position_error"]) <= TOL_AT_STEP
+    assert abs(result["difference"]["position_error"]) <= TOLERANCE
