@@ -387,6 +387,13 @@ def _progress(args, total: int, unit: str):
     return tqdm(total=total, unit=unit, unit_scale=True, file=sys.stderr, disable=args.no_progress, smoothing=0.1)
 
 
+def add_output_and_plot(s, schema: str, figure: str) -> None:
+    """--json, -o and --plot of a command that prints a result and can draw it."""
+    s.add_argument("--json", action="store_true", help=f"print JSON (schema {schema})")
+    s.add_argument("-o", "--output", help="write to this file instead of standard output")
+    s.add_argument("--plot", help=f"also write {figure} to this PNG file")
+
+
 def check_output_and_plot(args) -> None:
     """-o and --plot: each a file jetshape may replace, and not the same one."""
     for path in (args.output, args.plot):
@@ -405,9 +412,7 @@ class MontecarloCommand:
                                               "position and velocity error (docs/montecarlo.md)")
         s.add_argument("spec", help="spec file (TOML) with [timing], [jets], [output] and optionally [dispersion]")
         s.add_argument("--samples", type=_samples, required=True, help="number of dispersed samples")
-        s.add_argument("--json", action="store_true", help="print JSON (schema jetshape.montecarlo/1)")
-        s.add_argument("-o", "--output", help="write to this file instead of standard output")
-        s.add_argument("--plot", help="also write the histogram and sensitivity figure to this PNG file")
+        add_output_and_plot(s, "jetshape.montecarlo/1", "the histogram and sensitivity figure")
         add_cluster_options(s)
         add_solve_options(s)
 
@@ -515,9 +520,7 @@ class FlyCommand:
         s.add_argument("spec", help="spec file (TOML) with [timing], [jets], [output]")
         s.add_argument("--frequency-scale", type=_frequency_scale, default=1.0, metavar="S",
                        help="fly a mistuned plant: every flexible frequency times S (0.1 .. 10, default 1)")
-        s.add_argument("--json", action="store_true", help="print JSON (schema jetshape.fly/1)")
-        s.add_argument("-o", "--output", help="write to this file instead of standard output")
-        s.add_argument("--plot", help="also write the flight against the exact response to this PNG file")
+        add_output_and_plot(s, "jetshape.fly/1", "the flight against the exact response")
         add_solve_options(s)
 
     @staticmethod
