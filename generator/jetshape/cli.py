@@ -20,6 +20,7 @@ from __future__ import annotations
 import argparse
 import importlib.util
 import json
+import math
 import os
 import signal
 import sys
@@ -486,6 +487,22 @@ def _progress(args, total: int, unit: str):
     return tqdm(total=total, unit=unit, unit_scale=True, file=sys.stderr, disable=args.no_progress, smoothing=0.1)
 
 
+def add_output_and_plot(s, schema: str, figure: str) -> None:
+    """--json, -o and --plot of a command that prints a result and can draw it."""
+    s.add_argument("--json", action="store_true", help=f"print JSON (schema {schema})")
+    s.add_argument("-o", "--output", help="write to this file instead of standard output")
+    s.add_argument("--plot", help=f"also write {figure} to this PNG file")
+
+
+def check_output_and_plot(args) -> None:
+    """-o and --plot: each a file jetshape may replace, and not the same one."""
+    for path in (args.output, args.plot):
+        if path is not None:
+            outputs.check_file(path, [args.spec])
+    if args.output is not None and args.plot is not None and outputs.same_file(args.output, args.plot):
+        raise OutputError(args.plot, "is also the result file (-o); give another file")
+
+
 class MontecarloCommand:
     name = "montecarlo"
 
@@ -495,9 +512,7 @@ class MontecarloCommand:
                                               "position and velocity error (docs/montecarlo.md)")
         s.add_argument("spec", help="spec file (TOML) with [timing], [jets], [output] and optionally [dispersion]")
         s.add_argument("--samples", type=_samples, required=True, help="number of dispersed samples")
-        s.add_argument("--json", action="store_true", help="print JSON (schema jetshape.montecarlo/1)")
-        s.add_argument("-o", "--output", help="write to this file instead of standard output")
-        s.add_argument("--plot", help="also write the histogram and sensitivity figure to this PNG file")
+        add_output_and_plot(s, "jetshape.montecarlo/1", "the histogram and sensitivity figure")
         add_cluster_options(s)
         add_solve_options(s)
 
@@ -512,11 +527,7 @@ class MontecarloCommand:
             print("jetshape montecarlo: --plot needs matplotlib, which is not installed: pip install 'jetshape[report]'",
                   file=sys.stderr)
             return EXIT_SPEC
-        for path in (args.output, args.plot):
-            if path is not None:
-                outputs.check_file(path, [args.spec])
-        if args.output is not None and args.plot is not None and outputs.same_file(args.output, args.plot):
-            raise OutputError(args.plot, "is also the result file (-o); give another file")
+        check_output_and_plot(args)
         load(args.spec).require_generation()  # a bad spec is refused before a cluster starts
         with Engine(args.scheduler, args.workers) as engine:  # and a bad --scheduler before the solve
             spec, solution = solved_spec(args, generation=True)
@@ -587,12 +598,58 @@ class SweepCommand:
         return 0
 
 
+def _frequency_scale(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not 0.1 <= value <= 10:
+        raise argparse.ArgumentTypeError(f"must be a number 0.1 .. 10 (got {text})")
+    return value
+
+
+class FlyCommand:
+    """The quantized table flown in Basilisk against the exact response (docs/fly.md)."""
+
+    name = "fly"
+
+    @staticmethod
+    def add_parser(sub):
+        s = sub.add_parser("fly", help="fly the quantized table in Basilisk and compare with the exact response "
+                                       "(docs/fly.md; needs jetshape[basilisk])")
+        s.add_argument("spec", help="spec file (TOML) with [timing], [jets], [output]")
+        s.add_argument("--frequency-scale", type=_frequency_scale, default=1.0, metavar="S",
+                       help="fly a mistuned plant: every flexible frequency times S (0.1 .. 10, default 1)")
+        add_output_and_plot(s, "jetshape.fly/1", "the flight against the exact response")
+        add_solve_options(s)
+
+    @staticmethod
+    def run(args) -> int:
+        for module, extra in (("Basilisk", "basilisk"), ("matplotlib", "report")):
+            if (module == "Basilisk" or args.plot is not None) and importlib.util.find_spec(module) is None:
+                print(f"jetshape fly: needs {module}, which is not installed: pip install 'jetshape[{extra}]'",
+                      file=sys.stderr)
+                return EXIT_SPEC
+        from . import fly
+        from .quantize import quantize
+
+        check_output_and_plot(args)
+        spec, solution = solved_spec(args, generation=True)
+        schedule = quantize(spec, solution)
+        flight = fly.fly(spec, schedule, args.frequency_scale)
+        result = fly.as_dict(spec, schedule, flight, solution.tf)
+        if args.plot is not None:
+            fly.plot(flight, args.plot)
+        _emit(args.output, json.dumps(result, indent=2) + "\n" if args.json else fly.summary(result))
+        return 0
+
+
 COMMANDS = [SolveCommand, GenerateCommand, UplinkCommand, InspectCommand, KeygenCommand, ReportCommand,
-            MontecarloCommand, SweepCommand]
+            MontecarloCommand, SweepCommand, FlyCommand]
 
 
 class _PrintAndExit(argparse.Action):
-    """--version and --cmake-dir: print one line, exit 0, no command needed."""
+    """--version, --cmake-dir and --constraints: print one line, exit 0, no command needed."""
 
     def __init__(self, option_strings, dest, text, **kwargs):
         super().__init__(option_strings, dest, nargs=0, **kwargs)
@@ -613,6 +670,12 @@ def _cmake_dir() -> str:
     from .resources import cmake_dir
 
     return str(cmake_dir())
+
+
+def _constraints() -> str:
+    from .resources import constraints_file
+
+    return str(constraints_file())
 
 
 def _quiet_stdout() -> None:
@@ -644,6 +707,9 @@ def _main(argv) -> int:
     parser.add_argument("--version", action=_PrintAndExit, text=_version, help="print the version and exit")
     parser.add_argument("--cmake-dir", action=_PrintAndExit, text=_cmake_dir,
                         help="print the folder of jetshapeConfig.cmake (for find_package(jetshape)) and exit")
+    parser.add_argument("--constraints", action=_PrintAndExit, text=_constraints,
+                        help="print the path of the exact versions jetshape was tested with, bsk included "
+                             "(for pip install -c) and exit")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     for command in COMMANDS:
         command.add_parser(sub)
