@@ -56,7 +56,8 @@ class StartTable:
 def scaled_spec(spec, freq_scale, disp_scale):
     """The spec whose plant has these frequency scales (one per flexible mode) and move: what the ground solves."""
     plant = spec.plant.with_frequency_scale(tuple(freq_scale)).with_target(spec.plant.rigid_target * disp_scale)
-    return dataclasses.replace(spec, plant=plant)
+    moved = None if spec.final_position is None else tuple(x * disp_scale for x in spec.final_position)
+    return dataclasses.replace(spec, plant=plant, final_position=moved)
 
 
 def cell_centres(onboard, cells: int) -> list[tuple[float, ...]]:

@@ -52,6 +52,9 @@ OPTIONAL_SECTIONS = GENERATION_SECTIONS + ("onboard", "dispersion")
 # Smallest [onboard].tolerance each precision can reach on these residuals (O(1) sums of cosines).
 MIN_TOLERANCE = {"double": 1e-15, "float": 1e-6}
 DEFAULT_TOLERANCE = {"double": 1e-12, "float": 2e-5}
+# [maneuver].unit: what final_position is in; degrees are converted to radians.
+UNITS = ("rad", "deg", "m")
+ROTATIONS = ("rad", "deg")
 _IDENT = re.compile(r"[A-Za-z][A-Za-z0-9_]*\Z")
 _PREFIX = re.compile(r"[a-z][a-z0-9_]*\Z")
 
@@ -93,6 +96,7 @@ SCHEMA: dict[str, dict[str, Field]] = {
         "G": Field("matrix", "input distribution: one column per input", "1", ge=-MAX_VALUE, le=MAX_VALUE),
         "zeta": Field("floats", "modal damping ratio of each flexible mode, in the order of ascending frequency", "1", ge=0, le=0.99),
         "rigid_gain": Field("float-or-floats", "rigid-mode acceleration per unit of each input (modal form)", "1/s^2 per input", ge=-MAX_VALUE, le=MAX_VALUE),
+        "names": Field("names", "name of each body or coordinate, in order, for the output and the report's axes (physical forms)"),
     },
     "plant.mode": {
         "omega": Field("float", "natural frequency", "rad/s", required=True, ge=MIN_POSITIVE, le=MAX_VALUE),
@@ -107,6 +111,8 @@ SCHEMA: dict[str, dict[str, Field]] = {
     "maneuver": {
         "final_position": Field("floats", "position of every body at the end of the rest-to-rest move (physical forms)", "m or rad", ge=-MAX_VALUE, le=MAX_VALUE),
         "rigid_displacement": Field("float", "rigid modal coordinate at the end of the move (modal form)", "modal units", ge=-MAX_VALUE, le=MAX_VALUE),
+        "unit": Field("str", "unit of final_position (physical forms): 'deg' is converted to rad; undeclared, the numbers are taken as SI (m or rad) as given", choices=UNITS),
+        "allow_multi_revolution": Field("bool", "with unit = 'rad' or 'deg': allow a final_position beyond one revolution (2 pi rad)"),
     },
     "robustness": {
         "order": Field("order", "derivative order of robustness per flexible mode: one integer for all, or a list", "1", default=0, ge=0, le=MAX_ORDER),
@@ -234,6 +240,9 @@ class Spec:
     max_vibration: float = DEFAULT_MAX_VIBRATION  # [robustness].max_vibration
     # [dispersion], its documented defaults when the spec has none (jetshape montecarlo).
     dispersion: dispersion_mod.Dispersion | None = None
+    unit: str | None = None  # [maneuver].unit as declared (None: not declared); the plant is in SI (rad, m)
+    names: tuple[str, ...] | None = None  # [plant].names, one per body or coordinate (physical forms)
+    final_position: tuple[float, ...] | None = None  # [maneuver].final_position as typed, in `unit` (physical forms)
 
     def require_generation(self) -> None:
         """Raise SpecError naming the first section `jetshape generate` needs and the spec lacks."""
@@ -425,9 +434,10 @@ def _matrices_plant(plant: dict, actuator: dict, maneuver: dict) -> Plant:
 
 def _modal_plant(plant: dict, modes: list, actuator: dict, maneuver: dict) -> Plant:
     _require("plant", plant, ("rigid_gain",), "for form = 'modal'")
-    _forbid("plant", plant, ("masses", "springs", "M", "K", "G", "zeta"), "for form = 'modal' (give zeta per [[plant.mode]])")
+    _forbid("plant", plant, ("masses", "springs", "M", "K", "G", "zeta", "names"), "for form = 'modal' (give zeta per [[plant.mode]])")
     _forbid("actuator", actuator, ("body", "bodies"), "for form = 'modal' (the gains say where the inputs act)")
     _forbid("maneuver", maneuver, ("final_position",), "for form = 'modal' (use maneuver.rigid_displacement)")
+    _forbid("maneuver", maneuver, ("unit", "allow_multi_revolution"), "for form = 'modal' (rigid_displacement is a modal coordinate)")
     _require("maneuver", maneuver, ("rigid_displacement",), "for form = 'modal'")
     want = _inputs_for(actuator)
     gains = plant["rigid_gain"]
@@ -449,12 +459,35 @@ def _modal_plant(plant: dict, modes: list, actuator: dict, maneuver: dict) -> Pl
 
 
 def _final_position(maneuver: dict, n: int) -> list:
+    """final_position in SI units: degrees converted to radians, more than a revolution refused unless allowed."""
     _forbid("maneuver", maneuver, ("rigid_displacement",), "for a physical plant (use maneuver.final_position)")
     _require("maneuver", maneuver, ("final_position",), "for a physical plant")
     x_f = maneuver["final_position"]
     if len(x_f) != n:
         raise SpecError("maneuver.final_position", f"must give one position per body ({n}; got {len(x_f)})")
+    unit = maneuver.get("unit")
+    if "allow_multi_revolution" in maneuver and unit not in ROTATIONS:
+        raise SpecError("maneuver.allow_multi_revolution", "only with maneuver.unit = 'rad' or 'deg' (a rotation)")
+    if unit == "deg":
+        x_f = [math.radians(x) for x in x_f]
+    if unit in ROTATIONS and not maneuver.get("allow_multi_revolution", False):
+        for i, x in enumerate(x_f):
+            if abs(x) > 2 * math.pi:
+                given = maneuver["final_position"][i]
+                raise SpecError(f"maneuver.final_position[{i}]", f"must be within one revolution, +-2 pi rad = +-360 deg "
+                                f"(got {given!r} {unit}); set maneuver.allow_multi_revolution = true for a longer slew")
     return x_f
+
+
+def _names(plant: dict, n: int) -> tuple[str, ...] | None:
+    names = plant.get("names")
+    if names is None:
+        return None
+    if len(names) != n:
+        raise SpecError("plant.names", f"must give one name per body or coordinate ({n}; got {len(names)})")
+    if len({x.lower() for x in names}) != n:
+        raise SpecError("plant.names", f"must be distinct (got {shown(names)})")
+    return tuple(names)
 
 
 def _orders(order, plant: Plant) -> tuple[int, ...]:
@@ -650,6 +683,9 @@ def parse(doc: dict, source: str = "<spec>") -> Spec:
         band=band,
         max_vibration=max_vibration,
         dispersion=_dispersion(doc.get("dispersion", {}), sections.get("timing")),
+        unit=maneuver.get("unit"),
+        names=None if form == "modal" else _names(plant_t, plant.shapes.shape[0]),
+        final_position=None if form == "modal" else tuple(float(x) for x in maneuver["final_position"]),
     )
 
 

@@ -72,6 +72,15 @@ BAD = [
     (edit(MODAL, ["plant", "mode", 0, "omega"], -1.0), "plant.mode[0].omega", ">= 1e-09"),
     (edit(MODAL, ["plant", "mode", 0, "zeta"], 1.5), "plant.mode[0].zeta", ">= 0 and <= 0.99"),
     (edit(MODAL, ["maneuver"], {"final_position": [1.0]}), "maneuver.final_position", "not allowed"),
+    (edit(BASE, ["maneuver", "unit"], "inch"), "maneuver.unit", "one of 'rad', 'deg', 'm'"),
+    (edit(edit(BASE, ["maneuver", "unit"], "deg"), ["maneuver", "final_position"], [400.0, 400.0]),
+     "maneuver.final_position[0]", "allow_multi_revolution = true"),
+    (edit(edit(BASE, ["maneuver", "unit"], "rad"), ["maneuver", "final_position"], [30.0, 30.0]),
+     "maneuver.final_position[0]", "within one revolution"),
+    (edit(BASE, ["maneuver", "allow_multi_revolution"], True), "maneuver.allow_multi_revolution", "only with maneuver.unit"),
+    (edit(MODAL, ["maneuver", "unit"], "rad"), "maneuver.unit", "not allowed for form = 'modal'"),
+    (edit(BASE, ["plant", "names"], ["hub"]), "plant.names", "one name per body or coordinate (2"),
+    (edit(BASE, ["plant", "names"], ["hub", "HUB"]), "plant.names", "distinct"),
 ]
 
 
