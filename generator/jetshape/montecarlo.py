@@ -38,6 +38,7 @@ from .atomic import write_atomic
 from .dispersion import BLOCK, Dispersion
 from .plant import Plant
 from .quantize import Schedule
+from .response import relative_to_move
 
 SCHEMA = "jetshape.montecarlo/1"
 PERCENTILES = (50.0, 99.0, 99.73)
@@ -178,7 +179,7 @@ def _figures(c: Campaign, d: dict[str, np.ndarray], t: np.ndarray):
         wc *= weight
         ws *= weight
         re, im = np.sum(wc, axis=0), np.sum(ws, axis=0)
-        vibration[:, m] = np.hypot(re, im) / (omega * wd) / move
+        vibration[:, m] = relative_to_move(plant, np.hypot(re, im) / (omega * wd))
     return vibration, (pos - plant.rigid_target) / move, vel * c.tf / move
 
 

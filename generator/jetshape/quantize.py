@@ -338,8 +338,8 @@ def band_scales(timing: Timing) -> np.ndarray:
 def figures(plant: Plant, times, levels, timing: Timing, tf: float) -> Figures:
     d = abs(plant.rigid_target)
     if plant.n_flex:
-        nominal = response.residual_amplitude(plant, times, levels) / d
-        band = np.sum(response.sensitivity_curve(plant, times, levels, band_scales(timing)) ** 2, axis=1) / d**2
+        nominal = response.residual_vibration(plant, times, levels)
+        band = np.sum(response.residual_vibration(plant, times, levels, band_scales(timing)) ** 2, axis=1)
     else:
         nominal, band = np.zeros(0), np.zeros(1)
     pos, vel = response.rigid_error(plant, times, levels)

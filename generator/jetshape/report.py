@@ -41,7 +41,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import outputs, response, shapers
+from . import outputs, response, shapers, units
 from . import spec as spec_mod
 from .quantize import Figures, Schedule, quantize
 from .response import physical_state, state_at
@@ -147,18 +147,17 @@ def _input_names(spec) -> list[str]:
     return ["u"] if spec.actuator == "two-sided" else ["u1 (positive jet)", "u2 (negative jet)"]
 
 
-def _coordinates(plant, scale: float, c: Candidate, t: np.ndarray):
-    """(values (m, n_panels), panel labels, unit) of the coordinates plotted at stiffness scale `scale`."""
+def _coordinates(spec, scale: float, c: Candidate, t: np.ndarray):
+    """(values (m, n_panels), panel labels, unit) of the coordinates plotted at stiffness scale `scale`,
+    in the spec's unit and names."""
+    plant = spec.plant
     scaled = plant.with_frequency_scale(np.sqrt(scale) if plant.shapes is not None else scale)
     st = state_at(scaled, c.times, c.levels, t)
     if plant.shapes is not None:
-        x, _ = physical_state(scaled, st)
-        labels = [f"x{i + 1}" for i in range(x.shape[1])]
-        unit = "m"
+        x = units.shown_positions(spec, physical_state(scaled, st)[0])
     else:
         x = np.column_stack([st.rigid_position, st.y])
-        labels = ["rigid mode y0"] + [f"mode y{i + 1}" for i in range(st.y.shape[1])]
-        unit = "modal units"
+    labels, unit = units.coordinate_names(spec), units.position_unit(spec)
     pick = np.unique(np.linspace(0, x.shape[1] - 1, min(MAX_PANELS, x.shape[1])).round().astype(int))
     return x[:, pick], [labels[i] for i in pick], unit
 
@@ -169,7 +168,7 @@ def response_figure(spec, c: Candidate, t_end: float, path: Path) -> None:
     t = np.linspace(0.0, t_end, 1200)
     physical = plant.shapes is not None
     scale_name = "k / k0" if physical else "ω / ω0"
-    series = [(s, *_coordinates(plant, s, c, t)) for s in RESPONSE_SCALES]
+    series = [(s, *_coordinates(spec, s, c, t)) for s in RESPONSE_SCALES]
     n_panels = series[0][1].shape[1]
     fig, axes = plt.subplots(1 + n_panels, 1, figsize=(8, 2.0 + 1.9 * n_panels), sharex=True)
     ax = axes[0]
@@ -269,8 +268,7 @@ def residual_curve(plant, times, levels, scales) -> np.ndarray:
     """sqrt(sum_i A_i(s)^2) / |D| at each frequency scale s: the quantity quantize.Figures bands over."""
     if not plant.n_flex:
         return np.zeros(np.atleast_1d(scales).shape[0])
-    a = response.sensitivity_curve(plant, times, levels, scales)
-    return np.sqrt(np.sum(a**2, axis=1)) / abs(plant.rigid_target)
+    return np.sqrt(np.sum(response.residual_vibration(plant, times, levels, scales) ** 2, axis=1))
 
 
 def _held(times, levels, t) -> np.ndarray:
@@ -458,6 +456,21 @@ def insensitive_html(solution) -> str:
 not a proof of global optimality (docs/design.md "Specified insensitivity").</p>"""
 
 
+def plant_html(info) -> str:
+    """Every mode's frequency, damping and gain as jetshape computed them, and the move in the spec's unit."""
+    e = html.escape
+    move = ", ".join(f"{n} {v:.6g}" for n, v in zip(info.names, info.final_position))
+    rows = "\n".join(f"<tr><td>mode {i + 1}</td><td>{m.omega:.6g}</td><td>{units.hertz(m.omega):.6g}</td>"
+                     f"<td>{m.zeta:.3g}</td><td>{e(' '.join(f'{g:+.6g}' for g in m.gain))}</td>"
+                     f"<td>{'yes' if m.constrained else 'no (not excited)'}</td></tr>" for i, m in enumerate(info.modes))
+    return f"""<h2>Plant</h2>
+<p>Move: {e(move)} ({e(info.unit)}), rest to rest. Modal form {e(info.source)}; rigid-mode gain per input
+{e(' '.join(f'{g:+.6g}' for g in info.rigid_gain))}.</p>
+<table><tr><th></th><th>ω (rad/s)</th><th>f (Hz)</th><th>ζ</th><th>gain per input</th><th>constrained</th></tr>
+{rows}
+</table>"""
+
+
 def index_html(spec, cands: list[Candidate], figures: list[tuple[str, str]], q: Quantized | None = None,
                warnings: tuple[str, ...] = (), solution=None) -> str:
     e = html.escape
@@ -491,6 +504,7 @@ code {{ font-size: 0.9em; }}
 <p>Spec <code>{e(spec.source)}</code> (SHA-256 of the normalised spec <code>{e(spec.sha256)}</code>),
 {e(spec.actuator)} actuator, {e(_robustness_text(spec))}.</p>
 {least_time_html(solution) if solution is not None else ""}
+{plant_html(solution.plant) if solution is not None and solution.plant is not None else ""}
 <h2>Summary</h2>
 <table><tr>{''.join(f'<th>{e(h)}</th>' for h in head)}</tr>
 {chr(10).join(rows)}

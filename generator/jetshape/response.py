@@ -195,6 +195,24 @@ def residual_amplitude(plant: Plant, times, levels) -> np.ndarray:
     return _amplitude(plant.omega, plant.zeta, y[-1], v[-1])
 
 
+def relative_to_move(plant: Plant, amplitude):
+    """Modal residual amplitudes as jetshape reports vibration everywhere: divided by |rigid move|.
+
+    The one normalisation of "residual vibration" (docs/design.md "Residual
+    vibration"): solve's checks, the quantized schedule's figures and limits,
+    the report and the Monte Carlo campaign all divide through here.
+    """
+    return np.asarray(amplitude, dtype=float) / abs(plant.rigid_target)
+
+
+def residual_vibration(plant: Plant, times, levels, scales=None) -> np.ndarray:
+    """Residual vibration of each flexible mode relative to the move: (n_flex,) at the nominal
+    frequencies, or (len(scales), n_flex) with every frequency times each scale."""
+    if scales is None:
+        return relative_to_move(plant, residual_amplitude(plant, times, levels))
+    return relative_to_move(plant, sensitivity_curve(plant, times, levels, scales))
+
+
 def physical_state(plant: Plant, state: ModalState) -> tuple[np.ndarray, np.ndarray]:
     """(x, x') body positions and velocities, x = shapes @ [y0, y1..]; (n_bodies,) or (m, n_bodies)."""
     if plant.shapes is None:

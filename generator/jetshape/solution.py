@@ -1,6 +1,6 @@
 """Solution: switch times in seconds, t_f, certificate and the checks behind them.
 
-Its JSON form is schema "jetshape.solution/2" (docs/solution-format.md).
+Its JSON form is schema "jetshape.solution/2.1" (docs/solution-format.md).
 """
 from __future__ import annotations
 
@@ -9,10 +9,67 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import versions
+from . import units, versions
 
-SCHEMA = "jetshape.solution/2"
+SCHEMA = "jetshape.solution/2.1"
 BEST_REPORTED = 5
+# The frequency band solve reports and the one below which it hints at more robustness:
+# the scales around 1 where the vibration ratio (shapers.vibration_ratio) stays <= 5 %.
+BAND_LIMIT = 0.05
+HINT_HALF_WIDTH = 0.05
+
+
+@dataclass(frozen=True)
+class ModeInfo:
+    """One flexible mode of the plant as jetshape computed it (from M and K, a chain, or as given)."""
+
+    omega: float  # rad/s
+    zeta: float
+    gain: tuple[float, ...]  # modal input gain of each input
+    constrained: bool  # excited by an input, so covered by the constraints
+
+    def as_dict(self) -> dict:
+        return {"omega": self.omega, "frequency_hz": units.hertz(self.omega), "zeta": self.zeta,
+                "gain": list(self.gain), "constrained": self.constrained}
+
+
+@dataclass(frozen=True)
+class PlantInfo:
+    """What the plant became: its modal form, and the move in the spec's unit and names."""
+
+    source: str  # "computed from M and K" (chain or matrices) or "as given (modal form)"
+    rigid_gain: tuple[float, ...]
+    modes: tuple[ModeInfo, ...]
+    names: tuple[str, ...]  # one per body or coordinate (physical plants); ("rigid mode y0",) for a modal plant
+    final_position: tuple[float, ...]  # in `unit`
+    unit: str
+
+    @staticmethod
+    def of(spec) -> "PlantInfo":
+        p = spec.plant
+        excited = p.excited()
+        modes = tuple(ModeInfo(float(w), float(z), tuple(float(g) for g in gain), bool(e))
+                      for w, z, gain, e in zip(p.omega, p.zeta, p.flex_gain, excited))
+        move = units.final_positions(spec)
+        return PlantInfo("as given (modal form)" if p.shapes is None else "computed from M and K", tuple(float(g) for g in p.rigid_gain), modes,
+                         tuple(units.coordinate_names(spec)[:len(move)]), move, units.position_unit(spec))
+
+    def as_dict(self) -> dict:
+        return {"modal_form": self.source, "rigid_gain": list(self.rigid_gain),
+                "modes": [m.as_dict() for m in self.modes],
+                "final_position": {"unit": self.unit, "names": list(self.names), "values": list(self.final_position)}}
+
+    def lines(self) -> list[str]:
+        move = ", ".join(f"{n} {v:.6g}" for n, v in zip(self.names, self.final_position))
+        out = [f"move             {move} ({self.unit}), rest to rest"]
+        if not self.modes:
+            return out + ["modes            none flexible (rigid body only)"]
+        out.append(f"modes            {'omega (rad/s)':>13}  {'f (Hz)':>10}  {'zeta':>6}  gain per input  ({self.source})")
+        for i, m in enumerate(self.modes):
+            gains = " ".join(f"{g:+.6g}" for g in m.gain)
+            note = "" if m.constrained else "  not excited: not constrained"
+            out.append(f"  mode {i + 1:<9d} {m.omega:13.6g}  {units.hertz(m.omega):10.6g}  {m.zeta:6.3g}  {gains}{note}")
+        return out
 
 
 @dataclass(frozen=True)
@@ -96,6 +153,10 @@ class Solution:
     structure: StructureInfo
     bound: BoundCheck | None  # None when the bound was off and not needed
     insensitivity: InsensitivityInfo | None = None  # a specified-insensitivity table ([robustness].band)
+    plant: PlantInfo | None = None  # what the plant became (solve.py always sets it)
+    # The frequency scales around 1 where the vibration ratio stays <= BAND_LIMIT (exact response);
+    # None without an excited flexible mode.
+    band: tuple[float, float] | None = None
 
     @property
     def shippable(self) -> bool:
@@ -159,7 +220,26 @@ class Solution:
             },
             "bound": None if self.bound is None else self.bound.as_dict(self.tf),
             "shippable": self.shippable,
+            "plant": None if self.plant is None else self.plant.as_dict(),
+            "band_5_percent": None if self.band is None else {"low": self.band[0], "high": self.band[1],
+                                                              "max_vibration_ratio": BAND_LIMIT},
         } | ({} if self.insensitivity is None else {"insensitivity": self.insensitivity.as_dict()})
+
+    @property
+    def narrow(self) -> bool:
+        """The 5 % band is narrower than +-5 % around the nominal frequency."""
+        return self.band is not None and (self.band[0] > 1 - HINT_HALF_WIDTH or self.band[1] < 1 + HINT_HALF_WIDTH)
+
+    def _band_lines(self) -> list[str]:
+        if self.band is None:
+            return []
+        lo, hi = self.band
+        lines = [f"5 % band         [{lo:.4f}, {hi:.4f}] of the nominal frequencies: residual vibration under 5 % of the"
+                 f" unshaped bang-bang's (exact response, every frequency scaled together)"]
+        if self.narrow and self.insensitivity is None:
+            lines.append(f"hint             narrower than +-{100 * HINT_HALF_WIDTH:g} %: for a wider band give "
+                         f"[robustness].band = [lo, hi] (specified insensitivity) or a higher robustness.order")
+        return lines
 
     def _structure_text(self) -> str:
         st = self.structure
@@ -211,8 +291,9 @@ class Solution:
             lines += [f"                 u{j + 1}  {a:10.6f}  {w:10.6f}" for j, a, w in self.pulses]
         lines.append("edges            t (s)       level")
         lines += [f"                 {t:10.6f}  {' '.join(f'{v:+.0f}' for v in u)}" for t, u in zip(self.times, self.levels)]
+        plant = [] if self.plant is None else self.plant.lines()
         if self.insensitivity is not None:
-            return "\n".join(lines + self._insensitivity_lines()) + "\n"
+            return "\n".join(lines + self._insensitivity_lines() + self._band_lines() + plant) + "\n"
         best = ", ".join(f"{t:.4f}" for t in self.roots_tf[:BEST_REPORTED])
         lines += [
             f"roots            {len(self.roots_tf)} distinct valid roots of the paper's structure from {self.seeds} seeds; best t_f: {best or 'none'}",
@@ -226,4 +307,4 @@ class Solution:
             f"structure        {self._structure_text()}",
             f"LP bound         {self._bound_text()}",
         ]
-        return "\n".join(lines) + "\n"
+        return "\n".join(lines + self._band_lines() + plant) + "\n"

@@ -26,11 +26,11 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
-from . import certify, insensitive, lpbound, response, structure
+from . import certify, insensitive, lpbound, response, shapers, structure
 from .errors import NoSolution
 from .plant import Plant
 from .problem import Case1, Case2, Structure, constrained_modes
-from .solution import BoundCheck, Checks, InsensitivityInfo, Solution, StructureInfo
+from .solution import BAND_LIMIT, BoundCheck, Checks, InsensitivityInfo, PlantInfo, Solution, StructureInfo
 
 NEWTON_ITERATIONS = 80
 # Max-norm of the dimensionless residual that counts as a root. The sums of
@@ -382,9 +382,8 @@ def check_root(problem, x: np.ndarray) -> Checks:
     p = problem.params()
     residual = problem.functions[0](x, p)
     times, levels = problem.edges(x)
-    target = abs(plant.rigid_target)
     pos_err, vel = response.rigid_error(plant, times, levels)
-    vibration = response.residual_amplitude(plant, times, levels) / target
+    vibration = response.residual_vibration(plant, times, levels)
     deviation = certify.endpoint_deviation(plant, problem.modes, problem.orders, times, levels)
     return Checks(
         constraint_residual=float(np.max(np.abs(np.array(residual)))),
@@ -570,7 +569,17 @@ def solve_insensitive(spec) -> Solution:
                          lp_solves=cert.lp.solves, within=cert.lp_within, tolerance=insensitive.LP_RTOL),
         insensitivity=InsensitivityInfo(band=spec.band, limit=spec.max_vibration, worst=chk.worst, worst_at=chk.at,
                                         achieved=chk.achieved, samples=len(found.samples), rounds=found.rounds),
+        **_described(spec, found.times, found.levels),
     )
+
+
+def _described(spec, times, levels) -> dict:
+    """What every Solution tells the user besides the table: the plant it became, the table's 5 % band."""
+    band = None
+    if spec.plant.n_flex and spec.plant.excited().any():
+        b = shapers.insensitivity(spec.plant, spec.actuator, times, levels, BAND_LIMIT)
+        band = (b.low, b.high)
+    return {"plant": PlantInfo.of(spec), "band": band}
 
 
 def _no_root(roots: Roots, problem, attempts: list[Attempt], lp) -> str:
@@ -616,6 +625,7 @@ def _solution(spec, chosen: Attempt, roots: Roots, paper: Attempt | None, lp) ->
             paper_certified=paper is not None and paper.certified,
         ),
         bound=bound,
+        **_described(spec, times, levels),
     )
 
 

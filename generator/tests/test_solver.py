@@ -171,7 +171,7 @@ def test_cli_json_schema_and_atomic_output(tmp_path, capsys):
     out = tmp_path / "sol.json"
     assert cli.main(["solve", str(EXAMPLES / "paper_case1.toml"), "--json", "-o", str(out)]) == 0
     doc = json.loads(out.read_text())
-    assert doc["schema"] == "jetshape.solution/2" and doc["case"] == 1
+    assert doc["schema"] == "jetshape.solution/2.1" and doc["case"] == 1
     assert doc["edges"][-1] == {"t": doc["tf"], "u": [0.0]}
     assert [e["u"] for e in doc["edges"][:-1]] == [[1.0], [-1.0], [1.0], [-1.0]]
     assert doc["certificate"]["certified"] is True
