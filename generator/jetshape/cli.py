@@ -26,7 +26,7 @@ import sys
 from pathlib import Path
 
 from . import blas, outputs, table
-from .errors import EnvelopeError, NoSolution, OutputError, QualityError, SpecError
+from .errors import EnvelopeError, NoSolution, OutputError, QualityError, SpecError, UsageError
 
 EXIT_SPEC = 2
 EXIT_CHECK = 3
@@ -36,7 +36,24 @@ EXIT_PIPE = 128 + signal.SIGPIPE
 U32 = "a u32 (0 .. 4294967295)"
 
 
+EXIT_CODES = f"""exit status:
+  0    done
+  {EXIT_SPEC}    bad spec, usage or output path (nothing written)
+  {EXIT_CHECK}    a required check failed: a quantized schedule above its [timing] limits, an
+       invalid table image, an [onboard] envelope not verified
+  {EXIT_NO_SOLUTION}    no shippable solution: none passed the independent checks, or the best is not
+       certified time-optimal or is above the LP bound (see --allow-uncertified)
+  {EXIT_PIPE}  the reader of standard output went away (e.g. | head)"""
+
+
 class _Parser(argparse.ArgumentParser):
+    """Usage errors exit 2; every command's --help ends with the exit statuses."""
+
+    def __init__(self, *args, **kwargs):
+        kwargs.setdefault("epilog", EXIT_CODES)
+        kwargs.setdefault("formatter_class", argparse.RawDescriptionHelpFormatter)
+        super().__init__(*args, **kwargs)
+
     def error(self, message):
         self.print_usage(sys.stderr)
         print(f"jetshape: error: {message}", file=sys.stderr)
@@ -109,7 +126,7 @@ class SolveCommand:
     def add_parser(sub):
         s = sub.add_parser("solve", help="solve a spec and print the switch table")
         s.add_argument("spec", help="spec file (TOML), see docs/spec.md")
-        s.add_argument("--json", action="store_true", help="print JSON (schema jetshape.solution/2)")
+        s.add_argument("--json", action="store_true", help="print JSON (schema jetshape.solution/2.1)")
         s.add_argument("-o", "--output", help="write to this file instead of standard output")
         add_solve_options(s)
 
@@ -219,11 +236,13 @@ def _key(path):
         raise SpecError(f"{path}: {e.field}", e.message) from None
 
 
-def _open_jets(mask: int) -> str:
-    return ",".join(str(j) for j in range(32) if mask >> j & 1) or "-"
+def _open_jets(mask: int, names: dict[int, str] | None = None) -> str:
+    """The jets a mask opens: bit numbers, or "name (bit)" with names (a bit the names lack stays a number)."""
+    names = names or {}
+    return ",".join(f"{names[j]} ({j})" if j in names else str(j) for j in range(32) if mask >> j & 1) or "-"
 
 
-def _inspect_text(path: str, size: int, found: table.Inspection, out) -> None:
+def _inspect_text(path: str, size: int, found: table.Inspection, out, names=None) -> None:
     print(f"{path}: {size} bytes", file=out)
     image = found.image
     if image is not None:
@@ -238,7 +257,7 @@ def _inspect_text(path: str, size: int, found: table.Inspection, out) -> None:
         print(f"  crc32              {found.crc_trailer:#010x}", file=out)
         print("      #        tick        mask  open jets", file=out)
         for i, (t, m) in enumerate(image.edges):
-            print(f"  {i:5d}  {t:10d}  {m:#010x}  {_open_jets(m)}", file=out)
+            print(f"  {i:5d}  {t:10d}  {m:#010x}  {_open_jets(m, names)}", file=out)
     elif found.edge_count is not None:
         print(f"  not decoded        {found.edge_count} edges, more than any table store holds ({table.CAP_MAX_EDGES})", file=out)
     checked = "all on-board rules" if found.all_rules else "format rules 1-8 only (no --limits)"
@@ -246,7 +265,7 @@ def _inspect_text(path: str, size: int, found: table.Inspection, out) -> None:
     print(f"  status             {found.status}: {found.reason}", file=out)
 
 
-def _inspect_json(path: str, size: int, found: table.Inspection) -> dict:
+def _inspect_json(path: str, size: int, found: table.Inspection, names=None) -> dict:
     return {
         "schema": "jetshape.inspect/1",
         "file": path,
@@ -257,7 +276,7 @@ def _inspect_json(path: str, size: int, found: table.Inspection) -> dict:
         "checked": "all" if found.all_rules else "format",
         "crc32": f"{found.crc_trailer:#010x}" if found.crc_trailer is not None else None,
         "table": found.image.summary_dict() if found.image is not None else None,
-    }
+    } | ({} if names is None else {"jet_names": {str(bit): name for bit, name in sorted(names.items())}})
 
 
 class InspectCommand:
@@ -277,11 +296,22 @@ class InspectCommand:
                        help=f"version floor, {U32}: the image must be newer (default 0)")
         s.add_argument("--key-file", help="the spacecraft's key (docs/table-format.md, \"Key files\"; `jetshape keygen` makes one): checks the MAC of an "
                                           "authenticated (v2) image, with --limits")
+        s.add_argument("--jets", metavar="FILE", help="name the jets: a manifest.json of `jetshape generate`, or the "
+                                                     "spec (TOML) with the [jets] of this table")
         s.add_argument("--json", action="store_true", help="print JSON")
 
     @staticmethod
     def run(args) -> int:
+        from . import jet_names
+
         key = _key(args.key_file)
+        names = None
+        if args.jets is not None:
+            try:
+                names = jet_names.load(args.jets)
+            except jet_names.JetNamesError as e:
+                print(f"jetshape inspect: --jets {args.jets}: {e}", file=sys.stderr)
+                return EXIT_SPEC
         try:
             data = Path(args.image).read_bytes()
         except OSError as e:
@@ -296,9 +326,9 @@ class InspectCommand:
                 return EXIT_SPEC
         found = table.inspect(data, limits, args.active_version, key)
         if args.json:
-            print(json.dumps(_inspect_json(str(args.image), len(data), found), indent=2))
+            print(json.dumps(_inspect_json(str(args.image), len(data), found, names), indent=2))
         else:
-            _inspect_text(args.image, len(data), found, sys.stdout)
+            _inspect_text(args.image, len(data), found, sys.stdout, names)
         return 0 if found.status == "OK" else EXIT_CHECK
 
 
@@ -355,10 +385,15 @@ MAX_SAMPLES = 10**9
 
 
 def _samples(text: str) -> int:
+    """A sample count: an integer, or an integer-valued float literal such as 1e5."""
     try:
         value = int(text)
     except ValueError:
-        value = 0
+        try:
+            number = float(text)
+        except ValueError:
+            number = 0.0
+        value = int(number) if number.is_integer() else 0
     if not 1 <= value <= MAX_SAMPLES:
         raise argparse.ArgumentTypeError(f"must be an integer 1 .. {MAX_SAMPLES} (got {text})")
     return value
@@ -458,7 +493,7 @@ class SweepCommand:
         axes = [sweep.parse_vary(text) for text in args.vary]
         keys = [a.key for a in axes]
         if len(set(keys)) != len(keys):
-            raise SpecError("--vary", "names a key twice: one axis per key")
+            raise UsageError("--vary", "names a key twice: one axis per key")
         outputs.check_folder(args.output, [args.spec], marker=sweep.MARKER, what="sweep")
         doc = read(args.spec)
         base = parse(doc, args.spec)  # a bad spec is refused before anything runs
@@ -469,13 +504,16 @@ class SweepCommand:
             bar.set_description(engine.describe())
             results = sweep.run(engine, tasks, bar.update)
         texts = sweep.files(args.spec, doc, base.sha256, axes, points, results)
+        names = sweep.labels(doc, axes)
         figure = importlib.util.find_spec("matplotlib") is not None
         note = "jetshape sweep: this folder is replaced as a whole by the next `jetshape sweep`\n"
         with outputs.replaced_folder(args.output, sweep.MARKER, note) as tmp:
             for name, text in texts.items():
                 (tmp / name).write_text(text, encoding="utf-8")
             if figure:
-                sweep.tf_figure(axes, points, results, tmp / "tf.png")
+                sweep.tf_figure(names, axes, points, results, tmp / "tf.png")
+        for i, (values, result) in enumerate(zip(points, results)):
+            print(sweep.point_line(i, names, values, result))
         failed = json.loads(texts["index.json"])["failed"]
         print(f"jetshape: wrote {len(points) - len(failed)} solutions of {len(points)} points, index.json"
               f"{', tf.png' if figure else ' (no tf.png: needs matplotlib)'} to {args.output}", file=sys.stderr)
@@ -551,6 +589,9 @@ def _main(argv) -> int:
     run = {c.name: c.run for c in COMMANDS}[args.command]
     try:
         return run(args)
+    except UsageError as e:
+        print(f"jetshape: usage error: {e}", file=sys.stderr)
+        return EXIT_SPEC
     except SpecError as e:
         print(f"jetshape: spec error: {e}", file=sys.stderr)
         return EXIT_SPEC

@@ -10,6 +10,10 @@ class SpecError(ValueError):
         self.message = message
 
 
+class UsageError(SpecError):
+    """A command-line argument jetshape cannot use (e.g. --vary): names it and what is allowed (CLI exit 2)."""
+
+
 class OutputError(Exception):
     """An output path jetshape will not or cannot write: names the path and why (CLI exit 2)."""
 

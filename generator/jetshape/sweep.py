@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import NoSolution, SpecError
+from .errors import NoSolution, SpecError, UsageError
 
 SCHEMA = "jetshape.sweep/1"
 MARKER = ".jetshape-sweep"
@@ -36,40 +36,40 @@ class Axis:
 
 
 def parse_vary(text: str) -> Axis:
-    """The Axis of one --vary argument; SpecError naming it when it is malformed."""
+    """The Axis of one --vary argument; UsageError naming it when it is malformed."""
     from .spec import SCHEMA as SPEC_SCHEMA
 
     key, sep, grid = text.partition("=")
     parts = grid.split(":")
     if not sep or len(parts) != 3:
-        raise SpecError(f"--vary {text}", "must be KEY=START:STOP:COUNT, e.g. maneuver.final_position=0.5:2:16")
+        raise UsageError(f"--vary {text}", "must be KEY=START:STOP:COUNT, e.g. maneuver.final_position=0.5:2:16")
     section, _, name = key.rpartition(".")
     field = SPEC_SCHEMA.get(section, {}).get(name) if section != "plant.mode" else None
     if field is None:
-        raise SpecError(f"--vary {key}", "is not a spec key (section.key, docs/spec.md)")
+        raise UsageError(f"--vary {key}", "is not a spec key (section.key, docs/spec.md)")
     if field.kind not in NUMERIC:
-        raise SpecError(f"--vary {key}", "is not a numeric key")
+        raise UsageError(f"--vary {key}", "is not a numeric key")
     try:
         start, stop, count = float(parts[0]), float(parts[1]), int(parts[2])
     except ValueError:
-        raise SpecError(f"--vary {text}", "START and STOP must be numbers and COUNT an integer") from None
+        raise UsageError(f"--vary {text}", "START and STOP must be numbers and COUNT an integer") from None
     if not (math.isfinite(start) and math.isfinite(stop)):
-        raise SpecError(f"--vary {text}", "START and STOP must be finite")
+        raise UsageError(f"--vary {text}", "START and STOP must be finite")
     if not 1 <= count <= MAX_COUNT:
-        raise SpecError(f"--vary {text}", f"COUNT must be 1 .. {MAX_COUNT} (got {count})")
+        raise UsageError(f"--vary {text}", f"COUNT must be 1 .. {MAX_COUNT} (got {count})")
     if count == 1 and start != stop:
-        raise SpecError(f"--vary {text}", "COUNT 1 needs START = STOP")
+        raise UsageError(f"--vary {text}", "COUNT 1 needs START = STOP")
     values = np.linspace(start, stop, count)
     integer = field.kind in ("int", "order")
     if integer and not np.all(values == np.round(values)):
-        raise SpecError(f"--vary {text}", f"{key} is an integer: the grid must hit whole numbers only")
+        raise UsageError(f"--vary {text}", f"{key} is an integer: the grid must hit whole numbers only")
     return Axis(key, tuple(float(v) for v in values), integer)
 
 
 def grid(axes: list[Axis]) -> list[tuple[float, ...]]:
     n = math.prod(len(a.values) for a in axes)
     if n > MAX_POINTS:
-        raise SpecError("--vary", f"the grid has {n} points, more than {MAX_POINTS}")
+        raise UsageError("--vary", f"the grid has {n} points, more than {MAX_POINTS}")
     return list(itertools.product(*(a.values for a in axes)))
 
 
@@ -77,6 +77,18 @@ def _current(doc: dict, key: str):
     section, name = key.rsplit(".", 1)
     table = doc.get(section)
     return table.get(name) if isinstance(table, dict) else None
+
+
+def labels(doc: dict, axes: list[Axis]) -> list[str]:
+    """What each axis is called in messages and figures: a list-valued key is scaled, so its label says so."""
+    return [f"{a.key} (scale)" if isinstance(_current(doc, a.key), list) else a.key for a in axes]
+
+
+def point_line(i: int, names: list[str], values: tuple[float, ...], result: dict) -> str:
+    """One line per grid point: its values, what became of it and its t_f."""
+    where = ", ".join(f"{n} = {v:g}" for n, v in zip(names, values))
+    tf = "" if result["tf"] is None else f"  t_f {result['tf']:.6f} s"
+    return f"{point_name(i)}  {where}: {result['status']}{tf}"
 
 
 def _scaled(value, factor: float):
@@ -157,7 +169,7 @@ def files(spec_path: str, doc: dict, sha256: str, axes: list[Axis], points: list
     return out
 
 
-def tf_figure(axes: list[Axis], points: list[tuple], results: list[dict], path) -> None:
+def tf_figure(names: list[str], axes: list[Axis], points: list[tuple], results: list[dict], path) -> None:
     """t_f over the grid: a curve for one axis, a colour map for two, t_f per point for more. Failures in red."""
     from .report import DPI, PNG_METADATA, _pyplot
 
@@ -171,14 +183,14 @@ def tf_figure(axes: list[Axis], points: list[tuple], results: list[dict], path) 
         fig.colorbar(mesh, ax=ax, label="t_f (s)")
         p = np.array(points)
         ax.plot(p[bad, 1], p[bad, 0], "rx", label="not solved or not certified")
-        ax.set_xlabel(axes[1].key)
-        ax.set_ylabel(axes[0].key)
+        ax.set_xlabel(names[1])
+        ax.set_ylabel(names[0])
     else:
         x = np.array([p[0] for p in points]) if len(axes) == 1 else np.arange(len(points))
         ax.plot(x, tf, "o-", ms=3)
         ax.plot(x[bad], np.full(int(bad.sum()), np.nanmin(tf) if not bad.all() else 0.0), "rx",
                 label="not solved or not certified")
-        ax.set_xlabel(axes[0].key if len(axes) == 1 else "grid point (first axis slowest)")
+        ax.set_xlabel(names[0] if len(axes) == 1 else "grid point (first axis slowest)")
         ax.set_ylabel("t_f (s)")
     if bad.any():
         ax.legend(loc="best")

@@ -17,9 +17,13 @@ def _sweep(out, *vary, extra=()):
     return cli.main(args)
 
 
-def test_a_grid_of_moves_and_stiffnesses_follows_the_time_scaling_law(tmp_path):
+def test_a_grid_of_moves_and_stiffnesses_follows_the_time_scaling_law(tmp_path, capsys):
     out = tmp_path / "family"
     assert _sweep(out, "maneuver.final_position=1:4:2", "plant.springs=1:0.25:2") == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert len(lines) == 4  # one line per point, on success too
+    assert lines[0].startswith("point-00000.json  maneuver.final_position (scale) = 1, plant.springs (scale) = 1: "
+                               "certified  t_f 5.86"), lines[0]
     index = json.loads((out / "index.json").read_text())
     assert index["points"] == 4 and index["solved"] == 4 and index["failed"] == []
     assert [a["applied"] for a in index["axes"]] == ["scaled", "scaled"]
@@ -58,7 +62,8 @@ def test_a_point_that_fails_is_listed_not_dropped(tmp_path, capsys):
 def test_a_bad_axis_exits_2_naming_it_and_writes_nothing(tmp_path, capsys, vary, named):
     out = tmp_path / "family"
     assert _sweep(out, vary) == 2
-    assert f"spec error: {named}:" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert f"usage error: {named}:" in err and "spec error" not in err
     assert not out.exists()
 
 
