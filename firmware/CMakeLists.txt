@@ -24,6 +24,7 @@ set(JETSHAPE_RUNTIME_SOURCES
   jet_pulse.c   # the minimum on/off rule, for the validator and the re-solver
   jet_auth.c    # the MAC hook's constant-time compare (authenticated tables)
   jet_table.c
+  jet_table_load.c # encode -> stage -> activate: the glue around the store
   jet_resolve.c # on-board re-solve: statuses, integer edge builder (docs/resolve.md)
   jet_lu.c      # its solver core in double (jet_real.h) ...
   jet_newton.c

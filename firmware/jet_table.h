@@ -73,9 +73,13 @@
 #define JET_TABLE_MAX_PAIRS JET_TABLE_DEFAULT_MAX_PAIRS /* entries of jet_table_limits_t.forbidden_pair */
 #endif
 #define JET_TABLE_MAX_DURATION JET_MAX_TICK /* = JET_SCHED_MAX_TICK */
+/* Bytes of the image of a table of n_edges edges: v1 (jet_table_encode), and
+ * authenticated v2 (jet_table_sign). Constant expressions, for buffer sizes. */
+#define JET_TABLE_IMAGE_SIZE(n_edges) \
+    (JET_TABLE_MIN_IMAGE_LEN + JET_TABLE_RECORD_LEN * (n_edges))
+#define JET_TABLE_AUTH_IMAGE_SIZE(n_edges) (JET_TABLE_IMAGE_SIZE(n_edges) + JET_TABLE_MAC_LEN)
 /* Bytes of the largest image a store accepts (authenticated). */
-#define JET_TABLE_IMAGE_MAX \
-    (JET_TABLE_MIN_IMAGE_LEN + JET_TABLE_MAC_LEN + JET_TABLE_RECORD_LEN * JET_TABLE_MAX_EDGES)
+#define JET_TABLE_IMAGE_MAX JET_TABLE_AUTH_IMAGE_SIZE(JET_TABLE_MAX_EDGES)
 #define JET_TABLE_SLOTS 3u   /* active, previous, staged */
 #define JET_TABLE_NO_SLOT 0xFFu
 
@@ -223,7 +227,8 @@ jet_table_status_t jet_table_read_header(const uint8_t *image, size_t len,
 
 /*
  * Encode a table: header from `info` (format 1.0, flags and reserved 0),
- * the edges, the CRC. Writes *out_len bytes (52 + 8 * edges.count) to `out`,
+ * the edges, the CRC. Writes *out_len = JET_TABLE_IMAGE_SIZE(edges.count)
+ * bytes (52 + 8 * edges.count) to `out`,
  * or returns E_BUFFER if `cap` is too small. Checks no rule: validate the
  * result before trusting it. Byte-identical to jetshape.table.encode().
  */

@@ -175,6 +175,11 @@ jet_add_unity_test(NAME test_solver_core_float
 target_compile_definitions(test_solver_core_float PRIVATE JET_REAL_FLOAT=1)
 target_compile_options(test_solver_core_float PRIVATE -Wdouble-promotion)
 
+# The encode -> stage -> activate helper and the image-size macros.
+jet_add_unity_test(NAME test_table_load
+  SOURCES test_table_load.c
+  LABELS table)
+
 # The shared table-image vectors are written by the Python encoder at build
 # time (python -m jetshape.testing.vectors) and compiled into the test as C data, so
 # the C validator is checked on images made by Python (docs/table-format.md).

@@ -4,8 +4,8 @@
  *
  * The table compiled in (pc1r_table.c, from examples/paper_case1_robust.toml)
  * is encoded as a table image, validated against the on-board limits
- * generated into pc1r_config.h, staged and activated, exactly as an uplinked image
- * would be. jet_table_start() then re-checks the active copy's CRC before
+ * generated into pc1r_config.h, staged and activated (jet_table_load.h, part
+ * of the runtime), exactly as an uplinked image would be. jet_table_start() then re-checks the active copy's CRC before
  * each maneuver, and jet_table_scrub() stops a maneuver whose table has been
  * corrupted in RAM. Shared by examples/demo and examples/firmware.
  *
@@ -19,6 +19,7 @@
 #include <stdint.h>
 
 #include "jet_table.h"
+#include "jet_table_load.h"
 #include "pc1r_config.h"
 #include "pc1r_table.h"
 
@@ -33,13 +34,13 @@
 static const jet_table_limits_t example_limits =
     PC1R_TABLE_LIMITS(EXAMPLE_SPACECRAFT_ID, EXAMPLE_TABLE_ID, EXAMPLE_THRUSTER_CONFIG);
 
-/* Encode the compiled-in table, then init, stage and activate it in `store`
- * (the scheduler is left loaded, IDLE). The status of the first step that fails. */
+/* Init `store`, then encode, stage and activate the compiled-in table in it
+ * with jet_table_load() (the scheduler is left loaded, IDLE). The status of
+ * the first step that fails. */
 static jet_table_status_t example_store_load(jet_table_store_t *store, jet_scheduler_t *sched)
 {
-    static uint8_t image[JET_TABLE_IMAGE_MAX];
+    static uint8_t image[JET_TABLE_IMAGE_SIZE(PC1R_EDGE_COUNT)];
     jet_table_info_t info;
-    size_t len = 0u;
     jet_table_status_t st;
 
     info.spacecraft_id = EXAMPLE_SPACECRAFT_ID;
@@ -50,13 +51,7 @@ static jet_table_status_t example_store_load(jet_table_store_t *store, jet_sched
     info.duration_ticks = PC1R_DURATION_TICKS;
     st = jet_table_store_init(store, &example_limits);
     if (st == JET_TABLE_OK) {
-        st = jet_table_encode(&info, pc1r_edges, image, sizeof image, &len);
-    }
-    if (st == JET_TABLE_OK) {
-        st = jet_table_stage(store, image, len);
-    }
-    if (st == JET_TABLE_OK) {
-        st = jet_table_activate(store, sched);
+        st = jet_table_load(store, sched, &info, pc1r_edges, image, sizeof image);
     }
     return st;
 }

@@ -108,6 +108,7 @@ endfunction()
 # Tests: the host test sources, unchanged.
 #   test_scheduler.c  - runtime only
 #   test_solver_core.c - the re-solver's LU and Newton, in float
+#   test_table_load.c - runtime only: the encode -> stage -> activate helper
 #   test_table.c      - runtime + the table-image vectors, which Python writes
 #                       at build time as a C header and the test compiles in:
 #                       no file I/O on the target
@@ -121,6 +122,9 @@ endfunction()
 jet_add_target_test(NAME target_test_scheduler
   SOURCES "${_jet_host_tests}/test_scheduler.c"
   LABELS scheduler)
+jet_add_target_test(NAME target_test_table_load
+  SOURCES "${_jet_host_tests}/test_table_load.c"
+  LABELS table)
 # The re-solver's solver core in float, the Cortex-M4F's precision.
 jet_add_target_test(NAME target_test_solver_core_float
   SOURCES "${_jet_host_tests}/test_solver_core.c"
