@@ -49,12 +49,13 @@ set_source_files_properties("${CMAKE_CURRENT_SOURCE_DIR}/jet_lu_f.c" "${CMAKE_CU
 # runtime: built where an mbed TLS for this compiler is found (the host's
 # libmbedtls-dev, or a firmware's own build given with
 # -DJETSHAPE_MBEDTLS_INCLUDE_DIR=... -DJETSHAPE_MBEDCRYPTO_LIBRARY=...).
+# Not part of `all`: it is built only for a target that links it.
 if(NOT CMAKE_CROSSCOMPILING) # a cross build never links the host's library
   find_path(JETSHAPE_MBEDTLS_INCLUDE_DIR mbedtls/sha256.h)
   find_library(JETSHAPE_MBEDCRYPTO_LIBRARY mbedcrypto)
 endif()
 if(JETSHAPE_MBEDTLS_INCLUDE_DIR AND JETSHAPE_MBEDCRYPTO_LIBRARY AND NOT TARGET jetshape_auth_mbedtls)
-  add_library(jetshape_auth_mbedtls STATIC "${CMAKE_CURRENT_SOURCE_DIR}/auth/jet_auth_mbedtls.c")
+  add_library(jetshape_auth_mbedtls STATIC EXCLUDE_FROM_ALL "${CMAKE_CURRENT_SOURCE_DIR}/auth/jet_auth_mbedtls.c")
   add_library(jetshape::auth_mbedtls ALIAS jetshape_auth_mbedtls)
   target_include_directories(jetshape_auth_mbedtls PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/auth")
   target_include_directories(jetshape_auth_mbedtls SYSTEM PRIVATE "${JETSHAPE_MBEDTLS_INCLUDE_DIR}")

@@ -30,6 +30,17 @@ set(CMAKE_C_FLAGS_INIT "${JETSHAPE_CPU_FLAGS} -ffunction-sections -fdata-section
 set(CMAKE_ASM_FLAGS_INIT "${JETSHAPE_CPU_FLAGS}")
 set(CMAKE_EXE_LINKER_FLAGS_INIT "${JETSHAPE_CPU_FLAGS} -Wl,--gc-sections")
 
+# Without a build type CMake compiles at -O0: examples/firmware without its
+# own default takes 58004 bytes of text at -O0 against 48156 at -Os
+# (arm-none-eabi-size), and -O0 is not the code that should fly. A cross
+# build therefore defaults to MinSizeRel (-Os); a project's own
+# -DCMAKE_BUILD_TYPE=..., even an empty one, and multi-config generators are
+# left alone.
+get_property(_jetshape_multi_config GLOBAL PROPERTY GENERATOR_IS_MULTI_CONFIG)
+if(NOT DEFINED CMAKE_BUILD_TYPE AND NOT _jetshape_multi_config)
+  set(CMAKE_BUILD_TYPE MinSizeRel CACHE STRING "Build type (the jetshape cross toolchain's default: MinSizeRel, -Os)")
+endif()
+
 # Headers and libraries come from the cross toolchain; programs from the host.
 set(CMAKE_FIND_ROOT_PATH_MODE_PROGRAM NEVER)
 set(CMAKE_FIND_ROOT_PATH_MODE_LIBRARY ONLY)
