@@ -11,6 +11,7 @@ from jetshape import spec as spec_mod
 from conftest import EXAMPLES
 
 HUB = tomllib.loads((EXAMPLES / "hub_appendage_robust.toml").read_text())
+HUB["plant"].pop("names", None)
 
 
 def _hub(unit, final_position, **maneuver):
@@ -171,3 +172,8 @@ def test_solve_report_and_montecarlo_normalise_vibration_alike():
     assert report.residual_curve(spec.plant, times, schedule.input_levels, [1.0])[0] == pytest.approx(expected, rel=1e-9)
     sample = montecarlo.evaluate_block(montecarlo.campaign(spec, schedule, solution.tf), 0, 3)
     np.testing.assert_allclose(sample.vibration[:, 0], expected, rtol=1e-9)
+
+
+def test_the_hub_example_is_a_rotation_in_radians():
+    spec = spec_mod.load(EXAMPLES / "hub_appendage_robust.toml")
+    assert spec.unit == "rad" and spec.names == ("hub", "appendage") and spec.final_position == (0.1, 0.0)
