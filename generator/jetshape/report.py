@@ -207,7 +207,7 @@ def sensitivity_figure(spec, cands: list[Candidate], path: Path, stiffness: bool
     ax.set_ylim(0, SENSITIVITY_YMAX)
     ax.set_xlim(*SENSITIVITY_RANGE)
     ax.set_xlabel("stiffness ratio k / k0 (1)" if stiffness else "frequency ratio ω / ω0 (1)")
-    ax.set_ylabel("residual vibration (% of unshaped bang-bang's)")
+    ax.set_ylabel("vibration ratio (% of the unshaped bang-bang's residual)")
     ax.set_title("Residual vibration against " + ("stiffness" if stiffness else "frequency") + " error")
     ax.legend(loc="upper center", fontsize=7, ncol=2)
     fig.tight_layout()

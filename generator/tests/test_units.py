@@ -177,3 +177,14 @@ def test_solve_report_and_montecarlo_normalise_vibration_alike():
 def test_the_hub_example_is_a_rotation_in_radians():
     spec = spec_mod.load(EXAMPLES / "hub_appendage_robust.toml")
     assert spec.unit == "rad" and spec.names == ("hub", "appendage") and spec.final_position == (0.1, 0.0)
+
+
+def test_the_report_lists_the_plant():
+    from jetshape import report
+    from jetshape.solution import PlantInfo
+
+    doc = {**PAPER_CASE1, "plant": {**PAPER_CASE1["plant"], "names": ["hub", "tip"]}}
+    page = report.plant_html(PlantInfo.of(spec_mod.parse(doc)))
+    # w = sqrt(2) rad/s = 0.225079 Hz, modal gain 1/sqrt(2) at body 1
+    assert "<td>mode 1</td><td>1.41421</td><td>0.225079</td><td>0</td><td>+0.707107</td><td>yes</td>" in page
+    assert "Move: hub 1, tip 1 (m or rad)" in page and "computed from M and K" in page
