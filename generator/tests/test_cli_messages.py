@@ -88,3 +88,9 @@ def test_a_bad_jets_file_exits_2_naming_it(tmp_path, capsys, content, suffix, wo
     assert cli.main(["inspect", str(_image(tmp_path)), "--jets", str(bad)]) == 2
     err = capsys.readouterr().err
     assert f"--jets {bad}:" in err and words in err
+
+
+def test_inspect_with_jet_names_loads_no_solver_numerics(tmp_path):
+    from test_cli import _loaded_by
+
+    assert _loaded_by(["inspect", str(_image(tmp_path)), "--jets", str(EXAMPLES / "paper_case1.toml")]) == set()
