@@ -14,10 +14,12 @@ def _file_mode() -> int:
     return 0o666 & ~umask
 
 
-def stage(path: str | Path, data: bytes | str) -> Path:
+def stage(path: str | Path, data: bytes | str, mode: int | None = None) -> Path:
     """Write `data` to a new temporary file beside `path` (flushed to disk); return its name.
 
-    `os.replace(returned, path)` then publishes it in one step.
+    `os.replace(returned, path)` then publishes it in one step. The file gets
+    `mode`, or the mode an ordinary new file would; it is never more open
+    than that while it is written (mkstemp creates it 0600).
     """
     path = Path(path)
     payload = data.encode() if isinstance(data, str) else data
@@ -27,7 +29,7 @@ def stage(path: str | Path, data: bytes | str) -> Path:
             f.write(payload)
             f.flush()
             os.fsync(f.fileno())
-        os.chmod(tmp, _file_mode())
+        os.chmod(tmp, _file_mode() if mode is None else mode)
     except BaseException:
         os.unlink(tmp)
         raise
@@ -41,3 +43,17 @@ def write_atomic(path: str | Path, data: bytes | str) -> None:
     except BaseException:
         os.unlink(tmp)
         raise
+
+
+def write_new(path: str | Path, data: bytes | str, mode: int) -> None:
+    """Create `path` complete with `data`; FileExistsError if it exists, never replacing it.
+
+    The staged file is hard-linked to `path`, which fails when the name is
+    taken, also by another process creating it at the same moment: of two
+    concurrent writers exactly one succeeds.
+    """
+    tmp = stage(path, data, mode)
+    try:
+        os.link(tmp, path)
+    finally:
+        os.unlink(tmp)

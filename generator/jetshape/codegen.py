@@ -20,9 +20,11 @@ import jinja2
 
 from . import quantize as quantize_mod
 from . import resolve_cells, resolve_codegen
-from . import envelope, outputs, resources, uplink, versions
+from . import envelope, inputs, outputs, resources, uplink, versions
 
 MANIFEST_SCHEMA = "jetshape.manifest/1"
+# More than any file generate writes; an earlier output larger than this is not one of its files.
+MAX_GENERATED_BYTES = 64 << 20
 SIDE_LEVEL = {
     ("two-sided", 1): "u = +1",
     ("two-sided", -1): "u = -1",
@@ -278,7 +280,7 @@ def previous_outputs(out: Path) -> dict[str, str]:
     Only plain names in `out` count; a missing or unreadable manifest lists nothing.
     """
     try:
-        doc = json.loads((out / "manifest.json").read_bytes())
+        doc = json.loads(inputs.read(out / "manifest.json", MAX_GENERATED_BYTES).data)
         listed = doc["files"] if str(doc.get("schema", "")).startswith("jetshape.manifest/") else {}
         return {n: h for n, h in listed.items()
                 if isinstance(n, str) and isinstance(h, str) and n == Path(n).name and not n.startswith(".")}
@@ -288,8 +290,8 @@ def previous_outputs(out: Path) -> dict[str, str]:
 
 def _sha256_of(path: Path) -> str | None:
     try:
-        return hashlib.sha256(path.read_bytes()).hexdigest() if path.is_file() and not path.is_symlink() else None
-    except OSError:
+        return None if path.is_symlink() else hashlib.sha256(inputs.read(path, MAX_GENERATED_BYTES).data).hexdigest()
+    except inputs.InputError:
         return None
 
 
@@ -304,14 +306,21 @@ def write_outputs(out_dir: str | Path, files: dict[str, bytes], inputs=()) -> tu
     """
     out = Path(out_dir)
     outputs.check_folder(out)
-    old = previous_outputs(out)
     created = outputs.make_folders(out)
     try:
         targets = {outputs.check_file(out / name, inputs): data for name, data in files.items()}
-        outputs.write_files(targets)  # dict order: manifest.json last
+        with outputs.Staged(targets) as staged, outputs.locked([out]):
+            # The earlier manifest is read under the lock: a run that published
+            # meanwhile is the earlier run, and its files are the ones replaced.
+            old = previous_outputs(out)
+            staged.publish()  # dict order: manifest.json last
+            return _remove_earlier(out, old, files)
     except BaseException:
         outputs.remove_folders(created)
         raise
+
+
+def _remove_earlier(out: Path, old: dict[str, str], files) -> tuple[list[str], list[str]]:
     removed, kept = [], []
     for name, digest in sorted(old.items()):
         if name in files:

@@ -12,17 +12,24 @@ anything, then writes them all or none (docs/design.md, "Outputs").
   file of an earlier one, must not be a symbolic link and must not hold one
   of the command's inputs.
 * Files are staged beside their targets and renamed into place only when
-  every one of them is staged, so a failure leaves the old files untouched.
+  every one of them is staged, so a failure leaves the old files untouched;
+  a folder replaced as a whole is built beside it and swapped in. The
+  renames happen under a lock on their folder with SIGINT and SIGTERM held
+  back (locked()), so concurrent runs publish one after the other and a
+  signal never stops a publication half way.
 
 Every failure is an OutputError naming the path and the reason (exit 2).
 """
 from __future__ import annotations
 
 import contextlib
+import fcntl
 import os
 import shutil
+import signal
 import stat
 import tempfile
+import threading
 from pathlib import Path
 
 from .atomic import stage
@@ -180,7 +187,8 @@ def replaced_folder(out_dir, marker: str, note: str):
     try:
         yield tmp
         (tmp / marker).write_text(note)
-        _publish(tmp, out_dir)
+        with locked([out_dir.parent]):
+            _publish(tmp, out_dir)
     except BaseException as e:
         shutil.rmtree(tmp, ignore_errors=True)
         remove_folders(created)
@@ -201,29 +209,94 @@ def _publish(tmp: Path, out_dir: Path) -> None:
         os.replace(tmp, out_dir)
 
 
-def write_files(files: dict) -> None:
-    """Write every file (path -> bytes or str) or none; renamed into place in the dict's order."""
-    staged = []
-    try:
-        for path, data in files.items():
-            try:
-                staged.append((stage(path, data), Path(path)))
-            except OSError as e:
-                raise OutputError(path, e.strerror or str(e)) from None
-        while staged:
-            tmp, path = staged[0]
+class Staged:
+    """Context manager: every file (path -> bytes or str) staged beside its target.
+
+    publish() renames them into place in the dict's order (call it under
+    locked(staged.folders)); whatever is not published when the block ends
+    (an error, a signal) is removed, so the targets keep their old content.
+    """
+
+    def __init__(self, files: dict):
+        self._staged: list[tuple[Path, Path]] = []
+        try:
+            for path, data in files.items():
+                try:
+                    self._staged.append((stage(path, data), Path(path)))
+                except OSError as e:
+                    raise OutputError(path, e.strerror or str(e)) from None
+        except BaseException:
+            self._discard()
+            raise
+        self.folders = sorted({path.parent for _, path in self._staged})
+
+    def __enter__(self) -> "Staged":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self._discard()
+
+    def publish(self) -> None:
+        while self._staged:
+            tmp, path = self._staged[0]
             try:
                 os.replace(tmp, path)
             except OSError as e:
                 raise OutputError(path, e.strerror or str(e)) from None
-            staged.pop(0)
-    finally:
-        for tmp, _ in staged:
+            self._staged.pop(0)
+
+    def _discard(self) -> None:
+        for tmp, _ in self._staged:
             try:
                 os.unlink(tmp)
             except OSError:
                 pass
+        self._staged = []
+
+
+def write_files(files: dict) -> None:
+    """Write every file (path -> bytes or str) or none; renamed into place in the dict's order."""
+    with Staged(files) as staged, locked(staged.folders):
+        staged.publish()
 
 
 def write_file(path, data) -> None:
     write_files({path: data})
+
+
+@contextlib.contextmanager
+def locked(folders):
+    """Publish into `folders` alone: hold each one's lock, and hold back SIGINT and SIGTERM until the block ends.
+
+    The lock (flock on the folder) serializes the publications of concurrent
+    runs, so two `generate` into one folder leave one run's files, not a
+    mix; the signals wait so that a publication, once begun, completes. The
+    lock is released when this process ends, however it ends.
+    """
+    with contextlib.ExitStack() as stack:
+        for folder in sorted({os.path.abspath(f) for f in folders}):
+            try:
+                fd = os.open(folder, os.O_RDONLY | getattr(os, "O_DIRECTORY", 0))
+            except OSError as e:
+                raise OutputError(folder, e.strerror or str(e)) from None
+            stack.callback(os.close, fd)
+            fcntl.flock(fd, fcntl.LOCK_EX)
+        stack.enter_context(_signals_held())
+        yield
+
+
+@contextlib.contextmanager
+def _signals_held():
+    """SIGINT and SIGTERM arriving in the block take effect when it ends (Python runs handlers in the main thread only)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    caught = []
+    previous = {n: signal.signal(n, lambda number, _: caught.append(number)) for n in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield
+    finally:
+        for number, handler in previous.items():
+            signal.signal(number, signal.SIG_DFL if handler is None else handler)
+        if caught:
+            signal.raise_signal(caught[0])

@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import dispersion as dispersion_mod
+from . import dispersion as dispersion_mod, inputs
 from .errors import SpecError
 from .plant import Plant, from_chain, from_matrices, from_modal
 
@@ -717,12 +717,9 @@ def read(path: str | Path) -> dict:
     """The TOML document of a spec file, not yet checked; SpecError when it cannot be read."""
     p = Path(path)
     try:
-        with open(p, "rb") as f:
-            raw = f.read(MAX_SPEC_BYTES + 1)
-    except OSError as e:
-        raise SpecError(str(p), f"cannot read the spec file ({e.strerror})") from None
-    if len(raw) > MAX_SPEC_BYTES:
-        raise SpecError(str(p), f"is larger than {MAX_SPEC_BYTES >> 20} MiB; no spec needs that much")
+        raw = inputs.read(p, MAX_SPEC_BYTES).data
+    except inputs.InputError as e:
+        raise SpecError(str(p), f"the spec file {e}") from None
     try:
         text = raw.decode("utf-8")
     except UnicodeDecodeError as e:

@@ -39,8 +39,8 @@ from dataclasses import MISSING, asdict, dataclass, field, fields
 from pathlib import Path
 from typing import Iterable
 
-from . import constants as C
-from .atomic import write_atomic
+from . import constants as C, inputs
+from .atomic import write_atomic, write_new
 from .pulses import PulseTracker
 
 # --------------------------------------------------------------------------
@@ -93,6 +93,14 @@ VALIDATION_STATUSES = C.VALIDATION_STATUSES
 # HMAC keys: at least the hash's output (RFC 2104 section 3), at most its block.
 KEY_MIN_BYTES = 32
 KEY_MAX_BYTES = 64
+
+# The most bytes each input can need (inputs.read refuses a longer file before
+# reading it): a key file is two short entries, limits list at most
+# CAP_MAX_MASKS masks and CAP_MAX_PAIRS pairs, and no store holds an image of
+# more than a million edges (the default holds CAP_MAX_EDGES).
+MAX_KEY_FILE_BYTES = 4 << 10
+MAX_LIMITS_FILE_BYTES = 1 << 20
+MAX_IMAGE_BYTES = HEADER_LEN + RECORD_LEN * (1 << 20) + MAC_LEN + CRC_LEN
 
 class TableImageError(ValueError):
     """An image broke a rule; ``status`` is the rule's status name."""
@@ -154,11 +162,14 @@ def generate_key(key_id: int) -> TableKey:
 
 
 def write_key(path: str | os.PathLike, key: TableKey) -> None:
-    """Write a key file (format: docs/table-format.md, "Key files"), readable by its owner only."""
+    """Write a new key file (format: docs/table-format.md, "Key files"), readable by its owner only.
+
+    FileExistsError when `path` exists: a key is never overwritten, not even
+    by a keygen running at the same moment.
+    """
     text = ("# jetshape table key (HMAC-SHA-256). Secret: keep it out of version control.\n"
             f"key_id = {key.key_id}\nsecret = \"{key.secret.hex()}\"\n")
-    write_atomic(path, text)  # mkstemp creates the file with mode 0600
-    os.chmod(path, 0o600)
+    write_new(path, text, 0o600)  # FileExistsError rather than replace a key
 
 
 def load_key(path: str | os.PathLike) -> TableKey:
@@ -170,10 +181,10 @@ def load_key(path: str | os.PathLike) -> TableKey:
     """
     path = Path(path)
     try:
-        mode = path.stat().st_mode
-        raw = path.read_bytes()
-    except OSError as e:
-        raise KeyFileError("file", f"cannot read {path}: {e.strerror or e}") from None
+        loaded = inputs.read(path, MAX_KEY_FILE_BYTES)
+    except inputs.InputError as e:
+        raise KeyFileError("file", f"{path} {e}") from None
+    raw, mode = loaded.data, loaded.mode
     if os.name == "posix" and mode & (stat.S_IRWXG | stat.S_IRWXO):
         raise KeyFileError("file", f"{path} is accessible by group or others (mode {stat.S_IMODE(mode):04o}); "
                                    "a key file must be readable by its owner only: chmod 600")
@@ -181,6 +192,8 @@ def load_key(path: str | os.PathLike) -> TableKey:
         doc = tomllib.loads(raw.decode("utf-8"))
     except (UnicodeDecodeError, tomllib.TOMLDecodeError) as e:
         raise KeyFileError("file", f"{path} is not a TOML key file: {e}") from None
+    except RecursionError:
+        raise KeyFileError("file", f"{path} is not a TOML key file: nested too deeply to parse") from None
     unknown = sorted(set(doc) - {"key_id", "secret"})
     if unknown:
         raise KeyFileError(unknown[0], "unknown key file entry; allowed: key_id, secret")
@@ -699,14 +712,17 @@ def load_limits(path: str | os.PathLike) -> OnboardLimits:
     file cannot be read.
     """
     path = Path(path)
-    raw = path.read_bytes()
+    try:
+        raw = inputs.read(path, MAX_LIMITS_FILE_BYTES).data
+    except inputs.InputError as e:
+        raise LimitsError("file", f"{path} {e}") from None
     try:
         text = raw.decode("utf-8")
         if path.suffix == ".toml":
             d = tomllib.loads(text)
             d = d.get("onboard_limits", d)
         else:
-            d = json.loads(text)
+            d = inputs.parse_json(text)
     except (UnicodeDecodeError, ValueError, RecursionError) as e:
         kind = "TOML" if path.suffix == ".toml" else "JSON"
         raise LimitsError("file", f"{path} is not a {kind} limits file: {e}") from None
