@@ -6,13 +6,16 @@ Each command imports its stages when it runs, so a command loads only what
 it needs: `inspect` and `--version` never load CasADi, numpy or Jinja2.
 
 Each command provides `add_parser(subparsers)` and `run(args) -> int`.
-Exit status: 0 done; 2 bad spec, usage or output path (also `report` without
-matplotlib); 3 a required check failed (a quantized schedule above its figure
+Exit status: 0 done; 2 bad spec, usage, input or output path (also `report`
+without matplotlib, standard output full or closed, a --scheduler that cannot
+run the work); 3 a required check failed (a quantized schedule above its figure
 limits, or an invalid table image); 4 no shippable solution: none passed the
 independent checks, or the best one is not certified time-optimal (or is
 slower than the LP bound) and --allow-uncertified was not given (for
-`sweep`: some grid point, after every point was written and listed); 141
-(128 + SIGPIPE) when the reader of standard output went away (e.g. `| head`).
+`sweep`: some grid point, after every point was written and listed); 130 and
+143 (128 + SIGINT, SIGTERM) when stopped; 141 (128 + SIGPIPE) when the reader
+of standard output went away (e.g. `| head`). main() turns each into one line
+on stderr, never a traceback, and no output is half written (outputs.py).
 Every command checks its output paths (outputs.py) before it solves anything.
 """
 from __future__ import annotations
@@ -23,10 +26,11 @@ import json
 import os
 import signal
 import sys
+import threading
 from pathlib import Path
 
-from . import blas, outputs, table
-from .errors import EnvelopeError, NoSolution, OutputError, QualityError, SpecError
+from . import blas, inputs, outputs, table
+from .errors import ClusterError, EnvelopeError, NoSolution, OutputError, QualityError, SpecError
 
 EXIT_SPEC = 2
 EXIT_CHECK = 3
@@ -94,12 +98,22 @@ def solved_spec(args, generation: bool = False):
     return spec, solution
 
 
-def _emit(output, text: str) -> None:
-    """The command's result: into the file -o named (checked before the work), or to standard output."""
+def _emit(output, text: str, files: dict | None = None) -> None:
+    """The command's result: into the file -o named (checked before the work), or to standard output.
+
+    `files` (path -> data) are written with it, all or none: they are staged
+    first and published only once the result is out, so a full disk or a
+    closed standard output leaves none of them.
+    """
+    files = dict(files or {})
     if output is not None:
-        outputs.write_file(output, text)
-    else:
-        sys.stdout.write(text)
+        files[output] = text
+    with outputs.Staged(files) as staged:
+        if output is None:
+            sys.stdout.write(text)
+            sys.stdout.flush()
+        with outputs.locked(staged.folders):
+            staged.publish()
 
 
 class SolveCommand:
@@ -283,15 +297,15 @@ class InspectCommand:
     def run(args) -> int:
         key = _key(args.key_file)
         try:
-            data = Path(args.image).read_bytes()
-        except OSError as e:
-            print(f"jetshape inspect: cannot read {args.image}: {e.strerror or e}", file=sys.stderr)
+            data = inputs.read(args.image, table.MAX_IMAGE_BYTES).data
+        except inputs.InputError as e:
+            print(f"jetshape inspect: {args.image} {e}", file=sys.stderr)
             return EXIT_SPEC
         limits = None
         if args.limits:
             try:
                 limits = table.load_limits(args.limits)
-            except (OSError, ValueError, TypeError) as e:
+            except (ValueError, TypeError) as e:
                 print(f"jetshape inspect: bad limits file {args.limits}: {e}", file=sys.stderr)
                 return EXIT_SPEC
         found = table.inspect(data, limits, args.active_version, key)
@@ -317,10 +331,13 @@ class KeygenCommand:
 
     @staticmethod
     def run(args) -> int:
-        if Path(args.output).exists() or Path(args.output).is_symlink():
-            raise OutputError(args.output, "exists: a key file is never overwritten (remove it first)")
         outputs.check_file(args.output, [])
-        table.write_key(args.output, table.generate_key(args.key_id))
+        try:
+            table.write_key(args.output, table.generate_key(args.key_id))
+        except FileExistsError:
+            raise OutputError(args.output, "exists: a key file is never overwritten (remove it first)") from None
+        except OSError as e:
+            raise OutputError(args.output, e.strerror or str(e)) from None
         print(f"jetshape: wrote key {args.key_id} to {args.output} (mode 0600)", file=sys.stderr)
         return 0
 
@@ -426,9 +443,7 @@ class MontecarloCommand:
                 bar.set_description(engine.describe())
                 result = montecarlo.run(campaign, args.samples, engine, progress=bar.update).as_dict(spec, schedule)
         text = json.dumps(result, indent=2) + "\n" if args.json else montecarlo.summary(result)
-        if args.plot is not None:
-            montecarlo.plot(result, args.plot)
-        _emit(args.output, text)
+        _emit(args.output, text, {args.plot: montecarlo.figure_png(result)} if args.plot is not None else None)
         return 0
 
 
@@ -515,10 +530,10 @@ def _cmake_dir() -> str:
     return str(cmake_dir())
 
 
-def _quiet_stdout() -> None:
+def _quiet_stdout(stream) -> None:
     """Point standard output at /dev/null, so the interpreter's final flush cannot fail again."""
     try:
-        fd = sys.stdout.fileno()
+        fd = stream.fileno()
     except (AttributeError, OSError, ValueError):
         return
     devnull = os.open(os.devnull, os.O_WRONLY)
@@ -526,8 +541,69 @@ def _quiet_stdout() -> None:
     os.close(devnull)
 
 
+class StdoutError(Exception):
+    """Standard output cannot be written (a full disk, a closed descriptor): the result did not get out."""
+
+
+class _Stdout:
+    """Standard output for one run: a write that fails (but for EPIPE) is a StdoutError, a closed one too.
+
+    A path that is not valid in the locale's encoding (a folder named with
+    byte 0xff under UTF-8) is printed as the bytes it was given, as
+    standard error does, instead of failing the run after its work.
+    """
+
+    def __init__(self, stream):
+        self._stream = stream
+        self._errors = getattr(stream, "errors", None)
+        if self._errors is not None and hasattr(stream, "reconfigure"):
+            stream.reconfigure(errors="surrogateescape")
+
+    def restore(self):
+        if self._errors is not None and hasattr(self._stream, "reconfigure"):
+            try:
+                self._stream.reconfigure(errors=self._errors)
+            except (OSError, ValueError):  # it flushes: what is left of a failed run's output goes nowhere
+                pass
+
+    def _call(self, name, *args):
+        if self._stream is None:
+            raise StdoutError("it is closed")
+        try:
+            return getattr(self._stream, name)(*args)
+        except BrokenPipeError:
+            raise
+        except (OSError, ValueError) as e:  # ValueError: a stream closed meanwhile
+            raise StdoutError(getattr(e, "strerror", None) or str(e)) from None
+
+    def write(self, text):
+        return self._call("write", text)
+
+    def flush(self):
+        return self._call("flush")
+
+    def __getattr__(self, name):
+        return getattr(self._stream, name)
+
+
+class Terminated(BaseException):
+    """SIGTERM, raised in the main thread like KeyboardInterrupt for SIGINT, so every `with` and `finally` cleans up."""
+
+
+def _terminate(signum, frame):
+    raise Terminated()
+
+
+SIGNAL_EXITS = {KeyboardInterrupt: ("SIGINT", 128 + signal.SIGINT), Terminated: ("SIGTERM", 128 + signal.SIGTERM)}
+
+
 def main(argv=None) -> int:
+    """Run one command: its exit status; one line on stderr for every way it can fail (the module docstring)."""
     blas.single_threaded()
+    stdout = sys.stdout
+    sys.stdout = wrapped = _Stdout(stdout)
+    in_main = threading.current_thread() is threading.main_thread()
+    previous = signal.signal(signal.SIGTERM, _terminate) if in_main else None
     try:
         status = _main(argv)
         sys.stdout.flush()
@@ -535,8 +611,21 @@ def main(argv=None) -> int:
     except BrokenPipeError:
         # The reader of standard output went away (`jetshape inspect --json | head`):
         # stop quietly, as a tool killed by SIGPIPE would.
-        _quiet_stdout()
+        _quiet_stdout(stdout)
         return EXIT_PIPE
+    except StdoutError as e:
+        print(f"jetshape: cannot write standard output: {e}", file=sys.stderr)
+        _quiet_stdout(stdout)
+        return EXIT_SPEC
+    except (KeyboardInterrupt, Terminated) as e:
+        name, status = SIGNAL_EXITS[type(e)]
+        print(f"jetshape: stopped by {name}; nothing half written", file=sys.stderr)
+        return status
+    finally:
+        wrapped.restore()
+        sys.stdout = stdout
+        if in_main:
+            signal.signal(signal.SIGTERM, previous if previous is not None else signal.SIG_DFL)
 
 
 def _main(argv) -> int:
@@ -556,6 +645,9 @@ def _main(argv) -> int:
         return EXIT_SPEC
     except OutputError as e:
         print(f"jetshape: cannot write {e}", file=sys.stderr)
+        return EXIT_SPEC
+    except ClusterError as e:
+        print(f"jetshape: --scheduler: cannot use the dask scheduler {e}", file=sys.stderr)
         return EXIT_SPEC
     except QualityError as e:
         print(f"jetshape: quantized schedule rejected, nothing written: {e}", file=sys.stderr)

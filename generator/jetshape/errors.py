@@ -40,3 +40,12 @@ class EnvelopeError(RuntimeError):
 
 class NoSolution(RuntimeError):
     """No valid root was found, or a root failed an independent check (CLI exit 4)."""
+
+
+class ClusterError(RuntimeError):
+    """A --scheduler jetshape cannot run the work on: no answer, refused, no workers (CLI exit 2)."""
+
+    def __init__(self, address: str, message: str):
+        super().__init__(f"{address}: {message}")
+        self.address = address
+        self.message = message

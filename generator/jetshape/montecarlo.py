@@ -34,8 +34,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .atomic import write_atomic
 from .dispersion import BLOCK, Dispersion
+from .percentiles import RELATIVE_ERROR, Sketch, Stream
 from .plant import Plant
 from .quantize import Schedule
 
@@ -231,9 +231,37 @@ def evaluate_block(c: Campaign, block: int, n: int = BLOCK) -> Block:
     return Block(vibration[:n], pos[:n], vel[:n], on[:n], off[:n], _moments(x, y))
 
 
-def evaluate_blocks(c: Campaign, first: int, count: int, samples: int) -> list[Block]:
-    """Blocks first .. first + count - 1 of a campaign of `samples` samples: the unit of work of a worker."""
-    return [evaluate_block(c, b, min(BLOCK, samples - b * BLOCK)) for b in range(first, first + count)]
+def metric_names(c: Campaign) -> list[str]:
+    """The figures the statistics cover, in the order of _metrics."""
+    modes = [f"vibration[mode {i + 1}]" for i in range(c.plant.n_flex)] if c.plant.n_flex > 1 else []
+    return ["vibration", *modes, "position_error", "velocity_error"]
+
+
+def _metrics(b: Block) -> list[np.ndarray]:
+    """Per-sample magnitude of every figure of metric_names."""
+    modes = [b.vibration[:, i] for i in range(b.vibration.shape[1])] if b.vibration.shape[1] > 1 else []
+    return [np.max(b.vibration, axis=1, initial=0.0), *modes, np.abs(b.position_error), np.abs(b.velocity_error)]
+
+
+@dataclass(frozen=True)
+class Tally:
+    """What a run of consecutive blocks adds to a Result: a few kB, however many samples."""
+
+    samples: int
+    sketches: tuple[Sketch, ...]  # per figure of metric_names
+    short_pulses: int  # samples with a physical pulse below timing.min_on_time
+    short_gaps: int  # samples with a gap below timing.min_off_time
+    sums: tuple[np.ndarray, ...]  # each block's (8, P) _moments, in block order
+
+
+def evaluate_blocks(c: Campaign, first: int, count: int, samples: int) -> Tally:
+    """The Tally of blocks first .. first + count - 1 of a campaign of `samples` samples: the unit of work of a worker."""
+    blocks = [evaluate_block(c, b, min(BLOCK, samples - b * BLOCK)) for b in range(first, first + count)]
+    columns = [np.concatenate(m) for m in zip(*(_metrics(b) for b in blocks))]
+    on = np.concatenate([b.shortest_on for b in blocks])
+    off = np.concatenate([b.shortest_off for b in blocks])
+    return Tally(int(on.shape[0]), tuple(Sketch.of(v, first * BLOCK) for v in columns),
+                 int(np.sum(on < c.min_on_time)), int(np.sum(off < c.min_off_time)), tuple(b.sums for b in blocks))
 
 
 def chunks(samples: int, blocks_per_chunk: int = CHUNK_BLOCKS) -> list[tuple[int, int]]:
@@ -243,41 +271,44 @@ def chunks(samples: int, blocks_per_chunk: int = CHUNK_BLOCKS) -> list[tuple[int
 
 
 def run(c: Campaign, samples: int, engine, blocks_per_chunk: int = CHUNK_BLOCKS, progress=None) -> Result:
-    """The campaign's Result, its chunks evaluated on `engine` (cluster.Engine); progress(n) after n more samples."""
-    parts = chunks(samples, blocks_per_chunk)
+    """The campaign's Result, its chunks evaluated on `engine` (cluster.Engine); progress(n) after n more samples.
 
-    def done(_, blocks):
+    Each chunk's Tally is added as it comes (in chunk order) and dropped, so
+    memory does not grow with the sample count.
+    """
+    result = Result(c)
+    tasks = [(c, first, count, samples) for first, count in chunks(samples, blocks_per_chunk)]
+    for tally in engine.results(evaluate_blocks, tasks):
+        result.add(tally)
         if progress:
-            progress(sum(b.position_error.shape[0] for b in blocks))
-
-    results = engine.map(evaluate_blocks, [(c, first, count, samples) for first, count in parts], done)
-    return merge(c, samples, [b for blocks in results for b in blocks])
+            progress(tally.samples)
+    return result
 
 
 # ---------------------------------------------------------------- the result
 
 
-@dataclass(frozen=True)
 class Result:
-    campaign: Campaign
-    samples: int
-    vibration: np.ndarray  # (samples, n_flex)
-    position_error: np.ndarray
-    velocity_error: np.ndarray
-    shortest_on: np.ndarray
-    shortest_off: np.ndarray
-    sums: np.ndarray  # (8, P), summed in block order
+    """The statistics of a campaign, added up chunk by chunk (percentiles.py: exact extremes and counts,
+    percentiles within percentiles.RELATIVE_ERROR)."""
 
-    @property
-    def worst_vibration(self) -> np.ndarray:
-        return np.max(self.vibration, axis=1, initial=0.0)
+    def __init__(self, campaign: Campaign):
+        self.campaign = campaign
+        self.samples = 0
+        self.streams = {name: Stream() for name in metric_names(campaign)}
+        self.short_pulses = 0
+        self.short_gaps = 0
+        self.sums = np.zeros((8, len(campaign.parameter_names())))
 
-    def metrics(self) -> dict[str, np.ndarray]:
-        """Per-sample magnitude of every figure the statistics cover."""
-        out = {"vibration": self.worst_vibration}
-        if self.vibration.shape[1] > 1:
-            out |= {f"vibration[mode {i + 1}]": self.vibration[:, i] for i in range(self.vibration.shape[1])}
-        return out | {"position_error": np.abs(self.position_error), "velocity_error": np.abs(self.velocity_error)}
+    def add(self, t: Tally) -> None:
+        """Add the next chunk's Tally (chunks in order: the sums are added block by block, in block order)."""
+        self.samples += t.samples
+        for stream, sketch in zip(self.streams.values(), t.sketches):
+            stream.add(sketch)
+        self.short_pulses += t.short_pulses
+        self.short_gaps += t.short_gaps
+        for sums in t.sums:
+            self.sums += sums
 
     def sensitivity(self) -> dict[str, float | None]:
         """Share of the worst residual vibration's variance each draw explains alone (R^2 of a quadratic fit).
@@ -300,21 +331,18 @@ class Result:
         return out
 
     def histogram(self) -> dict:
-        """Counts of the worst residual vibration in HISTOGRAM_BINS log-spaced bins."""
-        v = self.worst_vibration
-        positive = v[v > 0]
-        lo, hi = (float(np.min(positive)), float(np.max(positive))) if positive.size else (1e-300, 1.0)
+        """Counts of the worst residual vibration in HISTOGRAM_BINS log-spaced bins from its least positive value to its greatest."""
+        v = self.streams["vibration"]
+        lo, hi = (v.least_positive, v.greatest) if np.isfinite(v.least_positive) else (1e-300, 1.0)
         edges = np.geomspace(lo, hi if hi > lo else lo * 10, HISTOGRAM_BINS + 1)
-        counts, _ = np.histogram(np.clip(v, lo, None), bins=edges)
-        return {"metric": "vibration", "edges": edges.tolist(), "counts": counts.tolist()}
+        return {"metric": "vibration", "edges": edges.tolist(), "counts": v.histogram(edges).tolist()}
 
     def as_dict(self, spec, schedule: Schedule) -> dict:
         stats = {}
-        for name, v in self.metrics().items():
-            p = np.percentile(v, PERCENTILES)
-            worst = int(np.argmax(v))
+        for name, v in self.streams.items():
+            p = v.percentiles(PERCENTILES)
             stats[name] = {"p50": float(p[0]), "p99": float(p[1]), "p99_73": float(p[2]),
-                           "worst": float(v[worst]), "worst_sample": worst}
+                           "worst": float(v.greatest), "worst_sample": int(v.greatest_at)}
         c = self.campaign
         return {
             "schema": SCHEMA,
@@ -327,23 +355,12 @@ class Result:
                          "duration_ticks": schedule.duration_ticks, "tick_rate": schedule.tick_rate,
                          "nominal": schedule.after.as_dict()},
             "statistics": stats,
-            "pulses_below_min_on_time": int(np.sum(self.shortest_on < c.min_on_time)),
-            "gaps_below_min_off_time": int(np.sum(self.shortest_off < c.min_off_time)),
+            "percentile_relative_error": RELATIVE_ERROR,
+            "pulses_below_min_on_time": self.short_pulses,
+            "gaps_below_min_off_time": self.short_gaps,
             "sensitivity": self.sensitivity(),
             "histogram": self.histogram(),
         }
-
-
-def merge(c: Campaign, samples: int, blocks: list[Block]) -> Result:
-    """The Result of a campaign's blocks, in block order."""
-    def cat(field):
-        return np.concatenate([getattr(b, field) for b in blocks])
-
-    sums = blocks[0].sums.copy()
-    for b in blocks[1:]:
-        sums += b.sums
-    return Result(c, samples, cat("vibration"), cat("position_error"), cat("velocity_error"),
-                  cat("shortest_on"), cat("shortest_off"), sums)
 
 
 def summary(result: dict) -> str:
@@ -367,8 +384,8 @@ def summary(result: dict) -> str:
     return "\n".join(lines) + "\n"
 
 
-def plot(result: dict, path) -> None:
-    """Histogram of the worst residual vibration and the sensitivity bars, one PNG."""
+def figure_png(result: dict) -> bytes:
+    """Histogram of the worst residual vibration and the sensitivity bars: the bytes of one PNG."""
     from .report import DPI, PNG_METADATA, _pyplot
 
     plt = _pyplot()
@@ -393,4 +410,4 @@ def plot(result: dict, path) -> None:
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=DPI, metadata=PNG_METADATA)
     plt.close(fig)
-    write_atomic(path, buf.getvalue())
+    return buf.getvalue()

@@ -4,16 +4,13 @@ import logging
 import os
 import signal
 
-import numpy as np
 import pytest
 
 from conftest import EXAMPLES
 from jetshape import cli, montecarlo
 from jetshape.cluster import IN_PROCESS, Engine
 from jetshape.dispersion import BLOCK
-from test_montecarlo import WIDE, _campaign, _doc
-
-FIELDS = ("vibration", "position_error", "velocity_error", "shortest_on", "shortest_off", "sums")
+from test_montecarlo import WIDE, _campaign, _doc, assert_same_result
 
 
 @pytest.fixture(scope="module")
@@ -35,12 +32,6 @@ def _in_process(c, samples):
         return montecarlo.run(c, samples, engine)
 
 
-def _assert_identical(a, b, spec, schedule):
-    for field in FIELDS:
-        assert np.array_equal(getattr(a, field), getattr(b, field)), field
-    assert a.as_dict(spec, schedule) == b.as_dict(spec, schedule)
-
-
 def test_the_cluster_result_equals_the_in_process_one_bit_for_bit(local_cluster, case1):
     spec, schedule, c = case1
     samples = 5 * BLOCK + 17
@@ -51,7 +42,7 @@ def test_the_cluster_result_equals_the_in_process_one_bit_for_bit(local_cluster,
 
         on_cluster = montecarlo.run(c, samples, engine, blocks_per_chunk=1, progress=progress)
         window = 2 * sum(w["nthreads"] for w in engine.client.scheduler_info()["workers"].values())
-    _assert_identical(on_cluster, _in_process(c, samples), spec, schedule)
+    assert_same_result(on_cluster, _in_process(c, samples), spec, schedule)
     assert len(most_futures) == 6  # one task per block
     assert max(most_futures) <= window  # never a future per task, let alone per sample
 
@@ -79,7 +70,7 @@ def test_a_worker_killed_mid_run_loses_no_sample(local_cluster, case1):
     assert killed, "no worker was busy when the first task finished"
     (pid, in_flight), = killed.values()
     assert in_flight >= 1 and pid not in pids
-    _assert_identical(on_cluster, _in_process(c, samples), spec, schedule)
+    assert_same_result(on_cluster, _in_process(c, samples), spec, schedule)
 
 
 def test_montecarlo_command_on_a_cluster_equals_in_process(tmp_path, local_cluster):
@@ -122,5 +113,71 @@ def test_a_scheduler_that_cannot_be_used_exits_2_before_the_solve(tmp_path, caps
     out = tmp_path / "mc.json"
     assert cli.main(["montecarlo", str(EXAMPLES / "paper_case1_robust.toml"), "--samples", "10",
                      "--scheduler", "nonsense://x", "-o", str(out)]) == 2
-    assert "spec error: --scheduler: cannot use the dask scheduler 'nonsense://x'" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert "jetshape: --scheduler: cannot use the dask scheduler nonsense://x: " in err and "spec error" not in err
     assert not out.exists()
+
+
+def _free_port() -> int:
+    import socket
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def _in_a_thread(argv, limit_s: float):
+    """(exit status, seconds) of cli.main(argv), which must end within limit_s (a hang fails the test, not the session)."""
+    import threading
+    import time
+
+    out = {}
+
+    def target():
+        out["rc"] = cli.main(argv)
+
+    start = time.monotonic()
+    t = threading.Thread(target=target, daemon=True)
+    t.start()
+    t.join(limit_s)
+    assert not t.is_alive(), f"{argv[0]} still waiting after {limit_s} s"
+    return out["rc"], time.monotonic() - start
+
+
+@pytest.fixture(scope="module")
+def no_workers():
+    from distributed import LocalCluster
+
+    with LocalCluster(n_workers=0, processes=True, dashboard_address=":0", silence_logs=logging.ERROR) as cluster:
+        yield cluster.scheduler_address
+
+
+@pytest.mark.parametrize("command", ["montecarlo", "sweep"])
+def test_a_scheduler_without_workers_times_out_with_a_clear_error(tmp_path, capsys, monkeypatch, no_workers, command):
+    from jetshape import cluster
+
+    monkeypatch.setattr(cluster, "WORKER_TIMEOUT_S", 3)
+    spec = str(EXAMPLES / "paper_case1_robust.toml")
+    argv = {"montecarlo": ["montecarlo", spec, "--samples", "10", "-o", str(tmp_path / "mc.json")],
+            "sweep": ["sweep", spec, "--vary", "maneuver.final_position=1:2:2", "-o", str(tmp_path / "family")]}[command]
+    rc, seconds = _in_a_thread([*argv, "--scheduler", no_workers, "--no-progress"], 120)
+    err = capsys.readouterr().err
+    assert rc == 2 and err == f"jetshape: --scheduler: cannot use the dask scheduler {no_workers}: no worker joined within 3 s\n"
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("address, words", [
+    ("tcp://127.0.0.1:{free}", "Connection refused"),
+    ("tcp://127.0.0.1:99999", "PORT 1 .. 65535"),
+    ("tcp://127.0.0.1:0", "PORT 1 .. 65535"),
+    ("127.0.0.1:{free}", "Connection refused"),
+])
+def test_a_refused_or_impossible_port_is_a_fast_clear_error_not_a_spec_error(tmp_path, capsys, address, words):
+    address = address.format(free=_free_port())
+    rc, seconds = _in_a_thread(["montecarlo", str(EXAMPLES / "paper_case1_robust.toml"), "--samples", "10",
+                                "--scheduler", address, "-o", str(tmp_path / "mc.json")], 60)
+    err = capsys.readouterr().err
+    assert rc == 2 and err.startswith(f"jetshape: --scheduler: cannot use the dask scheduler {address}: ") and words in err, err
+    assert "spec error" not in err and err.count("\n") == 1
+    assert seconds < 15  # the spec is read and checked, no 20 s wait for a port that refused at once
+    assert list(tmp_path.iterdir()) == []

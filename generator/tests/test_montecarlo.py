@@ -163,16 +163,28 @@ def test_draws_follow_their_distributions():
     assert not np.array_equal(draws["jitter"], d.draw_block(1, {"side": 2, "mode": 1, "transition": 12, "sample": 1})["jitter"])
 
 
+def assert_same_result(a, b, spec, schedule):
+    """Two Results hold the same statistics, bit for bit: counts, extremes, histograms and sums."""
+    assert a.samples == b.samples and (a.short_pulses, a.short_gaps) == (b.short_pulses, b.short_gaps)
+    assert np.array_equal(a.sums, b.sums)
+    assert list(a.streams) == list(b.streams)
+    for name, x in a.streams.items():
+        y = b.streams[name]
+        assert (x.count, x.least, x.least_positive, x.greatest, x.greatest_at) == \
+               (y.count, y.least, y.least_positive, y.greatest, y.greatest_at), name
+        assert np.array_equal(x.counts, y.counts), name
+    assert a.as_dict(spec, schedule) == b.as_dict(spec, schedule)
+
+
 def test_a_sample_does_not_depend_on_the_chunking_or_the_sample_count():
     spec, schedule, c = _campaign(_doc("paper_case1_robust.toml"), WIDE)
     with Engine(IN_PROCESS) as engine:
         big = montecarlo.run(c, 2 * BLOCK + 5, engine, blocks_per_chunk=1)
         big3 = montecarlo.run(c, 2 * BLOCK + 5, engine, blocks_per_chunk=3)
-        small = montecarlo.run(c, BLOCK + 1, engine)
-    for field in ("vibration", "position_error", "velocity_error", "shortest_on", "sums"):
-        assert np.array_equal(getattr(big, field), getattr(big3, field)), field
-    assert np.array_equal(small.vibration, big.vibration[: BLOCK + 1])
-    assert big.as_dict(spec, schedule) == big3.as_dict(spec, schedule)
+    assert_same_result(big, big3, spec, schedule)
+    whole, first = montecarlo.evaluate_block(c, 1), montecarlo.evaluate_block(c, 1, 7)
+    for field in ("vibration", "position_error", "velocity_error", "shortest_on", "shortest_off"):
+        assert np.array_equal(getattr(first, field), getattr(whole, field)[:7]), field
 
 
 def test_sensitivity_names_the_dispersed_quantity():
@@ -184,17 +196,32 @@ def test_sensitivity_names_the_dispersed_quantity():
     assert all(v is None for k, v in sens.items() if k != "frequency_scale[mode 1]")
 
 
-def test_statistics_are_order_statistics_of_the_samples():
+def _all_samples(c, samples):
+    """Every sample's figures, kept in memory: what the streaming statistics are checked against."""
+    blocks = [montecarlo.evaluate_block(c, b, min(BLOCK, samples - b * BLOCK)) for b in range(-(-samples // BLOCK))]
+    return {f: np.concatenate([getattr(b, f) for b in blocks]) for f in ("vibration", "position_error", "velocity_error",
+                                                                       "shortest_on", "shortest_off")}
+
+
+@pytest.mark.parametrize("samples", [1000, 3 * BLOCK + 11])
+def test_statistics_are_order_statistics_of_the_samples(samples):
+    """Worst case and its sample exact; percentiles within the stated relative error of numpy's on every sample."""
     spec, schedule, c = _campaign(_doc("paper_case1_robust.toml"), WIDE)
     with Engine(IN_PROCESS) as engine:
-        r = montecarlo.run(c, 1000, engine)
-    d = r.as_dict(spec, schedule)
-    v = np.sort(np.max(r.vibration, axis=1))
-    s = d["statistics"]["vibration"]
-    assert s["worst"] == v[-1] and r.vibration[s["worst_sample"]].max() == v[-1]
-    assert v[499] <= s["p50"] <= v[500]  # the median of 1000 lies between the 500th and 501st value
-    assert v[989] <= s["p99"] <= v[990]
-    assert sum(d["histogram"]["counts"]) == 1000
+        d = montecarlo.run(c, samples, engine, blocks_per_chunk=2).as_dict(spec, schedule)
+    every = _all_samples(c, samples)
+    eps = d["percentile_relative_error"]
+    assert eps == 2.0 ** -11
+    for name, v in (("vibration", np.max(every["vibration"], axis=1)), ("position_error", np.abs(every["position_error"])),
+                    ("velocity_error", np.abs(every["velocity_error"]))):
+        s = d["statistics"][name]
+        assert s["worst"] == np.max(v) and s["worst_sample"] == int(np.argmax(v)), name
+        exact = np.percentile(v, montecarlo.PERCENTILES)
+        got = np.array([s["p50"], s["p99"], s["p99_73"]])
+        assert np.all(np.abs(got - exact) <= eps * exact), (name, got, exact)
+    assert d["pulses_below_min_on_time"] == int(np.sum(every["shortest_on"] < schedule.timing.min_on_time))
+    assert d["gaps_below_min_off_time"] == int(np.sum(every["shortest_off"] < schedule.timing.min_off_time))
+    assert sum(d["histogram"]["counts"]) == samples
 
 
 def _write_spec(tmp_path, dispersion):
@@ -274,3 +301,22 @@ def test_cos_sin_from_one_tangent_equal_libm_to_rounding():
     c, s = montecarlo.cos_sin(x)
     assert np.max(np.abs(c - np.cos(x))) <= 4.5e-16
     assert np.max(np.abs(s - np.sin(x))) <= 4.5e-16
+
+
+def test_memory_does_not_grow_with_the_sample_count():
+    """Ten times the samples, the same peak: no sample is kept (10^9 of them kept would take 81 GiB)."""
+    import tracemalloc
+
+    spec, schedule, c = _campaign(_doc("paper_case1_robust.toml"), WIDE)
+
+    def peak(samples):
+        with Engine(IN_PROCESS) as engine:
+            tracemalloc.start()
+            result = montecarlo.run(c, samples, engine)
+            peak_bytes = tracemalloc.get_traced_memory()[1]
+            tracemalloc.stop()
+        assert result.samples == samples
+        return peak_bytes
+
+    small, large = peak(16 * BLOCK), peak(160 * BLOCK)
+    assert large < small + 1_000_000, (small, large)  # 590,000 more samples kept would be 28 MB more

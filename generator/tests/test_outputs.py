@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from jetshape import cli
+from jetshape import cli, outputs
 from conftest import EXAMPLES
 
 SPEC = EXAMPLES / "paper_case1.toml"  # the fastest example with [timing], [jets], [output]
@@ -294,3 +294,153 @@ def test_generate_refuses_a_device_named_like_its_output(tmp_path, capsys):
     rc, err = run(capsys, "generate", SPEC, "-o", out)
     assert rc == 2 and "named pipe" in err, err
     assert [p.name for p in out.iterdir()] == ["pc1_config.h"]
+
+
+# ------------------------------------------------- standard output, full disks, concurrent runs
+
+
+def _jetshape(*argv, stdout=None, close_stdout=False):
+    """(exit status, stderr) of the command in a new process, its standard output full or closed."""
+    import subprocess
+    import sys
+
+    p = subprocess.run([sys.executable, "-m", "jetshape", *map(str, argv)], stdin=subprocess.DEVNULL, stdout=stdout,
+                       stderr=subprocess.PIPE, text=True, timeout=600,
+                       preexec_fn=(lambda: os.close(1)) if close_stdout else None)
+    return p.returncode, p.stderr
+
+
+MONTECARLO = ["montecarlo", SPEC, "--samples", "100", "--scheduler", "in-process", "--no-progress", "--no-bound"]
+
+
+@pytest.mark.parametrize("argv", [["solve", SPEC, "--no-bound"], ["inspect", "--json", "{image}"], MONTECARLO],
+                         ids=["solve", "inspect --json", "montecarlo"])
+@pytest.mark.parametrize("how", ["/dev/full", "closed"])
+def test_standard_output_full_or_closed_exits_2_in_one_line(tmp_path, argv, how):
+    uplinked = tmp_path / "t.bin"
+    if "{image}" in argv:
+        assert cli.main(["uplink", str(SPEC), "-o", str(uplinked), *IDS, "--no-bound"]) == 0
+    argv = [str(a).format(image=uplinked) for a in argv]
+    if how == "closed":
+        rc, err = _jetshape(*argv, close_stdout=True)
+        reason = "it is closed"
+    else:
+        with open("/dev/full", "w") as full:
+            rc, err = _jetshape(*argv, stdout=full)
+        reason = "No space left on device"
+    assert (rc, err) == (2, f"jetshape: cannot write standard output: {reason}\n")
+
+
+def test_a_full_standard_output_leaves_no_plot(tmp_path):
+    plot = tmp_path / "mc.png"
+    with open("/dev/full", "w") as full:
+        rc, err = _jetshape(*MONTECARLO, "--plot", plot, stdout=full)
+    assert rc == 2 and "cannot write standard output" in err, err
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("failing", ["mc.json", "mc.png"])
+def test_a_full_disk_during_montecarlo_leaves_neither_the_plot_nor_the_result(tmp_path, capsys, monkeypatch, failing):
+    """ENOSPC on either file: nothing of the run is left, as if it never ran."""
+    from jetshape import atomic
+
+    real = atomic.tempfile.mkstemp
+
+    def mkstemp(prefix="", suffix="", dir=None):
+        if prefix.startswith(f".{failing}."):
+            raise OSError(28, "No space left on device")
+        return real(prefix=prefix, suffix=suffix, dir=dir)
+
+    monkeypatch.setattr(atomic.tempfile, "mkstemp", mkstemp)
+    rc, err = run(capsys, *MONTECARLO, "-o", tmp_path / "mc.json", "--plot", tmp_path / "mc.png")
+    assert rc == 2 and "No space left on device" in err, err
+    assert list(tmp_path.iterdir()) == []
+
+
+def _generated(tag: str, names: list[str]) -> dict:
+    """A generate run's files (names holding the run's tag) and the manifest listing them."""
+    files = {n: f"{tag} {n}\n".encode() for n in names}
+    listed = {n: hashlib.sha256(d).hexdigest() for n, d in files.items()}
+    files["manifest.json"] = json.dumps({"schema": "jetshape.manifest/1", "files": listed}).encode()
+    return files
+
+
+def test_two_concurrent_generates_into_one_folder_leave_one_runs_files(tmp_path, monkeypatch):
+    """Both runs start from an empty folder and publish at the same time (renames slowed down): the folder
+    ends with the files of the run that published last, not a mix of both."""
+    import threading
+    import time
+
+    from jetshape import codegen
+
+    real = os.replace
+
+    def slow_replace(src, dst):
+        time.sleep(0.05)
+        real(src, dst)
+
+    monkeypatch.setattr(outputs.os, "replace", slow_replace)
+    out = tmp_path / "out"
+    out.mkdir()
+    runs = {"A": _generated("A", ["a_table.c", "shared.h"]), "B": _generated("B", ["b_table.c", "b_resolve.c", "shared.h"])}
+    start = threading.Barrier(2)
+    errors = []
+
+    def generate(files):
+        start.wait()
+        try:
+            codegen.write_outputs(out, files)
+        except Exception as e:  # noqa: BLE001 - reported below
+            errors.append(e)
+
+    threads = [threading.Thread(target=generate, args=(files,)) for files in runs.values()]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert errors == []
+    found = {p.name: p.read_bytes() for p in out.iterdir()}
+    assert found in list(runs.values()), sorted(found)
+
+
+def test_concurrent_keygens_into_one_file_exactly_one_succeeds(tmp_path):
+    import threading
+
+    from jetshape import table
+
+    path = tmp_path / "k.key"
+    keys = [table.generate_key(i) for i in range(8)]
+    start = threading.Barrier(len(keys))
+    won, refused = [], []
+
+    def keygen(key):
+        start.wait()
+        try:
+            table.write_key(path, key)
+            won.append(key)
+        except FileExistsError:
+            refused.append(key)
+
+    threads = [threading.Thread(target=keygen, args=(k,)) for k in keys]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert len(won) == 1 and len(refused) == len(keys) - 1
+    assert table.load_key(path) == won[0]
+    assert stat.S_IMODE(os.stat(path).st_mode) == 0o600
+    assert [p.name for p in tmp_path.iterdir()] == ["k.key"]
+
+
+def test_report_into_a_folder_whose_name_is_not_utf8_works(tmp_path):
+    """Under a strict UTF-8 standard output (a UTF-8 locale) the folder's name, byte 0xff in it, is printed as given."""
+    import subprocess
+    import sys
+
+    folder = os.fsencode(tmp_path) + b"/report\xff"
+    p = subprocess.run([os.fsencode(sys.executable), b"-m", b"jetshape", b"report", os.fsencode(SPEC), b"-o", folder],
+                       stdin=subprocess.DEVNULL, capture_output=True, timeout=900,
+                       env={**os.environ, "PYTHONIOENCODING": "utf-8:strict"})
+    assert p.returncode == 0 and b"Traceback" not in p.stderr, p.stderr
+    assert p.stdout == b"report written: " + folder + b"/index.html\n"
+    assert os.path.isfile(folder + b"/index.html")

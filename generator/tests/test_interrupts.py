@@ -1,0 +1,96 @@
+"""SIGINT and SIGTERM: exit 130 and 143, one line on stderr, no traceback, no output half written.
+
+The long runs (a Monte Carlo campaign, a sweep) are real processes signalled
+while they work; the rest run in this process, the signal raised from inside
+the step it must interrupt.
+"""
+import os
+import select
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+from conftest import EXAMPLES
+from jetshape import cli, codegen, outputs
+
+SPEC = EXAMPLES / "paper_case1.toml"
+EXITS = {signal.SIGINT: 130, signal.SIGTERM: 143}
+NAMES = {signal.SIGINT: "SIGINT", signal.SIGTERM: "SIGTERM"}
+
+
+def _wait_for(p, marker: str, limit_s: float = 300) -> str:
+    """stderr of p up to `marker` (the progress bar's label: the run has started its work)."""
+    seen, end = "", time.monotonic() + limit_s
+    while marker not in seen:
+        if time.monotonic() > end or p.poll() is not None:
+            p.kill()
+            pytest.fail(f"no {marker!r} on stderr: {seen}")
+        ready, _, _ = select.select([p.stderr], [], [], 1.0)
+        if ready:
+            seen += os.read(p.stderr.fileno(), 4096).decode(errors="replace")
+    return seen
+
+
+LONG_RUNS = {
+    "montecarlo": lambda tmp: ["montecarlo", SPEC, "--samples", "1000000000", "--scheduler", "in-process",
+                               "--json", "-o", tmp / "mc.json"],
+    "sweep": lambda tmp: ["sweep", SPEC, "--vary", "maneuver.final_position=0.5:2:10000", "--scheduler", "in-process",
+                          "--no-bound", "-o", tmp / "family"],
+}
+
+
+@pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
+@pytest.mark.parametrize("command", LONG_RUNS)
+def test_a_signalled_run_exits_128_plus_the_signal_in_one_line_writing_nothing(tmp_path, command, signum):
+    p = subprocess.Popen([sys.executable, "-m", "jetshape", *map(str, LONG_RUNS[command](tmp_path))],
+                         stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    _wait_for(p, "in process")
+    time.sleep(0.5)  # well inside the work
+    p.send_signal(signum)
+    try:
+        _, rest = p.communicate(timeout=120)
+    except subprocess.TimeoutExpired:
+        p.kill()
+        pytest.fail(f"{command} did not stop within 120 s of {NAMES[signum]}")
+    lines = [line for line in rest.decode().replace("\r", "\n").splitlines() if line.startswith("jetshape")]
+    assert p.returncode == EXITS[signum], rest
+    assert "Traceback" not in rest.decode() and lines == [f"jetshape: stopped by {NAMES[signum]}; nothing half written"]
+    assert list(tmp_path.iterdir()) == []
+
+
+def _raise(signum):
+    def step(*args, **kwargs):
+        signal.raise_signal(signum)  # as the signal would arrive at this moment
+        pytest.fail("the signal did not stop the run")
+    return step
+
+
+@pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
+def test_a_signal_during_the_work_of_an_in_process_generate_writes_nothing(tmp_path, capsys, monkeypatch, signum):
+    monkeypatch.setattr(codegen, "generate", _raise(signum))
+    assert cli.main(["generate", str(SPEC), "-o", str(tmp_path / "out")]) == EXITS[signum]
+    err = capsys.readouterr().err
+    assert err == f"jetshape: stopped by {NAMES[signum]}; nothing half written\n", err
+    assert list(tmp_path.iterdir()) == []
+    assert signal.getsignal(signal.SIGTERM) is signal.SIG_DFL  # the command's handler is gone with it
+
+
+def test_a_signal_while_generate_publishes_lets_the_publication_complete(tmp_path, capsys, monkeypatch):
+    """SIGTERM at the first rename: every file of the run is in place, then the command stops with 143."""
+    out = tmp_path / "out"
+    real, renames = os.replace, []
+
+    def replace(src, dst):
+        if not renames:
+            signal.raise_signal(signal.SIGTERM)
+        renames.append(os.path.basename(dst))
+        real(src, dst)
+
+    monkeypatch.setattr(outputs.os, "replace", replace)
+    assert cli.main(["generate", str(SPEC), "-o", str(out), "--no-bound"]) == 143
+    assert "stopped by SIGTERM" in capsys.readouterr().err
+    names = {p.name for p in out.iterdir()}
+    assert names == set(renames) == {"pc1_table.c", "pc1_table.h", "pc1_config.h", "manifest.json"}
