@@ -34,20 +34,24 @@ def _wait_for(p, marker: str, limit_s: float = 300) -> str:
     return seen
 
 
+# command -> (its arguments, what stderr shows once it works)
 LONG_RUNS = {
-    "montecarlo": lambda tmp: ["montecarlo", SPEC, "--samples", "1000000000", "--scheduler", "in-process",
-                               "--json", "-o", tmp / "mc.json"],
-    "sweep": lambda tmp: ["sweep", SPEC, "--vary", "maneuver.final_position=0.5:2:10000", "--scheduler", "in-process",
-                          "--no-bound", "-o", tmp / "family"],
+    "montecarlo": (lambda tmp: ["montecarlo", SPEC, "--samples", "1000000000", "--scheduler", "in-process",
+                                "--json", "-o", tmp / "mc.json"], "in process"),
+    "montecarlo on a local cluster": (lambda tmp: ["montecarlo", SPEC, "--samples", "1000000000", "--workers", "1",
+                                                   "-o", tmp / "mc.txt"], "a local cluster"),
+    "sweep": (lambda tmp: ["sweep", SPEC, "--vary", "maneuver.final_position=0.5:2:10000", "--scheduler", "in-process",
+                           "--no-bound", "-o", tmp / "family"], "in process"),
 }
 
 
 @pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
 @pytest.mark.parametrize("command", LONG_RUNS)
 def test_a_signalled_run_exits_128_plus_the_signal_in_one_line_writing_nothing(tmp_path, command, signum):
-    p = subprocess.Popen([sys.executable, "-m", "jetshape", *map(str, LONG_RUNS[command](tmp_path))],
+    argv, marker = LONG_RUNS[command]
+    p = subprocess.Popen([sys.executable, "-m", "jetshape", *map(str, argv(tmp_path))],
                          stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
-    _wait_for(p, "in process")
+    _wait_for(p, marker)
     time.sleep(0.5)  # well inside the work
     p.send_signal(signum)
     try:
