@@ -26,11 +26,11 @@ import json
 import os
 import signal
 import sys
-import threading
 from pathlib import Path
 
-from . import blas, inputs, outputs, table
+from . import blas, inputs, outputs, signals, table
 from .errors import ClusterError, EnvelopeError, NoSolution, OutputError, QualityError, SpecError
+from .signals import Terminated
 
 EXIT_SPEC = 2
 EXIT_CHECK = 3
@@ -586,14 +586,6 @@ class _Stdout:
         return getattr(self._stream, name)
 
 
-class Terminated(BaseException):
-    """SIGTERM, raised in the main thread like KeyboardInterrupt for SIGINT, so every `with` and `finally` cleans up."""
-
-
-def _terminate(signum, frame):
-    raise Terminated()
-
-
 SIGNAL_EXITS = {KeyboardInterrupt: ("SIGINT", 128 + signal.SIGINT), Terminated: ("SIGTERM", 128 + signal.SIGTERM)}
 
 
@@ -602,10 +594,9 @@ def main(argv=None) -> int:
     blas.single_threaded()
     stdout = sys.stdout
     sys.stdout = wrapped = _Stdout(stdout)
-    in_main = threading.current_thread() is threading.main_thread()
-    previous = signal.signal(signal.SIGTERM, _terminate) if in_main else None
     try:
-        status = _main(argv)
+        with signals.handled():
+            status = _main(argv)
         sys.stdout.flush()
         return status
     except BrokenPipeError:
@@ -624,8 +615,6 @@ def main(argv=None) -> int:
     finally:
         wrapped.restore()
         sys.stdout = stdout
-        if in_main:
-            signal.signal(signal.SIGTERM, previous if previous is not None else signal.SIG_DFL)
 
 
 def _main(argv) -> int:

@@ -25,6 +25,7 @@ import socket
 import uuid
 from typing import Callable, Iterator
 
+from . import signals
 from .errors import ClusterError
 
 RETRIES = 3
@@ -135,6 +136,7 @@ class Engine:
         """
         if self.in_process:
             for t in tasks:
+                signals.check()
                 yield fn(*t)
             return
         from distributed import wait
@@ -145,6 +147,7 @@ class Engine:
         running, finished = {}, {}
         submitted = taken = 0
         while taken < len(tasks):
+            signals.check()
             while submitted < len(tasks) and submitted < taken + window:
                 running[submitted] = self._client.submit(fn, *tasks[submitted], key=f"{name}-{run}-{submitted}",
                                                          retries=RETRIES, pure=False)

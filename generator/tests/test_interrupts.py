@@ -98,3 +98,30 @@ def test_a_signal_while_generate_publishes_lets_the_publication_complete(tmp_pat
     assert "stopped by SIGTERM" in capsys.readouterr().err
     names = {p.name for p in out.iterdir()}
     assert names == set(renames) == {"pc1_table.c", "pc1_table.h", "pc1_config.h", "manifest.json"}
+
+
+@pytest.mark.filterwarnings("ignore::pytest.PytestUnraisableExceptionWarning")  # the swallowed exception, as intended
+def test_a_signal_whose_exception_a_finalizer_swallowed_still_stops_the_run(tmp_path, capsys, monkeypatch):
+    """Python runs handlers between any two bytecodes, also in a __del__, where the exception is printed and
+    dropped (as in a dask future's finalizer): the campaign must stop all the same, at its next task."""
+    from jetshape import montecarlo
+
+    real, calls = montecarlo.evaluate_blocks, []
+
+    class Finalizer:
+        def __del__(self):
+            signal.raise_signal(signal.SIGTERM)
+
+    def evaluate_blocks(*args):
+        calls.append(args)
+        if len(calls) == 1:
+            Finalizer()  # dropped at once: the signal arrives inside its __del__
+        return real(*args)
+
+    monkeypatch.setattr(montecarlo, "evaluate_blocks", evaluate_blocks)
+    out = tmp_path / "mc.json"
+    rc = cli.main(["montecarlo", str(SPEC), "--samples", str(4 * 8 * 4096), "--scheduler", "in-process",
+                   "--no-progress", "--no-bound", "-o", str(out)])
+    err = capsys.readouterr().err
+    assert rc == 143 and "jetshape: stopped by SIGTERM; nothing half written" in err, err
+    assert len(calls) == 1 and not out.exists()
