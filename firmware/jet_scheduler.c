@@ -47,7 +47,15 @@ static void unload(jet_scheduler_t *s)
     s->start = 0u;
     s->next = 0u;
     s->missed = 0u;
+    s->grant = NULL;
+    s->granted = 0u;
     close_all(s, JET_SCHED_IDLE);
+}
+
+/* The store that granted the schedule has since changed its grant word. */
+static int revoked(const jet_scheduler_t *s)
+{
+    return s->grant != NULL && *s->grant != s->granted;
 }
 
 /*
@@ -85,7 +93,8 @@ jet_sched_status_t jet_scheduler_init(jet_scheduler_t *s)
     return JET_SCHED_OK;
 }
 
-jet_sched_status_t jet_scheduler_load(jet_scheduler_t *s, jet_edges_t edges)
+jet_sched_status_t jet_scheduler_load_granted(jet_scheduler_t *s, jet_edges_t edges,
+                                              const uint32_t *grant)
 {
     jet_sched_status_t st;
 
@@ -100,11 +109,21 @@ jet_sched_status_t jet_scheduler_load(jet_scheduler_t *s, jet_edges_t edges)
     st = validate_edges(edges);
     if (st == JET_SCHED_OK) {
         s->edges = edges;
+        if (grant != NULL) {
+            s->grant = grant;
+            s->granted = *grant;
+        }
     }
     return st;
 }
 
-jet_sched_status_t jet_scheduler_start(jet_scheduler_t *s, uint32_t now)
+jet_sched_status_t jet_scheduler_load(jet_scheduler_t *s, jet_edges_t edges)
+{
+    return jet_scheduler_load_granted(s, edges, NULL);
+}
+
+/* Start when the schedule's grant is `grant` (NULL: none) and still holds. */
+static jet_sched_status_t start_with(jet_scheduler_t *s, uint32_t now, const uint32_t *grant)
 {
     if (s == NULL) {
         return JET_SCHED_E_NULL;
@@ -117,11 +136,38 @@ jet_sched_status_t jet_scheduler_start(jet_scheduler_t *s, uint32_t now)
         s->mask = 0u;
         return JET_SCHED_E_NOT_LOADED;
     }
+    if (s->grant != grant || revoked(s)) {
+        s->mask = 0u;
+        return JET_SCHED_E_NOT_GRANTED;
+    }
     s->start = now;
     s->next = 0u;
     s->missed = 0u;
     close_all(s, JET_SCHED_RUNNING);
     return JET_SCHED_OK;
+}
+
+jet_sched_status_t jet_scheduler_start(jet_scheduler_t *s, uint32_t now)
+{
+    return start_with(s, now, NULL);
+}
+
+jet_sched_status_t jet_scheduler_start_granted(jet_scheduler_t *s, uint32_t now,
+                                               const uint32_t *grant)
+{
+    return grant == NULL ? JET_SCHED_E_NULL : start_with(s, now, grant);
+}
+
+void jet_scheduler_unload(jet_scheduler_t *s)
+{
+    jet_sched_state_t state;
+
+    if (s == NULL) {
+        return;
+    }
+    state = (s->state == JET_SCHED_RUNNING) ? JET_SCHED_ABORTED : s->state;
+    unload(s);
+    s->state = state;
 }
 
 uint32_t jet_scheduler_tick(jet_scheduler_t *s, uint32_t now)
@@ -133,6 +179,10 @@ uint32_t jet_scheduler_tick(jet_scheduler_t *s, uint32_t now)
     }
     if (s->state != JET_SCHED_RUNNING) {
         s->mask = 0u;
+        return 0u;
+    }
+    if (revoked(s)) {
+        close_all(s, JET_SCHED_ABORTED);
         return 0u;
     }
     /* Unsigned subtraction is the modulo-2^32 distance, across the wrap. */
@@ -152,6 +202,9 @@ jet_sched_status_t jet_scheduler_next_edge(const jet_scheduler_t *s, uint32_t *a
     }
     if (s->state != JET_SCHED_RUNNING) {
         return JET_SCHED_E_NOT_RUNNING;
+    }
+    if (revoked(s)) {
+        return JET_SCHED_E_NOT_GRANTED;
     }
     /* RUNNING implies next < count: reaching the last edge ends the run. */
     *at = s->start + s->edges.edge[s->next].tick;

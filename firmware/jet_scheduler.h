@@ -45,6 +45,20 @@
  *     the status cannot start the previous schedule by mistake;
  *   - the read-only queries (next_edge, state, mask, missed) change nothing;
  *     with a NULL scheduler they report IDLE and 0.
+ *
+ * Grants. The table store (jet_table.h) loads the scheduler with
+ * jet_scheduler_load_granted(), naming a grant word it owns, and starts it
+ * only after re-validating the table (jet_table_start). Such a schedule:
+ *   - is never started by jet_scheduler_start() (JET_SCHED_E_NOT_GRANTED,
+ *     jets closed): only jet_scheduler_start_granted() with the same grant
+ *     word starts it, which the store calls right after validating;
+ *   - is revoked when the store changes its grant word (it does on every
+ *     failed check of its active table, on recovery and on every load): the
+ *     next tick of a RUNNING revoked schedule closes the jets and aborts it,
+ *     and it can never be started again.
+ * So firmware that ignores a store's status cannot play the table that was
+ * refused. A schedule loaded with jet_scheduler_load() has no grant and is
+ * the caller's own responsibility.
  */
 #ifndef JET_SCHEDULER_H
 #define JET_SCHEDULER_H
@@ -71,7 +85,8 @@ typedef enum {
     JET_SCHED_E_BAD_EDGES,   /* empty, not strictly increasing, last mask not 0, or last tick > JET_SCHED_MAX_TICK */
     JET_SCHED_E_BUSY,        /* load or start while RUNNING (the maneuver is aborted) */
     JET_SCHED_E_NOT_LOADED,  /* start without a loaded schedule */
-    JET_SCHED_E_NOT_RUNNING  /* next-edge query when nothing is running */
+    JET_SCHED_E_NOT_RUNNING, /* next-edge query when nothing is running */
+    JET_SCHED_E_NOT_GRANTED  /* start of a granted schedule without its grant, or revoked */
 } jet_sched_status_t;
 
 /* Caller-allocated; treat as opaque. */
@@ -81,6 +96,8 @@ typedef struct {
     uint32_t next;      /* index of the next edge not yet in force */
     uint32_t mask;      /* jet mask in force */
     uint32_t missed;    /* edges skipped without ever being in force */
+    const uint32_t *grant; /* the grant word of the store that loaded it, or NULL */
+    uint32_t granted;      /* the grant word's value at the load */
     jet_sched_state_t state;
 } jet_scheduler_t;
 
@@ -89,8 +106,19 @@ jet_sched_status_t jet_scheduler_init(jet_scheduler_t *s);
 /* Only when not RUNNING; validates structure (see JET_SCHED_E_BAD_EDGES).
  * State becomes IDLE, mask 0, missed 0; on failure nothing stays loaded. */
 jet_sched_status_t jet_scheduler_load(jet_scheduler_t *s, jet_edges_t edges);
-/* Start the loaded schedule at absolute tick `now` (from IDLE, DONE or ABORTED). */
+/* As jet_scheduler_load, and the schedule is granted by the word at `grant`
+ * (its current value): for the table store. */
+jet_sched_status_t jet_scheduler_load_granted(jet_scheduler_t *s, jet_edges_t edges,
+                                              const uint32_t *grant);
+/* Start the loaded schedule at absolute tick `now` (from IDLE, DONE or
+ * ABORTED); a granted schedule gives JET_SCHED_E_NOT_GRANTED. */
 jet_sched_status_t jet_scheduler_start(jet_scheduler_t *s, uint32_t now);
+/* Start a schedule granted by `grant` and not revoked since: for the table store. */
+jet_sched_status_t jet_scheduler_start_granted(jet_scheduler_t *s, uint32_t now,
+                                               const uint32_t *grant);
+/* Close all jets and forget the schedule: RUNNING becomes ABORTED, other
+ * states stay; nothing can be started until a new load. */
+void jet_scheduler_unload(jet_scheduler_t *s);
 /* Advance to `now`; returns the jet mask in force (0 unless RUNNING). */
 uint32_t jet_scheduler_tick(jet_scheduler_t *s, uint32_t now);
 /* Absolute tick (start + edge tick, mod 2^32) of the next edge to fire; only while RUNNING. */

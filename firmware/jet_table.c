@@ -238,6 +238,14 @@ static jet_table_status_t check_format(const uint8_t *p, size_t len, jet_table_h
     return JET_TABLE_OK;
 }
 
+/* Rule 9a: the authentication policy, for a table of format `major`. */
+static jet_table_status_t check_policy(const jet_table_limits_t *lim, uint16_t major)
+{
+    return (major != JET_TABLE_FORMAT_V2 && lim->require_authentication != 0u)
+               ? JET_TABLE_E_UNAUTHENTICATED
+               : JET_TABLE_OK;
+}
+
 /* Rules 9a-9c: the authentication policy and the MAC, for an image that passed 1-8. */
 static jet_table_status_t check_auth(const uint8_t *p, size_t len, const jet_table_limits_t *lim,
                                      const jet_auth_t *auth, const jet_table_header_t *h)
@@ -248,7 +256,7 @@ static jet_table_status_t check_auth(const uint8_t *p, size_t len, const jet_tab
     uint32_t i;
 
     if (!is_v2(h)) {
-        return lim->require_authentication != 0u ? JET_TABLE_E_UNAUTHENTICATED : JET_TABLE_OK; /* 9a */
+        return check_policy(lim, h->format_major); /* 9a */
     }
     if (auth == NULL || auth->mac == NULL) { /* 9b: no key at all */
         return JET_TABLE_E_KEY_UNKNOWN;
@@ -263,6 +271,39 @@ static jet_table_status_t check_auth(const uint8_t *p, size_t len, const jet_tab
         mac[i] = 0u;
     }
     return equal ? JET_TABLE_OK : JET_TABLE_E_MAC; /* 9c; a failing library fails closed */
+}
+
+/* Rules 10-17 on a header: built for this spacecraft, table, thrusters and
+ * tick rate, newer than *floor (rule 14; floor NULL: not checked), and of a
+ * size the limits allow. */
+static jet_table_status_t check_header_rules(const jet_table_header_t *h,
+                                             const jet_table_limits_t *lim, const uint32_t *floor)
+{
+    if (h->spacecraft_id != lim->spacecraft_id) { /* 10 */
+        return JET_TABLE_E_SPACECRAFT;
+    }
+    if (h->table_id != lim->table_id) { /* 11 */
+        return JET_TABLE_E_TABLE_ID;
+    }
+    if (h->thruster_config_id != lim->thruster_config_id) { /* 12 */
+        return JET_TABLE_E_THRUSTER_CONFIG;
+    }
+    if (h->tick_rate_hz != lim->tick_rate_hz) { /* 13 */
+        return JET_TABLE_E_TICK_RATE;
+    }
+    if (floor != NULL && h->version <= *floor) { /* 14 */
+        return JET_TABLE_E_VERSION_REPLAY;
+    }
+    if (h->edge_count == 0u) { /* 15 */
+        return JET_TABLE_E_NO_EDGES;
+    }
+    if (h->edge_count > lim->max_edges) { /* 16; also bounds the edge loops */
+        return JET_TABLE_E_TOO_MANY_EDGES;
+    }
+    if (h->duration_ticks > lim->max_duration_ticks) { /* 17 */
+        return JET_TABLE_E_DURATION;
+    }
+    return JET_TABLE_OK;
 }
 
 static int mask_allowed(const jet_table_limits_t *lim, uint32_t mask)
@@ -280,15 +321,77 @@ static int mask_allowed(const jet_table_limits_t *lim, uint32_t mask)
     return 0;
 }
 
+/* Rules 18-20, fed one edge at a time (from image bytes or a stored copy). */
+typedef struct {
+    const jet_table_limits_t *lim;
+    jet_pulse_t pulses;
+    uint32_t jets;
+    uint32_t prev_tick;
+    uint32_t prev_mask;
+    uint32_t count; /* edges seen */
+} edge_rules_t;
+
+static void edge_rules_init(edge_rules_t *r, const jet_table_limits_t *lim)
+{
+    r->lim = lim;
+    r->jets = (lim->jet_count == 32u) ? 0xFFFFFFFFu : ((1u << lim->jet_count) - 1u);
+    r->prev_tick = 0u;
+    r->prev_mask = 0u;
+    r->count = 0u;
+    jet_pulse_init(&r->pulses, lim->jet_count, lim->min_on_ticks, lim->min_off_ticks);
+}
+
+static jet_table_status_t edge_rules_step(edge_rules_t *r, uint32_t tick, uint32_t mask)
+{
+    const jet_table_limits_t *lim = r->lim;
+    jet_pulse_status_t ps;
+    uint32_t k;
+
+    if (r->count > 0u && tick <= r->prev_tick) { /* 18a */
+        return JET_TABLE_E_TICK_ORDER;
+    }
+    if ((mask & ~r->jets) != 0u) { /* 18b */
+        return JET_TABLE_E_JET_INDEX;
+    }
+    for (k = 0u; k < lim->forbidden_pair_count; ++k) { /* 18c */
+        const uint32_t pair = (1u << lim->forbidden_pair[k].a) | (1u << lim->forbidden_pair[k].b);
+        if ((mask & pair) == pair) {
+            return JET_TABLE_E_OPPOSING_JETS;
+        }
+    }
+    if (!mask_allowed(lim, mask)) { /* 18d */
+        return JET_TABLE_E_MASK;
+    }
+    ps = jet_pulse_step(&r->pulses, tick, mask, NULL); /* 18e, 18f */
+    if (ps == JET_PULSE_E_MIN_ON) {
+        return JET_TABLE_E_MIN_ON;
+    }
+    if (ps == JET_PULSE_E_MIN_OFF) {
+        return JET_TABLE_E_MIN_OFF;
+    }
+    r->prev_tick = tick;
+    r->prev_mask = mask;
+    ++r->count;
+    return JET_TABLE_OK;
+}
+
+static jet_table_status_t edge_rules_end(const edge_rules_t *r, const jet_table_header_t *h)
+{
+    if (r->prev_mask != 0u) { /* 19 */
+        return JET_TABLE_E_JETS_ON_AT_END;
+    }
+    if (r->prev_tick != h->duration_ticks) { /* 20 */
+        return JET_TABLE_E_DURATION_MISMATCH;
+    }
+    return JET_TABLE_OK;
+}
+
 /* Rules 0-20 on the image at p. Fills *h when the format rules hold. */
 static jet_table_status_t validate_image(const uint8_t *p, size_t len,
                                          const jet_table_limits_t *lim, uint32_t floor,
                                          const jet_auth_t *auth, jet_table_header_t *h)
 {
-    jet_pulse_t pulses;
-    uint32_t prev_tick = 0u;
-    uint32_t prev_mask = 0u;
-    uint32_t jets;
+    edge_rules_t rules;
     uint32_t i;
     jet_table_status_t st;
 
@@ -296,83 +399,25 @@ static jet_table_status_t validate_image(const uint8_t *p, size_t len,
         return JET_TABLE_E_NULL;
     }
     st = jet_table_check_limits(lim); /* 0 */
+    if (st == JET_TABLE_OK) {
+        st = check_format(p, len, h); /* 1-8 */
+    }
+    if (st == JET_TABLE_OK) {
+        st = check_auth(p, len, lim, auth, h); /* 9a-9c */
+    }
+    if (st == JET_TABLE_OK) {
+        st = check_header_rules(h, lim, &floor); /* 10-17 */
+    }
     if (st != JET_TABLE_OK) {
         return st;
     }
-    st = check_format(p, len, h); /* 1-8 */
-    if (st != JET_TABLE_OK) {
-        return st;
-    }
-    st = check_auth(p, len, lim, auth, h); /* 9a-9c */
-    if (st != JET_TABLE_OK) {
-        return st;
-    }
-    if (h->spacecraft_id != lim->spacecraft_id) { /* 10 */
-        return JET_TABLE_E_SPACECRAFT;
-    }
-    if (h->table_id != lim->table_id) { /* 11 */
-        return JET_TABLE_E_TABLE_ID;
-    }
-    if (h->thruster_config_id != lim->thruster_config_id) { /* 12 */
-        return JET_TABLE_E_THRUSTER_CONFIG;
-    }
-    if (h->tick_rate_hz != lim->tick_rate_hz) { /* 13 */
-        return JET_TABLE_E_TICK_RATE;
-    }
-    if (h->version <= floor) { /* 14 */
-        return JET_TABLE_E_VERSION_REPLAY;
-    }
-    if (h->edge_count == 0u) { /* 15 */
-        return JET_TABLE_E_NO_EDGES;
-    }
-    if (h->edge_count > lim->max_edges) { /* 16; also bounds the loop below */
-        return JET_TABLE_E_TOO_MANY_EDGES;
-    }
-    if (h->duration_ticks > lim->max_duration_ticks) { /* 17 */
-        return JET_TABLE_E_DURATION;
-    }
-    jets = (lim->jet_count == 32u) ? 0xFFFFFFFFu : ((1u << lim->jet_count) - 1u);
-    jet_pulse_init(&pulses, lim->jet_count, lim->min_on_ticks, lim->min_off_ticks);
-    for (i = 0u; i < h->edge_count; ++i) { /* 18, edge by edge */
+    edge_rules_init(&rules, lim);
+    for (i = 0u; i < h->edge_count && st == JET_TABLE_OK; ++i) { /* 18, edge by edge */
         /* in bounds: 48 + 8 * i + 8 <= 48 + 8 * edge_count = len - trailer */
         const uint8_t *rec = p + JET_TABLE_HEADER_LEN + (size_t)i * JET_TABLE_RECORD_LEN;
-        const uint32_t tick = get_u32(rec);
-        const uint32_t mask = get_u32(rec + 4u);
-        jet_pulse_status_t ps;
-        uint32_t k;
-
-        if (i > 0u && tick <= prev_tick) { /* 18a */
-            return JET_TABLE_E_TICK_ORDER;
-        }
-        if ((mask & ~jets) != 0u) { /* 18b */
-            return JET_TABLE_E_JET_INDEX;
-        }
-        for (k = 0u; k < lim->forbidden_pair_count; ++k) { /* 18c */
-            const uint32_t pair = (1u << lim->forbidden_pair[k].a) | (1u << lim->forbidden_pair[k].b);
-            if ((mask & pair) == pair) {
-                return JET_TABLE_E_OPPOSING_JETS;
-            }
-        }
-        if (!mask_allowed(lim, mask)) { /* 18d */
-            return JET_TABLE_E_MASK;
-        }
-        ps = jet_pulse_step(&pulses, tick, mask, NULL); /* 18e, 18f */
-        if (ps == JET_PULSE_E_MIN_ON) {
-            return JET_TABLE_E_MIN_ON;
-        }
-        if (ps == JET_PULSE_E_MIN_OFF) {
-            return JET_TABLE_E_MIN_OFF;
-        }
-        prev_tick = tick;
-        prev_mask = mask;
+        st = edge_rules_step(&rules, get_u32(rec), get_u32(rec + 4u));
     }
-    if (prev_mask != 0u) { /* 19 */
-        return JET_TABLE_E_JETS_ON_AT_END;
-    }
-    if (prev_tick != h->duration_ticks) { /* 20 */
-        return JET_TABLE_E_DURATION_MISMATCH;
-    }
-    return JET_TABLE_OK;
+    return st != JET_TABLE_OK ? st : edge_rules_end(&rules, h); /* 19, 20 */
 }
 
 jet_table_status_t jet_table_validate_auth(const uint8_t *image, size_t len,
@@ -544,6 +589,54 @@ static jet_edges_t slot_edges(const jet_table_slot_t *sl)
     return e;
 }
 
+/*
+ * A stored table is as good as when it was staged, under the limits in force
+ * now: its CRC (E_CORRUPT), then rules 0, 9a, 10-13 and 15-20. The version
+ * (14) was held to the floor at activation, and the MAC (9b, 9c) at staging;
+ * the CRC covers the MAC since.
+ */
+static jet_table_status_t check_stored(const jet_table_store_t *s, const jet_table_slot_t *sl)
+{
+    const jet_table_header_t *h = &sl->header;
+    edge_rules_t rules;
+    uint32_t i;
+    jet_table_status_t st;
+
+    if (!slot_intact(sl)) {
+        return JET_TABLE_E_CORRUPT;
+    }
+    st = jet_table_check_limits(&s->limits);
+    if (st == JET_TABLE_OK) {
+        st = check_policy(&s->limits, h->format_major);
+    }
+    if (st == JET_TABLE_OK) {
+        st = check_header_rules(h, &s->limits, NULL);
+    }
+    if (st != JET_TABLE_OK) {
+        return st;
+    }
+    edge_rules_init(&rules, &s->limits);
+    for (i = 0u; i < h->edge_count && st == JET_TABLE_OK; ++i) { /* <= max_edges: rule 16 */
+        st = edge_rules_step(&rules, sl->edge[i].tick, sl->edge[i].mask);
+    }
+    return st != JET_TABLE_OK ? st : edge_rules_end(&rules, h);
+}
+
+/* A new grant word: every schedule granted before is revoked. */
+static void revoke(jet_table_store_t *s)
+{
+    s->grant += 1u;
+    FAULT_POINT();
+}
+
+/* Load `sl` into the scheduler under a new grant: only jet_table_start starts it. */
+static jet_sched_status_t load_granted(jet_table_store_t *store, jet_scheduler_t *sched,
+                                       const jet_table_slot_t *sl)
+{
+    revoke(store);
+    return jet_scheduler_load_granted(sched, slot_edges(sl), &store->grant);
+}
+
 static void set_commit(jet_table_store_t *s, uint8_t active, uint8_t previous)
 {
     s->commit = JET_TABLE_COMMIT(active, previous); /* the one word that commits */
@@ -620,6 +713,7 @@ jet_table_status_t jet_table_store_init_hooks(jet_table_store_t *store,
         store->slot[i].header.edge_count = 0u;
         store->slot[i].header.version = 0u;
     }
+    revoke(store);
     set_staged(store, JET_TABLE_NO_SLOT);
     set_commit(store, JET_TABLE_NO_SLOT, JET_TABLE_NO_SLOT);
     return load_floor(store, 0u);
@@ -645,6 +739,7 @@ jet_table_status_t jet_table_store_recover(jet_table_store_t *store,
     if (st != JET_TABLE_OK) {
         return st;
     }
+    revoke(store); /* what was granted under the old limits is not played on */
     set_staged(store, JET_TABLE_NO_SLOT);
     if (!commit_valid(store->commit)) {
         set_commit(store, JET_TABLE_NO_SLOT, JET_TABLE_NO_SLOT);
@@ -653,14 +748,16 @@ jet_table_status_t jet_table_store_recover(jet_table_store_t *store,
     active = active_index(store);
     previous = previous_index(store);
     sl = slot_at(store, active);
-    if (sl != NULL && !slot_intact(sl)) {
+    fst = (sl != NULL) ? check_stored(store, sl) : JET_TABLE_OK;
+    if (fst != JET_TABLE_OK) {
         active = JET_TABLE_NO_SLOT;
-        st = JET_TABLE_E_CORRUPT;
+        st = (st != JET_TABLE_OK) ? st : fst;
     }
     sl = slot_at(store, previous);
-    if (sl != NULL && !slot_intact(sl)) {
+    fst = (sl != NULL) ? check_stored(store, sl) : JET_TABLE_OK;
+    if (fst != JET_TABLE_OK) {
         previous = JET_TABLE_NO_SLOT;
-        st = JET_TABLE_E_CORRUPT;
+        st = (st != JET_TABLE_OK) ? st : fst;
     }
     if (active != active_index(store) || previous != previous_index(store)) {
         set_commit(store, active, previous);
@@ -735,12 +832,12 @@ static jet_table_status_t load_or_restore(jet_table_store_t *store, jet_schedule
 {
     const jet_table_slot_t *act;
 
-    if (jet_scheduler_load(sched, slot_edges(sl)) == JET_SCHED_OK) {
+    if (load_granted(store, sched, sl) == JET_SCHED_OK) {
         return JET_TABLE_OK;
     }
     act = slot_at(store, active_index(store));
     if (act != NULL) {
-        (void)jet_scheduler_load(sched, slot_edges(act));
+        (void)load_granted(store, sched, act);
     }
     return JET_TABLE_E_SCHEDULER;
 }
@@ -775,9 +872,10 @@ static jet_table_status_t activate(jet_table_store_t *store, jet_scheduler_t *sc
     if (!abort_running && jet_scheduler_state(sched) == JET_SCHED_RUNNING) {
         return JET_TABLE_E_BUSY;
     }
-    if (!slot_intact(sl)) {
+    st = check_stored(store, sl);
+    if (st != JET_TABLE_OK) {
         set_staged(store, JET_TABLE_NO_SLOT);
-        return JET_TABLE_E_CORRUPT;
+        return st;
     }
     if (sl->header.version <= store->version_floor) {
         set_staged(store, JET_TABLE_NO_SLOT);
@@ -816,6 +914,7 @@ jet_table_status_t jet_table_activate_abort(jet_table_store_t *store, jet_schedu
 jet_table_status_t jet_table_start(jet_table_store_t *store, jet_scheduler_t *sched, uint32_t now)
 {
     const jet_table_slot_t *act;
+    jet_table_status_t st;
 
     if (store == NULL || sched == NULL) {
         return JET_TABLE_E_NULL;
@@ -825,27 +924,26 @@ jet_table_status_t jet_table_start(jet_table_store_t *store, jet_scheduler_t *sc
         return JET_TABLE_E_BUSY;
     }
     act = slot_at(store, active_index(store));
-    if (act == NULL) {
-        jet_scheduler_abort(sched);
-        return JET_TABLE_E_NOT_STAGED;
+    st = (act != NULL) ? check_stored(store, act) : JET_TABLE_E_NOT_STAGED;
+    if (st == JET_TABLE_OK && (load_granted(store, sched, act) != JET_SCHED_OK ||
+                               jet_scheduler_start_granted(sched, now, &store->grant) != JET_SCHED_OK)) {
+        st = JET_TABLE_E_SCHEDULER;
     }
-    if (!slot_intact(act)) {
-        jet_scheduler_abort(sched); /* mask 0; nothing is started */
-        return JET_TABLE_E_CORRUPT;
+    if (st != JET_TABLE_OK) {
+        /* nothing of a table that failed is left to start, by any call */
+        revoke(store);
+        jet_scheduler_unload(sched);
     }
-    if (jet_scheduler_load(sched, slot_edges(act)) != JET_SCHED_OK ||
-        jet_scheduler_start(sched, now) != JET_SCHED_OK) {
-        return JET_TABLE_E_SCHEDULER;
-    }
-    return JET_TABLE_OK;
+    return st;
 }
 
-jet_table_status_t jet_table_scrub(const jet_table_store_t *store, jet_scheduler_t *sched)
+jet_table_status_t jet_table_scrub(jet_table_store_t *store, jet_scheduler_t *sched)
 {
     const jet_table_status_t st = jet_table_check_active(store);
 
-    if (st == JET_TABLE_E_CORRUPT) {
-        jet_scheduler_abort(sched); /* NULL-safe; RUNNING becomes ABORTED, jets closed */
+    if (st != JET_TABLE_OK && st != JET_TABLE_E_NULL) {
+        revoke(store);
+        jet_scheduler_unload(sched); /* NULL-safe; RUNNING becomes ABORTED, jets closed */
     }
     return st;
 }
@@ -867,9 +965,10 @@ jet_table_status_t jet_table_revert(jet_table_store_t *store, jet_scheduler_t *s
     if (jet_scheduler_state(sched) == JET_SCHED_RUNNING) {
         return JET_TABLE_E_BUSY;
     }
-    if (!slot_intact(prev)) {
+    st = check_stored(store, prev);
+    if (st != JET_TABLE_OK) {
         set_commit(store, active_index(store), JET_TABLE_NO_SLOT);
-        return JET_TABLE_E_CORRUPT;
+        return st;
     }
     st = load_or_restore(store, sched, prev);
     if (st != JET_TABLE_OK) {
@@ -890,7 +989,7 @@ jet_table_status_t jet_table_check_active(const jet_table_store_t *store)
     if (sl == NULL) {
         return JET_TABLE_E_NOT_STAGED;
     }
-    return slot_intact(sl) ? JET_TABLE_OK : JET_TABLE_E_CORRUPT;
+    return check_stored(store, sl);
 }
 
 jet_edges_t jet_table_active_edges(const jet_table_store_t *store)

@@ -17,11 +17,26 @@
  *     CRC over the decoded copy and that its version is newer than every
  *     version activated before (jet_table_activate, _activate_abort);
  *   - starts a maneuver only on an active table that still matches its CRC
- *     (jet_table_start), and aborts one whose table has been corrupted
- *     (jet_table_scrub);
+ *     and passes the limits in force (jet_table_start), and aborts one whose
+ *     table has been corrupted (jet_table_scrub);
  *   - reverts to the previous table (jet_table_revert).
  *
- * No failing call changes the active table or what the scheduler plays.
+ * No failing call changes the active table or what the scheduler plays,
+ * except that a failed check of a stored table stops it from being played.
+ *
+ * Re-validation. A stored table is checked again, against the limits in
+ * force, at every activation, start, scrub, revert and recovery: its CRC
+ * (E_CORRUPT), then rules 0, 9a, 10-13 and 15-20 (their statuses). The MAC
+ * is not recomputed (it was checked at staging and the CRC covers it).
+ *
+ * Only a validated table is played. The store loads the scheduler with a
+ * grant (jet_scheduler.h, "Grants"): jet_scheduler_start() refuses such a
+ * schedule, so a maneuver starts only through jet_table_start(), right after
+ * it has re-validated the table. Every failed check of the active table (at
+ * start or scrub) and every recovery revokes the grant: a RUNNING maneuver
+ * stops at its next tick with all jets closed, and what the scheduler held
+ * can never be started again. Firmware that ignores a status cannot fire a
+ * refused table.
  *
  * Persistence. The store may live in memory that survives a reset (retained
  * RAM, FRAM, MRAM): then jet_table_store_recover() after the reset finds the
@@ -190,6 +205,7 @@ typedef struct {
     jet_table_slot_t slot[JET_TABLE_SLOTS];
     uint32_t version_floor; /* newest version ever activated here; 0 if none */
     uint32_t commit;        /* JET_TABLE_COMMIT(active, previous): the one word that commits */
+    uint32_t grant;         /* the scheduler's grant word (jet_scheduler.h, "Grants") */
     uint8_t staged;         /* slot index or JET_TABLE_NO_SLOT */
 } jet_table_store_t;
 
@@ -262,8 +278,11 @@ jet_table_status_t jet_table_store_init_hooks(jet_table_store_t *store,
  * anew (function pointers from before a reset are not trusted), re-read the
  * floor (as _init_hooks; the floor never ends below a kept table's version).
  * A commit word that fails its check, or a kept table that fails its CRC, is
- * dropped (E_CORRUPT; the rest is kept). Running it again gives the same
- * result, also after a reset during the first run.
+ * dropped (E_CORRUPT; the rest is kept); so is a kept table that breaks the
+ * new limits (the status of the rule it breaks, e.g. E_UNAUTHENTICATED for a
+ * v1 table where authentication is now required). The first such status is
+ * returned. Revokes the scheduler's grant. Running it again gives the same
+ * tables, also after a reset during the first run.
  */
 jet_table_status_t jet_table_store_recover(jet_table_store_t *store,
                                            const jet_table_limits_t *limits,
@@ -283,14 +302,15 @@ void jet_table_discard_staged(jet_table_store_t *store);
 
 /*
  * Make the staged table active, in this order of checks:
- *   E_NULL, E_NOT_STAGED, E_BUSY (scheduler RUNNING), E_CORRUPT (staged copy
- *   fails its CRC re-check; it is dropped), E_VERSION_REPLAY (not newer than
+ *   E_NULL, E_NOT_STAGED, E_BUSY (scheduler RUNNING), E_CORRUPT or a rule's
+ *   status (the staged copy fails its re-check; it is dropped), E_VERSION_REPLAY (not newer than
  *   the floor; dropped), E_PERSIST (the floor write hook failed; nothing
  *   changed), E_SCHEDULER (jet_scheduler_load refused it; the active table is
  *   reloaded, the staged one kept, the floor stays raised).
  * The new floor is written through the hook before anything else changes.
- * On success the scheduler is loaded (IDLE) with the new table, the old
- * active table becomes the previous one and the version floor rises.
+ * On success the scheduler is loaded (IDLE, granted: start it with
+ * jet_table_start) with the new table, the old active table becomes the
+ * previous one and the version floor rises.
  */
 jet_table_status_t jet_table_activate(jet_table_store_t *store, jet_scheduler_t *sched);
 
@@ -305,30 +325,34 @@ jet_table_status_t jet_table_activate_abort(jet_table_store_t *store, jet_schedu
  * Start a maneuver on the active table at absolute tick `now`: E_NULL;
  * E_BUSY if the scheduler is RUNNING (which, as jet_scheduler_start, aborts
  * it); E_NOT_STAGED if no table is active; E_CORRUPT if the active copy no
- * longer matches its CRC (the scheduler is not started and commands all
- * jets closed); E_SCHEDULER if the scheduler refuses it. Loads the scheduler
- * with the active table first, so it plays exactly what was checked.
+ * longer matches its CRC, or the status of the rule it breaks under the
+ * limits in force; E_SCHEDULER if the scheduler refuses it. On any of the
+ * last three the grant is revoked and the scheduler unloaded (jets closed,
+ * nothing left to start). Loads the scheduler with the active table first,
+ * so it plays exactly what was checked.
  */
 jet_table_status_t jet_table_start(jet_table_store_t *store, jet_scheduler_t *sched, uint32_t now);
 
 /*
- * Periodic scrubbing: re-check the active table's CRC. OK; E_NOT_STAGED when
- * none is active; E_CORRUPT when it no longer matches, and then a RUNNING
- * maneuver is aborted (all jets closed) so a corrupted table is never played
- * on. Changes nothing in the store.
+ * Periodic scrubbing: re-check the active table (CRC and limits). OK;
+ * E_NOT_STAGED when none is active; E_CORRUPT when it no longer matches, or
+ * the rule it breaks. On anything but OK (and E_NULL) the grant is revoked
+ * and the scheduler unloaded: a RUNNING maneuver is aborted (all jets
+ * closed) and cannot be restarted. Changes no table in the store.
  */
-jet_table_status_t jet_table_scrub(const jet_table_store_t *store, jet_scheduler_t *sched);
+jet_table_status_t jet_table_scrub(jet_table_store_t *store, jet_scheduler_t *sched);
 
 /*
  * Swap the active and previous tables (scheduler not RUNNING): E_NULL,
- * E_NO_PREVIOUS, E_BUSY, E_CORRUPT (previous copy fails its CRC re-check; it
- * is dropped), E_SCHEDULER. The version floor does not go down: a table
+ * E_NO_PREVIOUS, E_BUSY, E_CORRUPT or a rule's status (the previous copy
+ * fails its re-check; it is dropped), E_SCHEDULER. The version floor does not go down: a table
  * re-uplinked after a revert must still be newer than any ever activated.
  */
 jet_table_status_t jet_table_revert(jet_table_store_t *store, jet_scheduler_t *sched);
 
-/* Re-check the active table's CRC: OK or E_CORRUPT (or E_NOT_STAGED when none
- * is active). Changes nothing; jet_table_scrub() also stops a maneuver. */
+/* Re-check the active table (CRC and limits): OK, E_CORRUPT or a rule's status
+ * (E_NOT_STAGED when none is active). Changes nothing; jet_table_scrub()
+ * also revokes and stops a maneuver. */
 jet_table_status_t jet_table_check_active(const jet_table_store_t *store);
 
 /* Accessors. Version 0 / count 0 / NULL when the slot is empty. */

@@ -410,6 +410,50 @@ static void test_null_arguments(void)
     TEST_ASSERT_EQUAL_INT(JET_SCHED_E_NULL, jet_scheduler_next_edge(&sched, NULL));
 }
 
+/* A granted schedule starts only with its grant, and not once revoked. */
+static void test_granted_schedule_starts_only_with_its_grant(void)
+{
+    uint32_t grant = 7u;
+    uint32_t other = 7u;
+    uint32_t at = 0u;
+
+    TEST_ASSERT_EQUAL_INT(JET_SCHED_OK, jet_scheduler_load_granted(&sched, view(pattern, ARRAY_LEN(pattern)), &grant));
+    TEST_ASSERT_EQUAL_INT(JET_SCHED_E_NOT_GRANTED, jet_scheduler_start(&sched, 0u));
+    TEST_ASSERT_EQUAL_INT(JET_SCHED_E_NOT_GRANTED, jet_scheduler_start_granted(&sched, 0u, &other));
+    TEST_ASSERT_EQUAL_INT(JET_SCHED_E_NULL, jet_scheduler_start_granted(&sched, 0u, NULL));
+    TEST_ASSERT_EQUAL_INT(JET_SCHED_IDLE, jet_scheduler_state(&sched));
+    TEST_ASSERT_EQUAL_HEX32(0u, jet_scheduler_tick(&sched, 0u));
+    TEST_ASSERT_EQUAL_INT(JET_SCHED_OK, jet_scheduler_start_granted(&sched, 100u, &grant));
+    TEST_ASSERT_EQUAL_HEX32(0x1u, jet_scheduler_tick(&sched, 100u));
+    TEST_ASSERT_EQUAL_INT(JET_SCHED_OK, jet_scheduler_next_edge(&sched, &at));
+    /* revoked mid-pulse: the next tick closes the jets and aborts */
+    grant = 8u;
+    TEST_ASSERT_EQUAL_INT(JET_SCHED_E_NOT_GRANTED, jet_scheduler_next_edge(&sched, &at));
+    TEST_ASSERT_EQUAL_HEX32(0u, jet_scheduler_tick(&sched, 101u));
+    TEST_ASSERT_EQUAL_INT(JET_SCHED_ABORTED, jet_scheduler_state(&sched));
+    TEST_ASSERT_EQUAL_INT(JET_SCHED_E_NOT_GRANTED, jet_scheduler_start_granted(&sched, 200u, &grant));
+    TEST_ASSERT_EQUAL_HEX32(0u, jet_scheduler_tick(&sched, 205u));
+    /* a plain load has no grant */
+    TEST_ASSERT_EQUAL_INT(JET_SCHED_OK, jet_scheduler_load(&sched, view(pattern, ARRAY_LEN(pattern))));
+    TEST_ASSERT_EQUAL_INT(JET_SCHED_E_NOT_GRANTED, jet_scheduler_start_granted(&sched, 0u, &grant));
+    TEST_ASSERT_EQUAL_INT(JET_SCHED_OK, jet_scheduler_start(&sched, 0u));
+}
+
+static void test_unload_closes_jets_and_leaves_nothing_to_start(void)
+{
+    load_and_start(pattern, ARRAY_LEN(pattern), 0u);
+    TEST_ASSERT_EQUAL_HEX32(0x1u, jet_scheduler_tick(&sched, 0u));
+    jet_scheduler_unload(&sched);
+    TEST_ASSERT_EQUAL_INT(JET_SCHED_ABORTED, jet_scheduler_state(&sched));
+    TEST_ASSERT_EQUAL_HEX32(0u, jet_scheduler_mask(&sched));
+    TEST_ASSERT_EQUAL_INT(JET_SCHED_E_NOT_LOADED, jet_scheduler_start(&sched, 10u));
+    TEST_ASSERT_EQUAL_HEX32(0u, jet_scheduler_tick(&sched, 10u));
+    setUp();
+    jet_scheduler_unload(&sched);
+    TEST_ASSERT_EQUAL_INT(JET_SCHED_IDLE, jet_scheduler_state(&sched));
+    jet_scheduler_unload(NULL);
+}
+
 /* ------------------------------------------------------------------------ */
 /* Randomized check against a reference model.                              */
 /* ------------------------------------------------------------------------ */
@@ -685,6 +729,8 @@ int main(void)
     RUN_TEST(test_load_or_start_while_running_refused_and_jets_closed);
     RUN_TEST(test_load_after_done_or_abort_goes_idle);
     RUN_TEST(test_null_arguments);
+    RUN_TEST(test_granted_schedule_starts_only_with_its_grant);
+    RUN_TEST(test_unload_closes_jets_and_leaves_nothing_to_start);
     RUN_TEST(test_random_schedules_match_reference_model);
     return UNITY_END();
 }

@@ -226,15 +226,14 @@ static void cut_everywhere(sequence_t seq, int cut_recovery_too)
     }
     /* Every write was cut at. Before the commit the old table survives, after
      * it the new one: one change of outcome, at the one word that commits
-     * (a revert writes nothing else, so its only cut is after the commit). */
+     * (a revert writes only the grant word before it, so it has two cuts). */
     TEST_ASSERT_TRUE(outcomes_new > 0);
-    TEST_ASSERT_EQUAL_INT(0, flips > 1);
+    TEST_ASSERT_TRUE(outcomes_old > 0);
+    TEST_ASSERT_EQUAL_INT(1, flips);
     if (seq != SEQ_REVERT) {
         TEST_ASSERT_TRUE(cuts >= (long)vector("valid")->edge_count + 3);
-        TEST_ASSERT_TRUE(outcomes_old > 0);
-        TEST_ASSERT_EQUAL_INT(1, flips);
     } else {
-        TEST_ASSERT_EQUAL_INT(1, (int)cuts);
+        TEST_ASSERT_EQUAL_INT(2, (int)cuts);
     }
 }
 

@@ -453,7 +453,7 @@ static void test_activated_table_is_what_the_scheduler_plays(void)
     TEST_ASSERT_EQUAL_UINT32(0u, jet_table_staged_version(&store));
     TEST_ASSERT_EQUAL_UINT32(5u, jet_table_version_floor(&store));
     TEST_ASSERT_EQUAL_INT(JET_SCHED_IDLE, jet_scheduler_state(&sched));
-    TEST_ASSERT_EQUAL_INT(JET_SCHED_OK, jet_scheduler_start(&sched, t0));
+    ASSERT_STATUS(JET_TABLE_OK, jet_table_start(&store, &sched, t0));
     for (i = 0u; i + 1u < v->edge_count; ++i) {
         TEST_ASSERT_EQUAL_HEX32(v->edges[i].mask, jet_scheduler_tick(&sched, t0 + v->edges[i].tick));
     }
@@ -465,7 +465,7 @@ static void test_activate_during_a_run_is_refused(void)
 {
     uint32_t mask;
     activate_base();
-    TEST_ASSERT_EQUAL_INT(JET_SCHED_OK, jet_scheduler_start(&sched, 1000u));
+    ASSERT_STATUS(JET_TABLE_OK, jet_table_start(&store, &sched, 1000u));
     mask = jet_scheduler_tick(&sched, 1000u);
     TEST_ASSERT_EQUAL_HEX32(0x5u, mask);
     stage_ok("valid");
@@ -487,7 +487,7 @@ static void test_activate_during_a_run_is_refused(void)
 static void test_abort_and_replace_during_a_run(void)
 {
     activate_base();
-    TEST_ASSERT_EQUAL_INT(JET_SCHED_OK, jet_scheduler_start(&sched, 0u));
+    ASSERT_STATUS(JET_TABLE_OK, jet_table_start(&store, &sched, 0u));
     TEST_ASSERT_EQUAL_HEX32(0x5u, jet_scheduler_tick(&sched, 10u));
     stage_ok("valid");
     ASSERT_STATUS(JET_TABLE_OK, jet_table_activate_abort(&store, &sched));
@@ -501,7 +501,7 @@ static void test_abort_and_replace_with_corrupt_staged_keeps_running(void)
 {
     activate_base();
     stage_ok("valid");
-    TEST_ASSERT_EQUAL_INT(JET_SCHED_OK, jet_scheduler_start(&sched, 0u));
+    ASSERT_STATUS(JET_TABLE_OK, jet_table_start(&store, &sched, 0u));
     TEST_ASSERT_EQUAL_HEX32(0x5u, jet_scheduler_tick(&sched, 10u));
     store.slot[store.staged].edge[3].mask ^= 0x1u; /* a RAM upset in the staged copy */
     take_snapshot();
@@ -573,7 +573,7 @@ static void test_revert_to_previous_and_back(void)
     stage_ok("valid");
     ASSERT_STATUS(JET_TABLE_OK, jet_table_activate(&store, &sched));
     /* not during a run */
-    TEST_ASSERT_EQUAL_INT(JET_SCHED_OK, jet_scheduler_start(&sched, 0u));
+    ASSERT_STATUS(JET_TABLE_OK, jet_table_start(&store, &sched, 0u));
     take_snapshot();
     ASSERT_STATUS(JET_TABLE_E_BUSY, jet_table_revert(&store, &sched));
     assert_unchanged("revert while running");
@@ -691,6 +691,114 @@ static void test_scrub_aborts_a_maneuver_whose_table_is_corrupted(void)
     setUp();
     ASSERT_STATUS(JET_TABLE_E_NOT_STAGED, jet_table_scrub(&store, &sched));
     ASSERT_STATUS(JET_TABLE_E_NULL, jet_table_scrub(NULL, &sched));
+}
+
+/* ---- a table that failed validation never plays ----------------------- */
+
+/* Firmware that ignores a status and starts the scheduler itself: nothing
+ * may fire, now or on any later tick. */
+static void assert_scheduler_start_fires_nothing(const char *what)
+{
+    uint32_t t;
+    (void)jet_scheduler_start(&sched, 1000u);
+    for (t = 1000u; t < 1500u; t += 5u) {
+        TEST_ASSERT_EQUAL_HEX32_MESSAGE(0u, jet_scheduler_tick(&sched, t), what);
+    }
+    TEST_ASSERT_TRUE_MESSAGE(jet_scheduler_state(&sched) != JET_SCHED_RUNNING, what);
+}
+
+static void test_refused_start_leaves_nothing_to_start(void)
+{
+    activate_base();
+    active_slot()->edge[0].mask = 0x3u; /* opposing jets 0 and 1 */
+    ASSERT_STATUS(JET_TABLE_E_CORRUPT, jet_table_start(&store, &sched, 0u));
+    assert_scheduler_start_fires_nothing("jet_scheduler_start after a refused jet_table_start");
+}
+
+static void test_scrubbed_table_cannot_be_restarted(void)
+{
+    activate_base();
+    ASSERT_STATUS(JET_TABLE_OK, jet_table_start(&store, &sched, 0u));
+    TEST_ASSERT_EQUAL_HEX32(0x5u, jet_scheduler_tick(&sched, 10u));
+    active_slot()->edge[0].mask = 0x3u;
+    ASSERT_STATUS(JET_TABLE_E_CORRUPT, jet_table_scrub(&store, &sched));
+    assert_scheduler_start_fires_nothing("jet_scheduler_start after a scrub found E_CORRUPT");
+}
+
+/* The store loads the scheduler on activation; a RAM upset after it, with
+ * no check in between, must not be played by a direct start. */
+static void test_only_the_store_starts_what_it_loaded(void)
+{
+    activate_base();
+    active_slot()->edge[0].mask = 0x3u;
+    TEST_ASSERT_EQUAL_INT(JET_SCHED_E_NOT_GRANTED, jet_scheduler_start(&sched, 0u));
+    assert_scheduler_start_fires_nothing("jet_scheduler_start of a table the store loaded");
+}
+
+/* Recovery, at run time: a maneuver still running on the old limits' table stops. */
+static void test_recovery_revokes_a_running_maneuver(void)
+{
+    const jet_vector_stricter_t *x = &jet_vector_stricter[0];
+    activate_base();
+    ASSERT_STATUS(JET_TABLE_OK, jet_table_start(&store, &sched, 0u));
+    TEST_ASSERT_EQUAL_HEX32(0x5u, jet_scheduler_tick(&sched, 10u));
+    ASSERT_STATUS_MSG(x->status, jet_table_store_recover(&store, &x->limits, NULL), x->name);
+    TEST_ASSERT_EQUAL_HEX32(0u, jet_scheduler_tick(&sched, 11u));
+    TEST_ASSERT_EQUAL_INT(JET_SCHED_ABORTED, jet_scheduler_state(&sched));
+    assert_scheduler_start_fires_nothing(x->name);
+}
+
+/* Each set of stricter limits refuses the stored table at recovery (it is
+ * dropped) and at start (limits changed in place, e.g. by an upset). */
+static void test_stored_table_is_rechecked_against_the_limits_in_force(void)
+{
+    uint32_t i;
+    for (i = 0u; i < JET_VECTOR_STRICTER_COUNT; ++i) {
+        const jet_vector_stricter_t *x = &jet_vector_stricter[i];
+        setUp();
+        activate_base();
+        ASSERT_STATUS_MSG(JET_TABLE_OK, jet_table_check_limits(&x->limits), x->name);
+        ASSERT_STATUS_MSG(x->status, jet_table_store_recover(&store, &x->limits, NULL), x->name);
+        TEST_ASSERT_EQUAL_UINT32_MESSAGE(0u, jet_table_active_version(&store), x->name);
+        TEST_ASSERT_EQUAL_UINT32_MESSAGE(4u, jet_table_version_floor(&store), x->name);
+        ASSERT_STATUS_MSG(JET_TABLE_E_NOT_STAGED, jet_table_start(&store, &sched, 0u), x->name);
+        assert_scheduler_start_fires_nothing(x->name);
+
+        setUp();
+        activate_base();
+        store.limits = x->limits;
+        ASSERT_STATUS_MSG(x->status, jet_table_start(&store, &sched, 0u), x->name);
+        assert_scheduler_start_fires_nothing(x->name);
+        ASSERT_STATUS_MSG(x->status, jet_table_scrub(&store, &sched), x->name);
+        store.limits = jet_vector_limits;
+        ASSERT_STATUS_MSG(JET_TABLE_OK, jet_table_start(&store, &sched, 0u), x->name);
+        TEST_ASSERT_EQUAL_HEX32_MESSAGE(0x5u, jet_scheduler_tick(&sched, 0u), x->name);
+    }
+}
+
+/* The previous table is re-checked too: it is dropped at recovery and a
+ * revert to it is refused. */
+static void test_revert_rechecks_the_previous_table(void)
+{
+    const jet_vector_stricter_t *x = &jet_vector_stricter[0]; /* base_v4 breaks it, `valid` too */
+    jet_table_limits_t lim = jet_vector_limits;
+    activate_base();
+    stage_ok("valid");
+    ASSERT_STATUS(JET_TABLE_OK, jet_table_activate(&store, &sched));
+    ASSERT_STATUS(x->status, jet_table_store_recover(&store, &x->limits, NULL));
+    TEST_ASSERT_EQUAL_UINT32(0u, jet_table_active_version(&store));
+    TEST_ASSERT_EQUAL_UINT32(0u, jet_table_previous_version(&store));
+    ASSERT_STATUS(JET_TABLE_E_NO_PREVIOUS, jet_table_revert(&store, &sched));
+    /* the same with the limits changed in place */
+    setUp();
+    activate_base();
+    stage_ok("valid");
+    ASSERT_STATUS(JET_TABLE_OK, jet_table_activate(&store, &sched));
+    lim.spacecraft_id = 43u;
+    store.limits = lim;
+    ASSERT_STATUS(JET_TABLE_E_SPACECRAFT, jet_table_revert(&store, &sched));
+    TEST_ASSERT_EQUAL_UINT32(0u, jet_table_previous_version(&store));
+    assert_scheduler_start_fires_nothing("revert to a table the limits refuse");
 }
 
 /* ---- limits that fit every thruster configuration --------------------- */
@@ -942,6 +1050,12 @@ int main(void)
     RUN_TEST(test_start_plays_the_checked_active_table);
     RUN_TEST(test_start_refuses_a_corrupted_active_table);
     RUN_TEST(test_scrub_aborts_a_maneuver_whose_table_is_corrupted);
+    RUN_TEST(test_refused_start_leaves_nothing_to_start);
+    RUN_TEST(test_scrubbed_table_cannot_be_restarted);
+    RUN_TEST(test_only_the_store_starts_what_it_loaded);
+    RUN_TEST(test_recovery_revokes_a_running_maneuver);
+    RUN_TEST(test_stored_table_is_rechecked_against_the_limits_in_force);
+    RUN_TEST(test_revert_rechecks_the_previous_table);
     RUN_TEST(test_twenty_opposing_pairs_fit);
     RUN_TEST(test_floor_is_written_before_activation_and_survives_reset);
     RUN_TEST(test_floor_write_failure_refuses_activation);

@@ -183,7 +183,7 @@ int main(void)
         /* Outside the tick handler: a corrupted table is never played on. The
          * handler may preempt this; its tick then sees ABORTED at the latest
          * on its next call, and commands the jets closed. */
-        if (jet_table_scrub(&fw_store, &fw_sched) == JET_TABLE_E_CORRUPT) {
+        if (jet_table_scrub(&fw_store, &fw_sched) != JET_TABLE_OK) {
             corrupted = 1;
         }
     }

@@ -267,6 +267,43 @@ def build_vectors() -> list[Vector]:
     return v
 
 
+@dataclass(frozen=True)
+class Stricter:
+    """Limits a store may be recovered with after base_v4 was activated under
+    LIMITS: the stored table must then be refused with ``status``."""
+
+    name: str
+    limits: T.OnboardLimits
+    status: str
+
+
+def build_stricter() -> list[Stricter]:
+    """One set of stricter limits per rule a stored table is re-checked against
+    (at recovery and at every start); each status is what validate() gives
+    the base_v4 image under those limits."""
+    s = [
+        Stricter("forbidden_pair_0_2", replace(LIMITS, forbidden_pairs=LIMITS.forbidden_pairs + ((0, 2),)),
+                 "E_OPPOSING_JETS"),
+        Stricter("jet_count_1", replace(LIMITS, jet_count=1, allowed_masks=(0x1,), forbidden_pairs=()),
+                 "E_JET_INDEX"),
+        Stricter("thruster_config_4", replace(LIMITS, thruster_config_id=4), "E_THRUSTER_CONFIG"),
+        Stricter("spacecraft_43", replace(LIMITS, spacecraft_id=43), "E_SPACECRAFT"),
+        Stricter("table_id_8", replace(LIMITS, table_id=8), "E_TABLE_ID"),
+        Stricter("tick_rate_100", replace(LIMITS, tick_rate_hz=100), "E_TICK_RATE"),
+        Stricter("max_edges_8", replace(LIMITS, max_edges=8), "E_TOO_MANY_EDGES"),
+        Stricter("max_duration_5", replace(LIMITS, max_duration_ticks=5), "E_DURATION"),
+        Stricter("mask_0xa_not_allowed", replace(LIMITS, allowed_masks=(0x1, 0x2, 0x4, 0x8, 0x5)), "E_MASK"),
+        Stricter("min_on_50", replace(LIMITS, min_on_ticks=50), "E_MIN_ON"),
+        Stricter("min_off_250", replace(LIMITS, min_off_ticks=250), "E_MIN_OFF"),
+        Stricter("require_authentication", LIMITS_AUTH, "E_UNAUTHENTICATED"),
+    ]
+    base = T.encode(_table(version=BASE_VERSION))
+    for x in s:
+        got = T.validate(base, x.limits, 0, KEY)
+        assert got == x.status, f"stricter limits {x.name}: validate() gives {got}, listed {x.status}"
+    return s
+
+
 # --------------------------------------------------------------------------
 # Writers
 # --------------------------------------------------------------------------
@@ -298,7 +335,8 @@ def _c_limits(name: str, L: T.OnboardLimits) -> list[str]:
         f"    {L.jet_count}u, /* jet_count */",
         "    { " + ", ".join(_c_u32(m) for m in L.allowed_masks) + " }, /* allowed_mask */",
         f"    {len(L.allowed_masks)}u, /* allowed_mask_count */",
-        "    { " + ", ".join(f"{{ {a}u, {b}u }}" for a, b in L.forbidden_pairs) + " }, /* forbidden_pair */",
+        # C99 has no empty initializer: no pair is one zero pair, not counted
+        "    { " + (", ".join(f"{{ {a}u, {b}u }}" for a, b in L.forbidden_pairs) or "{ 0u, 0u }") + " }, /* forbidden_pair */",
         f"    {len(L.forbidden_pairs)}u, /* forbidden_pair_count */",
         f"    {L.min_on_ticks}u, /* min_on_ticks */",
         f"    {L.min_off_ticks}u, /* min_off_ticks */",
@@ -308,7 +346,12 @@ def _c_limits(name: str, L: T.OnboardLimits) -> list[str]:
     ]
 
 
-def render_c_header(vectors: list[Vector]) -> str:
+def _c_stricter(x: Stricter) -> list[str]:
+    body = _c_limits("", x.limits)[1:-1]
+    return [f'    {{ "{x.name}", {{', *["    " + line for line in body], f"    }}, JET_TABLE_{x.status} }},"]
+
+
+def render_c_header(vectors: list[Vector], stricter: list[Stricter]) -> str:
     out = [
         f"/* jet_table_vectors.h - {_BANNER}. */",
         "#ifndef JET_TABLE_VECTORS_H",
@@ -400,6 +443,18 @@ def render_c_header(vectors: list[Vector]) -> str:
         "    return NULL;",
         "}",
         "",
+        "/* Stricter limits than jet_vector_limits, and the status with which a store",
+        " * recovered with them must refuse base_v4 (activated under jet_vector_limits). */",
+        "typedef struct {",
+        "    const char *name;",
+        "    jet_table_limits_t limits;",
+        "    jet_table_status_t status;",
+        "} jet_vector_stricter_t;",
+        f"#define JET_VECTOR_STRICTER_COUNT {len(stricter)}u",
+        "static const jet_vector_stricter_t jet_vector_stricter[JET_VECTOR_STRICTER_COUNT] = {",
+        *[line for x in stricter for line in _c_stricter(x)],
+        "};",
+        "",
         "/* The limits a vector is checked against. */",
         "static inline const jet_table_limits_t *jet_vector_limits_of(const jet_vector_t *v)",
         "{",
@@ -463,7 +518,7 @@ def write_vectors(outdir: str | Path) -> list[Vector]:
     key_file = outdir / "key.toml"
     if not key_file.exists() or T.load_key(key_file) != KEY:
         T.write_key(key_file, KEY)
-    _write_if_changed(outdir / "jet_table_vectors.h", render_c_header(vectors).encode())
+    _write_if_changed(outdir / "jet_table_vectors.h", render_c_header(vectors, build_stricter()).encode())
     return vectors
 
 
