@@ -207,6 +207,15 @@ jet_add_unity_test(NAME test_store_faults
   INCLUDE_DIRS "${JETSHAPE_TABLE_VECTORS_DIR}"
   LABELS table)
 target_compile_definitions(test_store_faults PRIVATE JET_TABLE_FAULT_INJECTION)
+# Random sequences of store and scheduler calls, upsets and power cuts: no
+# table that failed validation is played (the driver fuzz/fuzz_store.c runs).
+jet_add_unity_test(NAME test_store_sequences
+  SOURCES test_store_sequences.c "${CMAKE_CURRENT_SOURCE_DIR}/../fuzz/store_sequence.c"
+          "${CMAKE_CURRENT_SOURCE_DIR}/../firmware/jet_table.c"
+          "${JETSHAPE_TABLE_VECTORS_DIR}/jet_table_vectors.h"
+  INCLUDE_DIRS "${JETSHAPE_TABLE_VECTORS_DIR}" "${CMAKE_CURRENT_SOURCE_DIR}/../fuzz"
+  LABELS table scheduler)
+target_compile_definitions(test_store_sequences PRIVATE JET_TABLE_FAULT_INJECTION)
 # Authenticated images through the mbed TLS adapter (libmbedtls-dev).
 if(TARGET jetshape_auth_mbedtls)
   jet_add_unity_test(NAME test_auth

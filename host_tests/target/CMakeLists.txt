@@ -113,6 +113,8 @@ endfunction()
 #                       no file I/O on the target
 #   test_store_faults.c - the same vectors, jet_table.c compiled in with its
 #                       fault hook: power loss at every write of the store
+#   test_store_sequences.c - random store/scheduler call sequences with
+#                       upsets and power cuts (fuzz/store_sequence.c)
 #   test_auth.c       - host only: needs mbed TLS, which a firmware builds and
 #                       links itself (the target here has none)
 #   test_table_tool.c - a host command-line tool (files, argv), not a Unity
@@ -154,6 +156,12 @@ if(_jet_vec_python)
     INCLUDE_DIRS "${_jet_vec_dir}"
     LABELS table)
   target_compile_definitions(target_test_store_faults PRIVATE JET_TABLE_FAULT_INJECTION)
+  jet_add_target_test(NAME target_test_store_sequences
+    SOURCES "${_jet_host_tests}/test_store_sequences.c" "${_jet_root}/fuzz/store_sequence.c"
+            "${_jet_root}/firmware/jet_table.c" "${_jet_vec_dir}/jet_table_vectors.h"
+    INCLUDE_DIRS "${_jet_vec_dir}" "${_jet_root}/fuzz"
+    LABELS table scheduler)
+  target_compile_definitions(target_test_store_sequences PRIVATE JET_TABLE_FAULT_INJECTION)
 else()
   message(WARNING "jetshape: no Python 3.11 for the table-image vectors; "
                   "target_test_table is not built (give -DJETSHAPE_PYTHON=...)")
