@@ -26,6 +26,7 @@
 #define JET_TABLE_RECORD_LEN 8u
 #define JET_TABLE_MAC_LEN 32u /* v2 only */
 #define JET_TABLE_CRC_LEN 4u
+#define JET_AUTH_KEY_MIN_LEN 32u /* shortest key a MAC hook may use */
 
 /* Header field offsets (big-endian); 44 is `reserved` in v1, `key_id` in v2. */
 #define JET_TABLE_OFF_MAGIC 0u

@@ -157,6 +157,12 @@ static void test_adapter_reproduces_rfc4231(void)
         k.secret = key;
         r.key = &k;
         r.count = 1u;
+        if (k.secret_len < JET_AUTH_KEY_MIN_LEN) {
+            /* cases 1-5: keys of 4 to 25 bytes, shorter than any key jetshape makes */
+            TEST_ASSERT_EQUAL_INT_MESSAGE(JET_AUTH_E_FAILED,
+                                          jet_auth_mbedtls_hmac(&r, k.key_id, data, t->data_len, mac), msg);
+            continue;
+        }
         TEST_ASSERT_EQUAL_INT_MESSAGE(JET_AUTH_OK,
                                       jet_auth_mbedtls_hmac(&r, k.key_id, data, t->data_len, mac), msg);
         TEST_ASSERT_EQUAL_HEX8_ARRAY_MESSAGE(t->mac, mac, t->mac_len, msg);
@@ -172,6 +178,35 @@ static void test_adapter_refuses_bad_arguments(void)
     TEST_ASSERT_EQUAL_INT(JET_AUTH_E_FAILED, jet_auth_mbedtls_hmac(NULL, 9u, buf, 4u, mac));
     TEST_ASSERT_EQUAL_INT(JET_AUTH_E_FAILED, jet_auth_mbedtls_hmac((void *)&ring, 9u, NULL, 4u, mac));
     TEST_ASSERT_EQUAL_INT(JET_AUTH_E_UNKNOWN_KEY, jet_auth_mbedtls_hmac((void *)&empty, 9u, buf, 4u, mac));
+}
+
+/* An on-board key of 0 bytes (an empty key store) or fewer than 32 is refused,
+ * and an image "authenticated" under it is not accepted. */
+static void test_adapter_refuses_a_short_key(void)
+{
+    static const uint8_t secret[JET_AUTH_KEY_MIN_LEN] = { 0 };
+    const uint32_t lengths[3] = { 0u, 1u, JET_AUTH_KEY_MIN_LEN - 1u };
+    uint8_t mac[JET_AUTH_MAC_LEN];
+    uint32_t i;
+
+    for (i = 0u; i < 3u; ++i) {
+        const jet_auth_key_t k = { 9u, secret, lengths[i] };
+        const jet_auth_keyring_t r = { &k, 1u };
+        jet_auth_t a;
+        uint8_t img[JET_TABLE_IMAGE_MAX];
+        size_t n = jet_vector_valid_as(5u, img, sizeof img);
+
+        TEST_ASSERT_EQUAL_INT(JET_AUTH_E_FAILED, jet_auth_mbedtls_hmac((void *)&r, 9u, buf, 4u, mac));
+        a.mac = jet_auth_mbedtls_hmac;
+        a.ctx = (void *)&r;
+        a.sign_key_id = 9u;
+        ASSERT_STATUS(JET_TABLE_E_MAC, jet_table_sign(&a, 9u, img, n, sizeof img, &n));
+    }
+    {
+        const jet_auth_key_t k = { 9u, secret, JET_AUTH_KEY_MIN_LEN };
+        const jet_auth_keyring_t r = { &k, 1u };
+        TEST_ASSERT_EQUAL_INT(JET_AUTH_OK, jet_auth_mbedtls_hmac((void *)&r, 9u, buf, 4u, mac));
+    }
 }
 
 /* ---- constant-time compare -------------------------------------------- */
@@ -367,6 +402,7 @@ int main(void)
     UNITY_BEGIN();
     RUN_TEST(test_adapter_reproduces_rfc4231);
     RUN_TEST(test_adapter_refuses_bad_arguments);
+    RUN_TEST(test_adapter_refuses_a_short_key);
     RUN_TEST(test_equal_tells_every_byte_and_bit);
     RUN_TEST(test_every_vector_gets_its_status_with_the_key);
     RUN_TEST(test_c_encoder_and_signer_reproduce_the_v2_vectors);

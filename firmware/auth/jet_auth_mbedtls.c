@@ -75,7 +75,8 @@ jet_auth_status_t jet_auth_mbedtls_hmac(void *ctx, uint32_t key_id, const uint8_
     if (key == NULL) {
         return JET_AUTH_E_UNKNOWN_KEY;
     }
-    if (key->secret == NULL) {
+    /* A short or empty key (an unprovisioned key store) would make MACs anyone can forge. */
+    if (key->secret == NULL || key->secret_len < JET_AUTH_KEY_MIN_LEN) {
         return JET_AUTH_E_FAILED;
     }
     for (i = 0u; i < BLOCK; ++i) {

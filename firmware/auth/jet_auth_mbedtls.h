@@ -23,7 +23,8 @@
 typedef struct {
     uint32_t key_id;
     const uint8_t *secret;
-    size_t secret_len; /* any length; RFC 2104 hashes keys longer than 64 bytes */
+    size_t secret_len; /* at least JET_AUTH_KEY_MIN_LEN (32; shorter: JET_AUTH_E_FAILED);
+                          RFC 2104 hashes keys longer than 64 bytes */
 } jet_auth_key_t;
 
 typedef struct {

@@ -31,6 +31,9 @@ RECORD_LEN = 8
 MAC_LEN = 32  # HMAC-SHA-256
 CRC_LEN = 4
 MIN_IMAGE_LEN = HEADER_LEN + CRC_LEN  # 52: a v1 image with no record
+# HMAC keys: at least the hash's output (RFC 2104 section 3), at most its block.
+KEY_MIN_BYTES = 32
+KEY_MAX_BYTES = 64
 
 # Header fields: (name, offset, size in bytes), big-endian. Offset 44 is
 # `reserved` (must be 0) in v1 and `key_id` in v2.
@@ -147,6 +150,7 @@ def c_header() -> str:
         _define("JET_TABLE_RECORD_LEN", RECORD_LEN, "", 0),
         _define("JET_TABLE_MAC_LEN", MAC_LEN, "v2 only", 0),
         _define("JET_TABLE_CRC_LEN", CRC_LEN, "", 0),
+        _define("JET_AUTH_KEY_MIN_LEN", KEY_MIN_BYTES, "shortest key a MAC hook may use", 0),
         "",
         "/* Header field offsets (big-endian); 44 is `reserved` in v1, `key_id` in v2. */",
     ]

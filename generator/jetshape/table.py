@@ -90,9 +90,8 @@ STATUS_DESCRIPTIONS = {name: C.STATUS_DESCRIPTIONS[name] for name in C.VALIDATIO
 STORE_STATUSES = C.STORE_STATUSES
 VALIDATION_STATUSES = C.VALIDATION_STATUSES
 
-# HMAC keys: at least the hash's output (RFC 2104 section 3), at most its block.
-KEY_MIN_BYTES = 32
-KEY_MAX_BYTES = 64
+KEY_MIN_BYTES = C.KEY_MIN_BYTES
+KEY_MAX_BYTES = C.KEY_MAX_BYTES
 
 class TableImageError(ValueError):
     """An image broke a rule; ``status`` is the rule's status name."""

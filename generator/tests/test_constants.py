@@ -24,6 +24,7 @@ def test_c_header_defines_every_number():
     for name, off, _ in C.HEADER_FIELDS:
         assert value[f"JET_TABLE_OFF_{name.upper()}"] == off
     assert value["JET_TABLE_DEFAULT_MAX_PAIRS"] == 16 * 16
+    assert value["JET_AUTH_KEY_MIN_LEN"] == table.KEY_MIN_BYTES == 32
     names = re.findall(r"^\s+X\((\w+)\)", HEADER.read_text(), re.M)
     assert tuple(names) == C.STATUS_NAMES
 
