@@ -5,7 +5,8 @@
 #   # configure with -Djetshape_DIR="$(jetshape --cmake-dir)"
 #   find_package(jetshape 0.1 CONFIG REQUIRED [COMPONENTS mps2_an386])
 #   add_executable(fw main.c)
-#   jetshape_add_table(fw SPEC slew.toml [PREFIX <p>] [OUTPUT_DIR <dir>] [ALLOW_UNCERTIFIED])
+#   jetshape_add_table(fw SPEC slew.toml [PREFIX <p>] [OUTPUT_DIR <dir>] [ALLOW_UNCERTIFIED]
+#                      [REQUIRE_AUTHENTICATION])
 #
 # `jetshape --cmake-dir` (or `python -m jetshape --cmake-dir`) prints this
 # folder: inside the installed package, or firmware/cmake/ of a checkout with
@@ -38,6 +39,10 @@
 #               time-optimal (or is slower than the LP bound): the table then
 #               has <PREFIX>_CERTIFIED 0 in <p>_config.h. Without it such a
 #               spec fails the build with the generator's message naming it.
+#   REQUIRE_AUTHENTICATION  <PREFIX>_TABLE_LIMITS(...) in <p>_config.h accept
+#               only authenticated (v2) images (generate
+#               --require-authentication), as [output] require_authentication
+#               = true in the spec does.
 #
 # Which Python runs the generator (cache variable JETSHAPE_PYTHON), first hit:
 #   1. -DJETSHAPE_PYTHON=...
@@ -136,7 +141,7 @@ endforeach()
 
 # ------------------------------------------------------ the build step
 function(jetshape_add_table target)
-  cmake_parse_arguments(PARSE_ARGV 1 J "ALLOW_UNCERTIFIED" "SPEC;PREFIX;OUTPUT_DIR" "")
+  cmake_parse_arguments(PARSE_ARGV 1 J "ALLOW_UNCERTIFIED;REQUIRE_AUTHENTICATION" "SPEC;PREFIX;OUTPUT_DIR" "")
   if(J_UNPARSED_ARGUMENTS)
     message(FATAL_ERROR "jetshape_add_table: unknown arguments ${J_UNPARSED_ARGUMENTS}")
   endif()
@@ -193,6 +198,9 @@ function(jetshape_add_table target)
   set(allow "")
   if(J_ALLOW_UNCERTIFIED)
     set(allow --allow-uncertified)
+  endif()
+  if(J_REQUIRE_AUTHENTICATION)
+    list(APPEND allow --require-authentication)
   endif()
   add_custom_command(
     OUTPUT ${outputs}

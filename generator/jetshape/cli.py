@@ -149,15 +149,21 @@ class GenerateCommand:
         s.add_argument("--shrink-envelope", action="store_true",
                        help="with [onboard]: where the envelope check fails, generate for the largest verified box"
                             " instead of failing (exit 3), and say so")
+        s.add_argument("--require-authentication", action="store_true",
+                       help="<PREFIX>_TABLE_LIMITS accept only authenticated (v2) images, as output.require_authentication = true")
         add_solve_options(s)
 
     @staticmethod
     def run(args) -> int:
+        from dataclasses import replace
+
         from . import codegen
 
         outputs.check_folder(args.output)
-        solved = solved_spec(args, generation=True)
-        files, verification = codegen.generate(*solved, shrink_envelope=args.shrink_envelope,
+        spec, solution = solved_spec(args, generation=True)
+        if args.require_authentication:
+            spec = replace(spec, require_authentication=True)
+        files, verification = codegen.generate(spec, solution, shrink_envelope=args.shrink_envelope,
                                                bound=False if args.no_bound else None)
         if verification is not None:
             report_envelope(verification)
@@ -189,6 +195,7 @@ class UplinkCommand:
 
     @staticmethod
     def run(args) -> int:
+        from .spec import load
         from .uplink import write_uplink
 
         outputs.check_file(args.output, [args.spec])
@@ -197,6 +204,9 @@ class UplinkCommand:
             if outputs.same_file(args.limits_out, args.output):
                 raise OutputError(args.limits_out, "is also the image (-o); give another file")
         key = _key(args.key_file)  # a bad key file is refused before the solve
+        if key is None and load(args.spec).require_authentication:
+            raise SpecError("--key-file", f"is required: {args.spec} sets output.require_authentication = true "
+                                          "(the spacecraft takes only authenticated images)")
         solved = solved_spec(args, generation=True)
         try:
             schedule = write_uplink(*solved, args.output, spacecraft_id=args.spacecraft_id,
@@ -241,7 +251,12 @@ def _inspect_text(path: str, size: int, found: table.Inspection, out) -> None:
             print(f"  {i:5d}  {t:10d}  {m:#010x}  {_open_jets(m)}", file=out)
     elif found.edge_count is not None:
         print(f"  not decoded        {found.edge_count} edges, more than any table store holds ({table.CAP_MAX_EDGES})", file=out)
-    checked = "all on-board rules" if found.all_rules else "format rules 1-8 only (no --limits)"
+    if found.all_rules:
+        checked = "all on-board rules"
+    elif found.key_used:
+        checked = "format rules 1-8 and authentication 9a-9c (no --limits)"
+    else:
+        checked = "format rules 1-8 only (no --limits)"
     print(f"  checked            {checked}", file=out)
     print(f"  status             {found.status}: {found.reason}", file=out)
 
@@ -254,7 +269,7 @@ def _inspect_json(path: str, size: int, found: table.Inspection) -> dict:
         "valid": found.status == "OK",
         "status": found.status,
         "reason": found.reason,
-        "checked": "all" if found.all_rules else "format",
+        "checked": "all" if found.all_rules else ("format+auth" if found.key_used else "format"),
         "crc32": f"{found.crc_trailer:#010x}" if found.crc_trailer is not None else None,
         "table": found.image.summary_dict() if found.image is not None else None,
     }
@@ -275,8 +290,8 @@ class InspectCommand:
         s.add_argument("--limits", help="on-board limits (JSON or TOML); without it only the format rules 1-8 are checked")
         s.add_argument("--active-version", type=_u32, default=0,
                        help=f"version floor, {U32}: the image must be newer (default 0)")
-        s.add_argument("--key-file", help="the spacecraft's key (docs/table-format.md, \"Key files\"; `jetshape keygen` makes one): checks the MAC of an "
-                                          "authenticated (v2) image, with --limits")
+        s.add_argument("--key-file", help="the spacecraft's key (docs/table-format.md, \"Key files\"; `jetshape keygen` makes one): the image must be "
+                                          "authenticated (v2) with it, with or without --limits (a v1 image is E_UNAUTHENTICATED)")
         s.add_argument("--json", action="store_true", help="print JSON")
 
     @staticmethod

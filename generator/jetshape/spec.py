@@ -155,6 +155,7 @@ SCHEMA: dict[str, dict[str, Field]] = {
     },
     "output": {
         "prefix": Field("name", "C prefix of every generated file and symbol: lower case letters, digits, _", required=True),
+        "require_authentication": Field("bool", "the on-board limits `generate` and `uplink` write accept only authenticated (v2) images; `uplink` then needs --key-file", default=False),
     },
 }
 
@@ -226,6 +227,7 @@ class Spec:
     timing: Timing | None = None  # [timing]; needed by `generate`
     jets: Jets | None = None  # [jets]; needed by `generate`
     prefix: str | None = None  # [output].prefix; needed by `generate`
+    require_authentication: bool = False  # [output].require_authentication: the on-board limits refuse v1 images
     onboard: Onboard | None = None  # [onboard]; when present `generate` also writes the re-solver
     bound: bool = True  # [solver].bound: check the solution against the LP bound on the least time
     bound_pieces: int = 800  # [solver].bound_pieces
@@ -646,6 +648,7 @@ def parse(doc: dict, source: str = "<spec>") -> Spec:
         timing=_timing(sections["timing"]) if "timing" in sections else None,
         jets=_jets(sections["jets"], actuator["type"]) if "jets" in sections else None,
         prefix=_prefix(sections["output"]) if "output" in sections else None,
+        require_authentication="output" in sections and sections["output"]["require_authentication"],
         onboard=_onboard(sections["onboard"], plant) if "onboard" in sections else None,
         band=band,
         max_vibration=max_vibration,

@@ -35,7 +35,7 @@ import secrets
 import stat
 import tomllib
 import zlib
-from dataclasses import MISSING, asdict, dataclass, field, fields
+from dataclasses import MISSING, asdict, dataclass, field, fields, replace
 from pathlib import Path
 from typing import Iterable
 
@@ -552,11 +552,11 @@ class OnboardLimits:
         return [message for _, message in self._problems()]
 
 
-def _mac_status(data, h: _Header, limits: OnboardLimits, key: TableKey | None) -> tuple[str, str]:
+def _mac_status(data, h: _Header, require_authentication: bool, key: TableKey | None) -> tuple[str, str]:
     """Rules 9a-9c: the authentication policy and the MAC."""
     if h.major == FORMAT_V1:
-        if limits.require_authentication:  # 9a
-            return "E_UNAUTHENTICATED", "an unauthenticated (v1) image; these limits require authentication"
+        if require_authentication:  # 9a
+            return "E_UNAUTHENTICATED", "an unauthenticated (v1) image where authentication is required"
         return "OK", ""
     if key is None or key.key_id != h.key_id:  # 9b
         return "E_KEY_UNKNOWN", (f"authenticated with key id {h.key_id}, "
@@ -578,7 +578,7 @@ def validation_result(data: bytes, limits: OnboardLimits, active_version: int,
     status, message, h = _check_format(data)  # rules 1-8
     if status != "OK":
         return status, message
-    status, message = _mac_status(data, h, limits, key)  # rules 9a-9c
+    status, message = _mac_status(data, h, limits.require_authentication, key)  # rules 9a-9c
     if status != "OK":
         return status, message
     if h.spacecraft_id != limits.spacecraft_id:  # rule 10
@@ -722,20 +722,32 @@ class Inspection:
     image: TableImage | None  # the decoded content when the format rules hold and a store could hold it
     crc_trailer: int | None  # the CRC as stored, when there are at least 4 bytes
     edge_count: int | None  # the header's, when the format rules hold
+    key_used: bool = False  # a key was given: the authentication rules 9a-9c were applied too
 
 
 def inspect(data: bytes, limits: OnboardLimits | None = None, active_version: int = 0,
             key: TableKey | None = None) -> Inspection:
-    """Apply every on-board rule with ``limits`` (``key``: the spacecraft's, for v2), the format rules without."""
+    """Apply every on-board rule with ``limits``, the format rules without.
+
+    A ``key`` (the spacecraft's) is always used: the image must then be
+    authenticated with it, with or without limits, so a v1 image is
+    E_UNAUTHENTICATED and a v2 image's MAC is checked.
+    """
     data = bytes(data)
     if limits is not None:
+        if key is not None:
+            limits = replace(limits, require_authentication=True)
         status, reason = validation_result(data, limits, active_version, key=key)
     else:
         status, reason = _format_status(data)
     fmt, _, header = _check_format(data)
+    if limits is None and key is not None and fmt == "OK":
+        status, reason = _mac_status(data, header, True, key)  # rules 9a-9c
+        reason = reason or "format valid, authenticated with the key given"
     # More records than any store holds are never decoded (a 5 M-edge image would
     # take a gigabyte): the status and its reason are all there is to show.
     listed = fmt == "OK" and header.edge_count <= CAP_MAX_EDGES
     image = decode(data) if listed else None
     crc = _u32(data, len(data) - CRC_LEN) if len(data) >= CRC_LEN else None
-    return Inspection(status, reason, limits is not None, image, crc, None if header is None else header.edge_count)
+    return Inspection(status, reason, limits is not None, image, crc, None if header is None else header.edge_count,
+                      key is not None)

@@ -13,12 +13,15 @@ from . import outputs, table
 from .quantize import Schedule, limit_ticks, quantize
 
 
-def limits_for(spec, spacecraft_id: int, table_id: int, thruster_config_id: int) -> table.OnboardLimits:
+def limits_for(spec, spacecraft_id: int, table_id: int, thruster_config_id: int,
+               require_authentication: bool = False) -> table.OnboardLimits:
     """The on-board limits this spec's jets and timing imply.
 
     The one source of them: `uplink --limits-out` writes them as JSON and
     `generate` as the `<PREFIX>_TABLE_LIMITS(...)` initializer of the config
-    header (codegen.limits_initializer).
+    header (codegen.limits_initializer). They require authentication when the
+    spec's [output] says so or `require_authentication` is given (uplink
+    with a key, generate --require-authentication).
     """
     jets = spec.jets
     pos, neg = jets.side_mask(1), jets.side_mask(-1)
@@ -40,6 +43,7 @@ def limits_for(spec, spacecraft_id: int, table_id: int, thruster_config_id: int)
         forbidden_pairs=pairs,
         min_on_ticks=limit_ticks(spec.timing.min_on_time, rate),
         min_off_ticks=limit_ticks(spec.timing.min_off_time, rate),
+        require_authentication=spec.require_authentication or require_authentication,
     )
 
 
@@ -47,13 +51,16 @@ def write_uplink(spec, solution, path, *, spacecraft_id: int, table_id: int, ver
                  thruster_config_id: int, limits_out=None, key: table.TableKey | None = None) -> Schedule:
     """Write the image of the spec's quantized schedule to `path` (and its limits as JSON to `limits_out`).
 
-    With `key` the image is authenticated (format v2). Both files are written
+    With `key` the image is authenticated (format v2) and the limits require
+    authentication, so the spacecraft cannot be made to take a v1 image
+    instead; without a key where the spec requires it, table.TableImageError
+    (E_UNAUTHENTICATED). Both files are written
     or neither: table.TableImageError when the image
     would be rejected on board, QualityError when the quantized schedule
     breaks the spec's figure limits, OutputError when a file cannot be written.
     """
     schedule = quantize(spec, solution)
-    limits = limits_for(spec, spacecraft_id, table_id, thruster_config_id)
+    limits = limits_for(spec, spacecraft_id, table_id, thruster_config_id, require_authentication=key is not None)
     files = {path: table.build_image(
         zip(schedule.ticks, schedule.masks),
         spacecraft_id=spacecraft_id,

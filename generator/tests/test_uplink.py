@@ -121,6 +121,90 @@ def test_keygen_uplink_and_inspect_with_a_key_file(tmp_path, capsys):
     assert "E_KEY_UNKNOWN" in capsys.readouterr().out
 
 
+def _spec_requiring_authentication(tmp_path):
+    spec_file = tmp_path / "auth.toml"
+    spec_file.write_text((EXAMPLES / "paper_case1.toml").read_text() + "require_authentication = true\n")
+    return spec_file
+
+
+def test_uplink_with_a_key_writes_limits_that_refuse_v1(tmp_path):
+    """--key-file authenticates the image and its limits then require authentication: no downgrade to v1."""
+    key, image, limits = tmp_path / "k.toml", tmp_path / "t.bin", tmp_path / "l.json"
+    plain, plain_limits = tmp_path / "plain.bin", tmp_path / "plain.json"
+    assert cli.main(["keygen", "--key-id", "5", "-o", str(key)]) == 0
+    spec_file = str(EXAMPLES / "paper_case1.toml")
+    assert cli.main(["uplink", spec_file, "-o", str(image), "--limits-out", str(limits), "--key-file", str(key), *IDS]) == 0
+    assert cli.main(["uplink", spec_file, "-o", str(plain), "--limits-out", str(plain_limits), *IDS]) == 0
+    lim = table.load_limits(limits)
+    assert lim.require_authentication is True
+    assert table.load_limits(plain_limits).require_authentication is False
+    assert table.validate(image.read_bytes(), lim, 2, table.load_key(key)) == "OK"
+    assert table.validate(plain.read_bytes(), lim, 2) == "E_UNAUTHENTICATED"
+
+
+def test_spec_requiring_authentication(tmp_path, capsys):
+    """[output] require_authentication: uplink needs a key, and the generated limits require it."""
+    from jetshape import codegen
+    from jetshape.uplink import limits_for
+
+    spec_file = _spec_requiring_authentication(tmp_path)
+    image = tmp_path / "t.bin"
+    spec = spec_mod.load(spec_file)
+    assert spec.require_authentication is True
+    assert spec_mod.load(EXAMPLES / "paper_case1.toml").require_authentication is False
+    assert limits_for(spec, 7, 1, 0x22).require_authentication is True
+    assert ".require_authentication = 1u" in codegen.limits_initializer(limits_for(spec, 0, 0, 0))
+    assert cli.main(["uplink", str(spec_file), "-o", str(image), *IDS]) == 2
+    err = capsys.readouterr().err
+    assert "--key-file" in err and "require_authentication" in err and len(err.strip().splitlines()) == 1
+    assert not image.exists()
+    bad = tmp_path / "bad.toml"
+    bad.write_text((EXAMPLES / "paper_case1.toml").read_text() + "require_authentication = 1\n")
+    with pytest.raises(spec_mod.SpecError) as e:
+        spec_mod.load(bad)
+    assert e.value.path == "output.require_authentication"
+
+
+def test_generate_require_authentication_option(tmp_path):
+    """generate --require-authentication (the CMake option REQUIRE_AUTHENTICATION) makes
+    <PREFIX>_TABLE_LIMITS require authenticated images whatever the spec says."""
+    out = tmp_path / "out"
+    assert cli.main(["generate", str(EXAMPLES / "paper_case1.toml"), "-o", str(out), "--require-authentication"]) == 0
+    assert ".require_authentication = 1u" in (out / "pc1_config.h").read_text()
+    plain = tmp_path / "plain"
+    assert cli.main(["generate", str(EXAMPLES / "paper_case1.toml"), "-o", str(plain)]) == 0
+    assert ".require_authentication = 0u" in (plain / "pc1_config.h").read_text()
+
+
+def test_inspect_uses_a_key_given_without_limits(tmp_path, capsys):
+    """A key given is always used: without --limits, inspect checks the MAC (a forged zero MAC is
+    invalid) and refuses an unauthenticated image, which the key cannot vouch for."""
+    key, image, plain = tmp_path / "k.toml", tmp_path / "t.bin", tmp_path / "plain.bin"
+    assert cli.main(["keygen", "--key-id", "5", "-o", str(key)]) == 0
+    spec_file = str(EXAMPLES / "paper_case1.toml")
+    assert cli.main(["uplink", spec_file, "-o", str(image), "--key-file", str(key), *IDS]) == 0
+    assert cli.main(["uplink", spec_file, "-o", str(plain), *IDS]) == 0
+    data = image.read_bytes()
+    body = data[:len(data) - table.MAC_LEN - table.CRC_LEN]
+    forged = body + bytes(table.MAC_LEN)
+    forged_file = tmp_path / "forged.bin"
+    forged_file.write_bytes(forged + table.crc32(forged).to_bytes(4, "big"))
+    capsys.readouterr()
+    assert cli.main(["inspect", str(forged_file), "--key-file", str(key), "--json"]) == 3
+    found = json.loads(capsys.readouterr().out)
+    assert (found["valid"], found["status"]) == (False, "E_MAC")
+    assert cli.main(["inspect", str(forged_file)]) == 0  # no key: the format rules only, as documented
+    assert cli.main(["inspect", str(image), "--key-file", str(key)]) == 0
+    capsys.readouterr()
+    assert cli.main(["inspect", str(plain), "--key-file", str(key)]) == 3
+    assert "E_UNAUTHENTICATED" in capsys.readouterr().out
+    # with limits that do not require it, a key still means the image must be authenticated
+    limits = tmp_path / "l.json"
+    assert cli.main(["uplink", spec_file, "-o", str(tmp_path / "p2.bin"), "--limits-out", str(limits), *IDS]) == 0
+    assert cli.main(["inspect", str(plain), "--limits", str(limits), "--key-file", str(key)]) == 3
+    assert cli.main(["inspect", str(plain), "--limits", str(limits)]) == 0
+
+
 def test_a_bad_key_file_is_exit_2_before_anything_is_solved(tmp_path, capsys):
     key, image = tmp_path / "k.toml", tmp_path / "t.bin"
     key.write_text('key_id = 1\nsecret = "00"\n')
