@@ -158,6 +158,20 @@ def test_vectors_cover_every_validator_status():
             assert status in covered, status
 
 
+def test_stricter_limits_are_usable_and_each_refuses_the_base_table_differently():
+    """The stricter limits the C store is recovered with: valid limits, each stricter than
+    LIMITS in one field (or pair list), each refusing base_v4 by its own rule."""
+    base = next(v for v in VECTORS if v.name == "base_v4")
+    stricter = V.build_stricter()
+    for x in stricter:
+        assert x.limits.problems() == [], x.name
+        assert T.validate(base.data, V.LIMITS, 0) == "OK"
+        assert T.validate(base.data, x.limits, 0, V.KEY) == x.status != "OK", x.name
+        changed = {k for k, val in x.limits.to_dict().items() if V.LIMITS.to_dict()[k] != val}
+        assert changed and changed <= {"jet_count", "allowed_masks", "forbidden_pairs"} or len(changed) == 1, x.name
+    assert len({x.status for x in stricter}) == len(stricter)
+
+
 def test_required_fault_list_is_covered():
     # every fault the table format must reject, vector name -> status
     wanted = {
