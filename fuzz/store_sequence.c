@@ -114,11 +114,17 @@ static uint32_t get_u32(const uint8_t *p)
     return ((uint32_t)p[0] << 24) | ((uint32_t)p[1] << 16) | ((uint32_t)p[2] << 8) | (uint32_t)p[3];
 }
 
-/* The model's own reading of an image that passed validation. */
+/* The model's own reading of an image (what it would decode to if valid). */
 static void model_decode(const uint8_t *img, size_t len, model_table_t *t)
 {
     uint32_t i;
 
+    t->version = 0u;
+    t->major = 0u;
+    t->count = 0u;
+    if (len < JET_TABLE_MIN_IMAGE_LEN) { /* too short to name a table (the offered vectors include such) */
+        return;
+    }
     t->version = get_u32(img + JET_TABLE_OFF_VERSION);
     t->major = (uint32_t)img[JET_TABLE_OFF_FORMAT_MAJOR + 1u];
     t->count = get_u32(img + JET_TABLE_OFF_EDGE_COUNT);
