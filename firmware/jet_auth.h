@@ -19,6 +19,10 @@
 #include <stdint.h>
 #include "jet_constants.h"
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 #define JET_AUTH_MAC_LEN JET_TABLE_MAC_LEN /* HMAC-SHA-256: 32 bytes */
 
 typedef enum {
@@ -39,5 +43,9 @@ typedef struct {
 
 /* 1 when a[0 .. len-1] equals b[0 .. len-1], else 0; reads every byte whatever they hold. */
 int jet_auth_equal(const uint8_t *a, const uint8_t *b, size_t len);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif /* JET_AUTH_H */

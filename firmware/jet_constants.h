@@ -11,6 +11,10 @@
 #ifndef JET_CONSTANTS_H
 #define JET_CONSTANTS_H
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 /* Longest schedule: its last edge's tick. Elapsed times up to 2^31 - 1 are
  * read as 'now or later', so the last edge may be reached up to
  * JET_LATE_SLACK ticks late and still end the maneuver. */
@@ -90,5 +94,9 @@
     X(E_SCHEDULER)         /* the scheduler refused the edges */ \
     X(E_BUFFER)            /* output buffer too small */ \
     X(E_PERSIST)           /* the version floor could not be read or written */ \
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif /* JET_CONSTANTS_H */

@@ -18,6 +18,10 @@
 #include <stddef.h>
 #include <stdint.h>
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 #define JET_CRC32_CHECK 0xCBF43926u /* CRC of the ASCII bytes "123456789" */
 
 uint32_t jet_crc32_init(void);
@@ -26,5 +30,9 @@ uint32_t jet_crc32_update(uint32_t state, const uint8_t *data, size_t len);
 uint32_t jet_crc32_final(uint32_t state);
 /* One-shot CRC of `len` bytes at `data`. */
 uint32_t jet_crc32(const uint8_t *data, size_t len);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif /* JET_CRC32_H */

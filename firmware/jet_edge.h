@@ -12,6 +12,10 @@
 
 #include <stdint.h>
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 typedef struct {
     uint32_t tick; /* ticks since the maneuver start */
     uint32_t mask; /* bit j set: jet j open from this tick on */
@@ -22,5 +26,9 @@ typedef struct {
     const jet_edge_t *edge;
     uint32_t count;
 } jet_edges_t;
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif /* JET_EDGE_H */

@@ -13,6 +13,10 @@
 #include "jet_real.h"
 #include "jet_resolve.h"
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 #define jet_lu_factor JET_REAL_NAME(lu_factor)
 #define jet_lu_solve JET_REAL_NAME(lu_solve)
 
@@ -38,5 +42,9 @@ jet_resolve_status_t jet_lu_factor(jet_real_t *a, uint32_t *pivot, uint32_t n);
 
 /* Solve A x = b with the factors of jet_lu_factor; b is overwritten by x. */
 void jet_lu_solve(const jet_real_t *a, const uint32_t *pivot, uint32_t n, jet_real_t *b);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif /* JET_LU_H */

@@ -18,6 +18,10 @@
 #include "jet_real.h"
 #include "jet_resolve.h"
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 #define jet_newton_solve JET_REAL_NAME(newton_solve)
 #define jet_newton_problem_t JET_REAL_NAME(newton_problem_t)
 #define jet_newton_result_t JET_REAL_NAME(newton_result_t)
@@ -58,5 +62,9 @@ typedef struct {
  */
 jet_resolve_status_t jet_newton_solve(const jet_newton_problem_t *problem, jet_real_t *z,
                                       jet_real_t *work, uint32_t *iwork, jet_newton_result_t *out);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif /* JET_NEWTON_H */

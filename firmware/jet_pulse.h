@@ -17,6 +17,10 @@
 #include <stdint.h>
 #include "jet_constants.h"
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 typedef enum {
     JET_PULSE_OK = 0,
     JET_PULSE_E_MIN_ON,  /* the edge closes a jet opened fewer than min_on ticks before */
@@ -44,5 +48,9 @@ void jet_pulse_init(jet_pulse_t *p, uint32_t jet_count, uint32_t min_on, uint32_
  * `*jet` (may be NULL) receives the jet at fault.
  */
 jet_pulse_status_t jet_pulse_step(jet_pulse_t *p, uint32_t tick, uint32_t mask, uint32_t *jet);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif /* JET_PULSE_H */

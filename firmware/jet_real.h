@@ -20,6 +20,10 @@
 
 #include <math.h>
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 #if defined(JET_REAL_FLOAT) && JET_REAL_FLOAT
 typedef float jet_real_t;
 #define JET_REAL_C(x) x##f
@@ -30,6 +34,10 @@ typedef double jet_real_t;
 #define JET_REAL_C(x) x
 #define JET_REAL_FABS fabs
 #define JET_REAL_NAME(name) jet_##name##_d
+#endif
+
+#ifdef __cplusplus
+}
 #endif
 
 #endif /* JET_REAL_H */

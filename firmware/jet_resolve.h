@@ -18,6 +18,10 @@
 #include <stdint.h>
 #include "jet_edge.h"
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 /* Bound on the transitions of one schedule (two per pulse of each side). */
 #define JET_RESOLVE_MAX_TRANSITIONS 64u
 
@@ -69,5 +73,9 @@ jet_resolve_status_t jet_resolve_build_edges(jet_resolve_transition_t *tr, uint3
                                              uint32_t positive_mask, uint32_t negative_mask,
                                              uint32_t min_on, uint32_t min_off,
                                              jet_edge_t *edge, uint32_t cap, uint32_t *count);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif /* JET_RESOLVE_H */

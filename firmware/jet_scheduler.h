@@ -53,6 +53,10 @@
 #include "jet_constants.h"
 #include "jet_edge.h"
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 /* Largest tick a valid schedule's last edge may have (2^30 - 1), and how
  * late a call may reach it (2^30 ticks): both from jet_constants.h. */
 #define JET_SCHED_MAX_TICK JET_MAX_TICK
@@ -100,5 +104,9 @@ void jet_scheduler_abort(jet_scheduler_t *s);
 jet_sched_state_t jet_scheduler_state(const jet_scheduler_t *s);
 uint32_t jet_scheduler_mask(const jet_scheduler_t *s);
 uint32_t jet_scheduler_missed(const jet_scheduler_t *s);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif /* JET_SCHEDULER_H */

@@ -59,6 +59,10 @@
 #include "jet_edge.h"
 #include "jet_scheduler.h"
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 /* ---- format constants: jet_constants.h (generated) ------------------------ */
 #define JET_TABLE_MIN_IMAGE_LEN (JET_TABLE_HEADER_LEN + JET_TABLE_CRC_LEN) /* v1, no record */
 
@@ -338,5 +342,9 @@ uint32_t jet_table_active_version(const jet_table_store_t *store);
 uint32_t jet_table_previous_version(const jet_table_store_t *store);
 uint32_t jet_table_staged_version(const jet_table_store_t *store);
 uint32_t jet_table_version_floor(const jet_table_store_t *store);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif /* JET_TABLE_H */

@@ -12,6 +12,14 @@
 #ifndef JET_VERSION_H
 #define JET_VERSION_H
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 #define JETSHAPE_RUNTIME_VERSION 2
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif /* JET_VERSION_H */

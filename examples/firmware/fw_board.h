@@ -15,6 +15,10 @@
 
 #include <stdint.h>
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 /* Called once per tick by the board (on the MPS2, from the SysTick interrupt). */
 void fw_tick(void);
 
@@ -26,5 +30,9 @@ int fw_board_start_ticks(uint32_t rate_hz);
 void fw_board_wait(void);
 
 void fw_board_stop_ticks(void);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif /* FW_BOARD_H */

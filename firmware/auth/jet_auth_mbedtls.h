@@ -20,6 +20,10 @@
 #include <stdint.h>
 #include "jet_auth.h"
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 typedef struct {
     uint32_t key_id;
     const uint8_t *secret;
@@ -34,5 +38,9 @@ typedef struct {
 /* jet_auth_mac_fn: ctx is a const jet_auth_keyring_t *. */
 jet_auth_status_t jet_auth_mbedtls_hmac(void *ctx, uint32_t key_id, const uint8_t *data, size_t len,
                                         uint8_t mac[JET_AUTH_MAC_LEN]);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif /* JET_AUTH_MBEDTLS_H */

@@ -20,6 +20,10 @@
 
 #include <stddef.h>
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 /* Write one character / a NUL-terminated string to the host console. */
 void jet_semihost_writec(char c);
 void jet_semihost_write0(const char *s);
@@ -35,5 +39,9 @@ void jet_semihost_write(const char *buf, size_t len);
  * status falls back to a run-time-error SYS_EXIT, which QEMU reports as 1.
  */
 void jet_semihost_exit(int status) __attribute__((noreturn));
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif /* JET_SEMIHOST_H */

@@ -132,6 +132,10 @@ def c_header() -> str:
         "#ifndef JET_CONSTANTS_H",
         "#define JET_CONSTANTS_H",
         "",
+        "#ifdef __cplusplus",
+        'extern "C" {',
+        "#endif",
+        "",
         "/* Longest schedule: its last edge's tick. Elapsed times up to 2^31 - 1 are",
         " * read as 'now or later', so the last edge may be reached up to",
         " * JET_LATE_SLACK ticks late and still end the maneuver. */",
@@ -168,7 +172,7 @@ def c_header() -> str:
     for name, rule, meaning in STATUSES:
         note = f"({rule}) {meaning}" if rule else meaning
         out.append(f"    {f'X({name})':<{width}} /* {note} */ \\")
-    out += ["", "#endif /* JET_CONSTANTS_H */", ""]
+    out += ["", "#ifdef __cplusplus", "}", "#endif", "", "#endif /* JET_CONSTANTS_H */", ""]
     return "\n".join(out)
 
 
