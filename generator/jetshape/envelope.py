@@ -178,7 +178,7 @@ SHIM = r"""
 #include <stdint.h>
 #include "PREFIX_resolve.h"
 
-static PREFIX_resolve_work_t work;
+static PREFIX_resolve_work_t jetshape_envelope_work;
 
 /* The generated re-solver, seen from Python: scales in; status, the answer's square-system unknowns,
  * its structure, iterations to it and starts solved out. */
@@ -191,9 +191,9 @@ int32_t jetshape_envelope_solve(const double *freq, double disp, double *z, uint
     for (i = 0u; i < UPPER_RESOLVE_N_FLEX; ++i) {
         f[i] = (PREFIX_real_t)freq[i];
     }
-    st = PREFIX_resolve_solve(f, (PREFIX_real_t)disp, &work, &out);
+    st = PREFIX_resolve_solve(f, (PREFIX_real_t)disp, &jetshape_envelope_work, &out);
     for (i = 0u; i < UPPER_RESOLVE_N_Z; ++i) {
-        z[i] = (double)work.root[i];
+        z[i] = (double)jetshape_envelope_work.root[i];
     }
     counts[0] = out.structure;
     counts[1] = out.iterations;

@@ -109,7 +109,7 @@ def test_float_code_has_no_double(generated):
         text = f.joinpath(name).read_text()
         body = [ln for ln in text.splitlines() if not ln.lstrip().startswith(("/*", "*", "#"))]
         for ln in body:
-            ln = re.sub(r"RS_C\([^)]*\)", "", ln)  # RS_C(x) pastes the f suffix on
+            ln = re.sub(r"JET_REAL_C\([^)]*\)", "", ln)  # JET_REAL_C(x) pastes the f suffix on
             assert not re.search(r"(?<![\w.])(?:\d+\.\d*|\.\d+)(?:[eE][+-]?\d+)?(?![\w.f])", ln), ln
     casadi_c = f.joinpath("pc1r_resolve_casadi.c").read_text()
     assert "sinf(" in casadi_c and "cosf(" in casadi_c and not re.search(r"(?<![\w.])(sin|cos)\(", casadi_c)
