@@ -153,7 +153,8 @@ def casadi_sources(systems: list, prefix: str, precision: str, banner: str) -> d
         "with_header": True,
         "casadi_real": precision,
         "casadi_int": "int32_t",
-        "prefix": f"{prefix}_rs_",
+        # CasADi adds "_": its internal names become <prefix>_rs_f0, ... (a "__" would be reserved in C++)
+        "prefix": f"{prefix}_rs",
         "with_mem": False,
         "main": False,
         "mex": False,
@@ -189,7 +190,11 @@ def casadi_sources(systems: list, prefix: str, precision: str, banner: str) -> d
     if precision == "float":
         c_text = _c_float_body(c_text)
     h_pre = f"/* {banner} */\n#include <stdint.h>\n"
-    return {f"{base}.c": (pre + c_text).encode(), f"{base}.h": (h_pre + h_text).encode()}
+    # CasADi's header defines casadi_real and casadi_int unless they are defined: left defined, the
+    # header of a second re-solver (another prefix, another precision) included after this one would
+    # declare its functions with this one's real type. The .c file defines its own again.
+    h_post = "#undef casadi_real\n#undef casadi_int\n"
+    return {f"{base}.c": (pre + c_text).encode(), f"{base}.h": (h_pre + h_text + h_post).encode()}
 
 
 def c_real(x: float, precision: str) -> str:
