@@ -5,7 +5,7 @@ PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 BUILD  := build
 
-.PHONY: demo test pytest ctest target-test example-firmware build-step-test consumer-test sanitize fuzz size bench clean
+.PHONY: demo test pytest ctest target-test example-firmware build-step-test consumer-test dialect-matrix sanitize fuzz size bench clean
 
 # Editable install: the venv runs this checkout's generator, templates and runtime.
 # Exact versions from constraints.txt; pyproject.toml has the ranges a user's pip may pick from.
@@ -52,6 +52,12 @@ consumer-test:
 # jetshape_add_table regenerates when the spec, a template or the generator changes, and only then.
 build-step-test: $(STAMP)
 	JETSHAPE_PYTHON=$(abspath $(PY)) firmware/cmake/test-jetshape-add-table
+
+# The runtime and the generated C of the demo (double, float) and of a two-structure re-solver,
+# compiled under every -std from c99 to gnu17 and none, by gcc, clang and arm-none-eabi-gcc,
+# and as C++17 by g++ and clang++ (docs/firmware.md, "Compilers and dialects").
+dialect-matrix: $(STAMP)
+	JETSHAPE_PYTHON=$(abspath $(PY)) host_tests/build-dialect-matrix
 
 sanitize: $(STAMP)
 	JETSHAPE_PYTHON=$(abspath $(PY)) host_tests/run_sanitized
