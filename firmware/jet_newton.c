@@ -8,7 +8,7 @@
 #include "jet_lu.h"
 
 /* max|v|, or -1 when an entry is not finite. */
-static jet_real_t max_norm(const jet_real_t *v, uint32_t n)
+static jet_real_t jet_newton_max_norm(const jet_real_t *v, uint32_t n)
 {
     jet_real_t m = JET_REAL_C(0.0);
     uint32_t i;
@@ -29,7 +29,7 @@ static jet_real_t max_norm(const jet_real_t *v, uint32_t n)
  * Jacobian into jac (the LU there is spent once the step is solved) unless
  * `residual_only`; *jac_at_z says whether jac now holds dF/dz at z.
  */
-static int backtrack(const jet_newton_problem_t *pb, jet_real_t *z, jet_real_t *r, const jet_real_t *step,
+static int jet_newton_backtrack(const jet_newton_problem_t *pb, jet_real_t *z, jet_real_t *r, const jet_real_t *step,
                      jet_real_t *z_trial, jet_real_t *r_trial, jet_real_t *jac, int residual_only,
                      jet_real_t *norm, int *jac_at_z)
 {
@@ -44,7 +44,7 @@ static int backtrack(const jet_newton_problem_t *pb, jet_real_t *z, jet_real_t *
             z_trial[i] = z[i] + alpha * step[i];
         }
         pb->evaluate(pb->ctx, z_trial, r_trial, with_jac ? jac : NULL);
-        trial = max_norm(r_trial, n);
+        trial = jet_newton_max_norm(r_trial, n);
         if (trial >= JET_REAL_C(0.0) && trial < *norm) {
             for (i = 0u; i < n; ++i) {
                 z[i] = z_trial[i];
@@ -86,7 +86,7 @@ jet_resolve_status_t jet_newton_solve(const jet_newton_problem_t *problem, jet_r
     step = r_trial + n;
 
     problem->evaluate(problem->ctx, z, r, jac);
-    norm = max_norm(r, n);
+    norm = jet_newton_max_norm(r, n);
     for (it = 0u; it < problem->max_iterations; ++it) {
         jet_resolve_status_t st;
         int converging;
@@ -117,7 +117,7 @@ jet_resolve_status_t jet_newton_solve(const jet_newton_problem_t *problem, jet_r
         converging = previous > JET_REAL_C(0.0) && norm < previous &&
                      norm * (norm / previous) * (norm / previous) <= problem->tolerance;
         previous = norm;
-        if (!backtrack(problem, z, r, step, z_trial, r_trial, jac, converging, &norm, &jac_at_z)) {
+        if (!jet_newton_backtrack(problem, z, r, step, z_trial, r_trial, jac, converging, &norm, &jac_at_z)) {
             return JET_RESOLVE_E_NO_DESCENT;
         }
     }

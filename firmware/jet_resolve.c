@@ -11,7 +11,7 @@
 #include "jet_pulse.h"
 #include "jet_scheduler.h"
 
-static const char *const status_name[JET_RESOLVE_STATUS_COUNT] = {
+static const char *const jet_resolve_status_names[JET_RESOLVE_STATUS_COUNT] = {
     "OK", "E_NULL", "E_NOT_FINITE", "E_ENVELOPE", "E_ITERATIONS", "E_NO_DESCENT",
     "E_SINGULAR", "E_ORDERING", "E_DIVERGED", "E_QUANTIZE", "E_TABLE", "E_SIZE",
 };
@@ -22,11 +22,11 @@ const char *jet_resolve_status_name(jet_resolve_status_t status)
     if ((unsigned int)status >= (unsigned int)JET_RESOLVE_STATUS_COUNT) {
         return "E_UNKNOWN";
     }
-    return status_name[status];
+    return jet_resolve_status_names[status];
 }
 
 /* Stable insertion sort by tick: transitions of one tick keep their order. */
-static void sort_by_tick(jet_resolve_transition_t *tr, uint32_t n)
+static void jet_resolve_sort_by_tick(jet_resolve_transition_t *tr, uint32_t n)
 {
     uint32_t i;
     for (i = 1u; i < n; ++i) {
@@ -42,7 +42,7 @@ static void sort_by_tick(jet_resolve_transition_t *tr, uint32_t n)
 
 /* One side's transitions, sorted: strictly increasing ticks, alternating
  * open, close, ending closed (quantize.violation()'s "switch twice in one tick"). */
-static jet_resolve_status_t check_side(const jet_resolve_transition_t *tr, uint32_t n, uint8_t side)
+static jet_resolve_status_t jet_resolve_check_side(const jet_resolve_transition_t *tr, uint32_t n, uint8_t side)
 {
     uint32_t i;
     uint8_t expect_open = 1u;
@@ -61,7 +61,7 @@ static jet_resolve_status_t check_side(const jet_resolve_transition_t *tr, uint3
 }
 
 /* The minimum on/off rule (jet_pulse.h) over the built edges. */
-static jet_resolve_status_t check_pulses(const jet_edge_t *edge, uint32_t count, uint32_t min_on,
+static jet_resolve_status_t jet_resolve_check_pulses(const jet_edge_t *edge, uint32_t count, uint32_t min_on,
                                          uint32_t min_off)
 {
     jet_pulse_t pulses;
@@ -97,10 +97,10 @@ jet_resolve_status_t jet_resolve_build_edges(jet_resolve_transition_t *tr, uint3
             return JET_RESOLVE_E_QUANTIZE;
         }
     }
-    sort_by_tick(tr, n);
-    st = check_side(tr, n, 0u);
+    jet_resolve_sort_by_tick(tr, n);
+    st = jet_resolve_check_side(tr, n, 0u);
     if (st == JET_RESOLVE_OK) {
-        st = check_side(tr, n, 1u);
+        st = jet_resolve_check_side(tr, n, 1u);
     }
     if (st != JET_RESOLVE_OK || tr[0].tick != 0) {
         return JET_RESOLVE_E_QUANTIZE;
@@ -121,7 +121,7 @@ jet_resolve_status_t jet_resolve_build_edges(jet_resolve_transition_t *tr, uint3
         edge[out].mask = mask;
         ++out;
     }
-    if (edge[out - 1u].mask != 0u || check_pulses(edge, out, min_on, min_off) != JET_RESOLVE_OK) {
+    if (edge[out - 1u].mask != 0u || jet_resolve_check_pulses(edge, out, min_on, min_off) != JET_RESOLVE_OK) {
         return JET_RESOLVE_E_QUANTIZE;
     }
     *count = out;

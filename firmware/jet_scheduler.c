@@ -9,7 +9,7 @@
 #include "jet_scheduler.h"
 
 /* Structural checks only; what the masks mean is the table module's business. */
-static jet_sched_status_t validate_edges(jet_edges_t edges)
+static jet_sched_status_t jet_scheduler_validate_edges(jet_edges_t edges)
 {
     uint32_t i;
 
@@ -34,27 +34,27 @@ static jet_sched_status_t validate_edges(jet_edges_t edges)
     return JET_SCHED_OK;
 }
 
-static void close_all(jet_scheduler_t *s, jet_sched_state_t state)
+static void jet_scheduler_close_all(jet_scheduler_t *s, jet_sched_state_t state)
 {
     s->mask = 0u;
     s->state = state;
 }
 
-static void unload(jet_scheduler_t *s)
+static void jet_scheduler_unload(jet_scheduler_t *s)
 {
     s->edges.edge = NULL;
     s->edges.count = 0u;
     s->start = 0u;
     s->next = 0u;
     s->missed = 0u;
-    close_all(s, JET_SCHED_IDLE);
+    jet_scheduler_close_all(s, JET_SCHED_IDLE);
 }
 
 /*
  * Apply every edge due at `elapsed`. Of the edges passed by this call only
  * the last one is ever in force; the others are counted as missed.
  */
-static void advance(jet_scheduler_t *s, uint32_t elapsed)
+static void jet_scheduler_advance(jet_scheduler_t *s, uint32_t elapsed)
 {
     const uint32_t first = s->next;
     uint32_t i = first;
@@ -70,7 +70,7 @@ static void advance(jet_scheduler_t *s, uint32_t elapsed)
     if (i == s->edges.count) {
         /* Forced rather than read: the last edge's mask was 0 at load, and
          * the jets must be closed at the end even if the table changed. */
-        close_all(s, JET_SCHED_DONE);
+        jet_scheduler_close_all(s, JET_SCHED_DONE);
     } else {
         s->mask = s->edges.edge[i - 1u].mask;
     }
@@ -81,7 +81,7 @@ jet_sched_status_t jet_scheduler_init(jet_scheduler_t *s)
     if (s == NULL) {
         return JET_SCHED_E_NULL;
     }
-    unload(s);
+    jet_scheduler_unload(s);
     return JET_SCHED_OK;
 }
 
@@ -93,11 +93,11 @@ jet_sched_status_t jet_scheduler_load(jet_scheduler_t *s, jet_edges_t edges)
         return JET_SCHED_E_NULL;
     }
     if (s->state == JET_SCHED_RUNNING) {
-        close_all(s, JET_SCHED_ABORTED);
+        jet_scheduler_close_all(s, JET_SCHED_ABORTED);
         return JET_SCHED_E_BUSY;
     }
-    unload(s);
-    st = validate_edges(edges);
+    jet_scheduler_unload(s);
+    st = jet_scheduler_validate_edges(edges);
     if (st == JET_SCHED_OK) {
         s->edges = edges;
     }
@@ -110,7 +110,7 @@ jet_sched_status_t jet_scheduler_start(jet_scheduler_t *s, uint32_t now)
         return JET_SCHED_E_NULL;
     }
     if (s->state == JET_SCHED_RUNNING) {
-        close_all(s, JET_SCHED_ABORTED);
+        jet_scheduler_close_all(s, JET_SCHED_ABORTED);
         return JET_SCHED_E_BUSY;
     }
     if (s->edges.count == 0u || s->edges.edge == NULL) {
@@ -120,7 +120,7 @@ jet_sched_status_t jet_scheduler_start(jet_scheduler_t *s, uint32_t now)
     s->start = now;
     s->next = 0u;
     s->missed = 0u;
-    close_all(s, JET_SCHED_RUNNING);
+    jet_scheduler_close_all(s, JET_SCHED_RUNNING);
     return JET_SCHED_OK;
 }
 
@@ -140,7 +140,7 @@ uint32_t jet_scheduler_tick(jet_scheduler_t *s, uint32_t now)
     /* Below 2^31: now or later (the last edge plus the lateness slack);
      * from 2^31 on: before the start. */
     if (elapsed <= JET_SCHED_MAX_TICK + JET_SCHED_LATE_SLACK) {
-        advance(s, elapsed);
+        jet_scheduler_advance(s, elapsed);
     }
     return s->mask;
 }
@@ -164,7 +164,7 @@ void jet_scheduler_abort(jet_scheduler_t *s)
         return;
     }
     if (s->state == JET_SCHED_RUNNING) {
-        close_all(s, JET_SCHED_ABORTED);
+        jet_scheduler_close_all(s, JET_SCHED_ABORTED);
     } else {
         s->mask = 0u;
     }

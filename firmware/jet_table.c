@@ -29,45 +29,45 @@
 
 #ifdef JET_TABLE_FAULT_INJECTION
 void jet_table_fault_point(void);
-#define FAULT_POINT() jet_table_fault_point()
+#define JET_TABLE_FAULT_POINT() jet_table_fault_point()
 #else
-#define FAULT_POINT() ((void)0)
+#define JET_TABLE_FAULT_POINT() ((void)0)
 #endif
 
-#define NAME_ENTRY_(name) #name,
-static const char *const status_names[JET_TABLE_STATUS_COUNT] = {
-    JET_TABLE_STATUS_LIST(NAME_ENTRY_)
+#define JET_TABLE_NAME_ENTRY(name) #name,
+static const char *const jet_table_status_names[JET_TABLE_STATUS_COUNT] = {
+    JET_TABLE_STATUS_LIST(JET_TABLE_NAME_ENTRY)
 };
-#undef NAME_ENTRY_
+#undef JET_TABLE_NAME_ENTRY
 
 const char *jet_table_status_name(jet_table_status_t status)
 {
     if ((unsigned)status >= (unsigned)JET_TABLE_STATUS_COUNT) {
         return "E_UNKNOWN";
     }
-    return status_names[status];
+    return jet_table_status_names[status];
 }
 
 /* ---- big-endian access ------------------------------------------------- */
 
-static uint16_t get_u16(const uint8_t *p)
+static uint16_t jet_table_get_u16(const uint8_t *p)
 {
     return (uint16_t)(((uint32_t)p[0] << 8) | (uint32_t)p[1]);
 }
 
-static uint32_t get_u32(const uint8_t *p)
+static uint32_t jet_table_get_u32(const uint8_t *p)
 {
     return ((uint32_t)p[0] << 24) | ((uint32_t)p[1] << 16) | ((uint32_t)p[2] << 8) |
            (uint32_t)p[3];
 }
 
-static void put_u16(uint8_t *p, uint16_t v)
+static void jet_table_put_u16(uint8_t *p, uint16_t v)
 {
     p[0] = (uint8_t)(v >> 8);
     p[1] = (uint8_t)(v & 0xFFu);
 }
 
-static void put_u32(uint8_t *p, uint32_t v)
+static void jet_table_put_u32(uint8_t *p, uint32_t v)
 {
     p[0] = (uint8_t)(v >> 24);
     p[1] = (uint8_t)((v >> 16) & 0xFFu);
@@ -75,56 +75,56 @@ static void put_u32(uint8_t *p, uint32_t v)
     p[3] = (uint8_t)(v & 0xFFu);
 }
 
-static int is_v2(const jet_table_header_t *h)
+static int jet_table_is_v2(const jet_table_header_t *h)
 {
     return h->format_major == JET_TABLE_FORMAT_V2;
 }
 
 /* Bytes after the records: the MAC (v2) and the CRC. */
-static size_t trailer_len(uint16_t major)
+static size_t jet_table_trailer_len(uint16_t major)
 {
     return (major == JET_TABLE_FORMAT_V2 ? (size_t)JET_TABLE_MAC_LEN : 0u) + JET_TABLE_CRC_LEN;
 }
 
-static void put_header(uint8_t out[JET_TABLE_HEADER_LEN], const jet_table_header_t *h)
+static void jet_table_put_header(uint8_t out[JET_TABLE_HEADER_LEN], const jet_table_header_t *h)
 {
-    put_u32(out + JET_TABLE_OFF_MAGIC, h->magic);
-    put_u16(out + JET_TABLE_OFF_FORMAT_MAJOR, h->format_major);
-    put_u16(out + JET_TABLE_OFF_FORMAT_MINOR, h->format_minor);
-    put_u16(out + JET_TABLE_OFF_HEADER_LEN, h->header_len);
-    put_u16(out + JET_TABLE_OFF_FLAGS, h->flags);
-    put_u32(out + JET_TABLE_OFF_IMAGE_LEN, h->image_len);
-    put_u32(out + JET_TABLE_OFF_SPACECRAFT_ID, h->spacecraft_id);
-    put_u32(out + JET_TABLE_OFF_TABLE_ID, h->table_id);
-    put_u32(out + JET_TABLE_OFF_VERSION, h->version);
-    put_u32(out + JET_TABLE_OFF_THRUSTER_CONFIG_ID, h->thruster_config_id);
-    put_u32(out + JET_TABLE_OFF_TICK_RATE_HZ, h->tick_rate_hz);
-    put_u32(out + JET_TABLE_OFF_DURATION_TICKS, h->duration_ticks);
-    put_u32(out + JET_TABLE_OFF_EDGE_COUNT, h->edge_count);
-    put_u32(out + JET_TABLE_OFF_KEY_ID, is_v2(h) ? h->key_id : h->reserved);
+    jet_table_put_u32(out + JET_TABLE_OFF_MAGIC, h->magic);
+    jet_table_put_u16(out + JET_TABLE_OFF_FORMAT_MAJOR, h->format_major);
+    jet_table_put_u16(out + JET_TABLE_OFF_FORMAT_MINOR, h->format_minor);
+    jet_table_put_u16(out + JET_TABLE_OFF_HEADER_LEN, h->header_len);
+    jet_table_put_u16(out + JET_TABLE_OFF_FLAGS, h->flags);
+    jet_table_put_u32(out + JET_TABLE_OFF_IMAGE_LEN, h->image_len);
+    jet_table_put_u32(out + JET_TABLE_OFF_SPACECRAFT_ID, h->spacecraft_id);
+    jet_table_put_u32(out + JET_TABLE_OFF_TABLE_ID, h->table_id);
+    jet_table_put_u32(out + JET_TABLE_OFF_VERSION, h->version);
+    jet_table_put_u32(out + JET_TABLE_OFF_THRUSTER_CONFIG_ID, h->thruster_config_id);
+    jet_table_put_u32(out + JET_TABLE_OFF_TICK_RATE_HZ, h->tick_rate_hz);
+    jet_table_put_u32(out + JET_TABLE_OFF_DURATION_TICKS, h->duration_ticks);
+    jet_table_put_u32(out + JET_TABLE_OFF_EDGE_COUNT, h->edge_count);
+    jet_table_put_u32(out + JET_TABLE_OFF_KEY_ID, jet_table_is_v2(h) ? h->key_id : h->reserved);
 }
 
-static void get_header(const uint8_t *p, jet_table_header_t *h)
+static void jet_table_get_header(const uint8_t *p, jet_table_header_t *h)
 {
     uint32_t i;
     uint32_t word44;
 
-    h->magic = get_u32(p + JET_TABLE_OFF_MAGIC);
-    h->format_major = get_u16(p + JET_TABLE_OFF_FORMAT_MAJOR);
-    h->format_minor = get_u16(p + JET_TABLE_OFF_FORMAT_MINOR);
-    h->header_len = get_u16(p + JET_TABLE_OFF_HEADER_LEN);
-    h->flags = get_u16(p + JET_TABLE_OFF_FLAGS);
-    h->image_len = get_u32(p + JET_TABLE_OFF_IMAGE_LEN);
-    h->spacecraft_id = get_u32(p + JET_TABLE_OFF_SPACECRAFT_ID);
-    h->table_id = get_u32(p + JET_TABLE_OFF_TABLE_ID);
-    h->version = get_u32(p + JET_TABLE_OFF_VERSION);
-    h->thruster_config_id = get_u32(p + JET_TABLE_OFF_THRUSTER_CONFIG_ID);
-    h->tick_rate_hz = get_u32(p + JET_TABLE_OFF_TICK_RATE_HZ);
-    h->duration_ticks = get_u32(p + JET_TABLE_OFF_DURATION_TICKS);
-    h->edge_count = get_u32(p + JET_TABLE_OFF_EDGE_COUNT);
-    word44 = get_u32(p + JET_TABLE_OFF_KEY_ID);
-    h->reserved = is_v2(h) ? 0u : word44;
-    h->key_id = is_v2(h) ? word44 : 0u;
+    h->magic = jet_table_get_u32(p + JET_TABLE_OFF_MAGIC);
+    h->format_major = jet_table_get_u16(p + JET_TABLE_OFF_FORMAT_MAJOR);
+    h->format_minor = jet_table_get_u16(p + JET_TABLE_OFF_FORMAT_MINOR);
+    h->header_len = jet_table_get_u16(p + JET_TABLE_OFF_HEADER_LEN);
+    h->flags = jet_table_get_u16(p + JET_TABLE_OFF_FLAGS);
+    h->image_len = jet_table_get_u32(p + JET_TABLE_OFF_IMAGE_LEN);
+    h->spacecraft_id = jet_table_get_u32(p + JET_TABLE_OFF_SPACECRAFT_ID);
+    h->table_id = jet_table_get_u32(p + JET_TABLE_OFF_TABLE_ID);
+    h->version = jet_table_get_u32(p + JET_TABLE_OFF_VERSION);
+    h->thruster_config_id = jet_table_get_u32(p + JET_TABLE_OFF_THRUSTER_CONFIG_ID);
+    h->tick_rate_hz = jet_table_get_u32(p + JET_TABLE_OFF_TICK_RATE_HZ);
+    h->duration_ticks = jet_table_get_u32(p + JET_TABLE_OFF_DURATION_TICKS);
+    h->edge_count = jet_table_get_u32(p + JET_TABLE_OFF_EDGE_COUNT);
+    word44 = jet_table_get_u32(p + JET_TABLE_OFF_KEY_ID);
+    h->reserved = jet_table_is_v2(h) ? 0u : word44;
+    h->key_id = jet_table_is_v2(h) ? word44 : 0u;
     for (i = 0u; i < JET_TABLE_MAC_LEN; ++i) {
         h->mac[i] = 0u;
     }
@@ -132,21 +132,21 @@ static void get_header(const uint8_t *p, jet_table_header_t *h)
 }
 
 /* CRC of the image a decoded table encodes to, without building the image. */
-static uint32_t crc_of_decoded(const jet_table_header_t *h, const jet_edge_t *edge,
+static uint32_t jet_table_crc_of_decoded(const jet_table_header_t *h, const jet_edge_t *edge,
                                uint32_t count)
 {
     uint8_t buf[JET_TABLE_HEADER_LEN];
     uint32_t c = jet_crc32_init();
     uint32_t i;
 
-    put_header(buf, h);
+    jet_table_put_header(buf, h);
     c = jet_crc32_update(c, buf, JET_TABLE_HEADER_LEN);
     for (i = 0u; i < count; ++i) {
-        put_u32(buf, edge[i].tick);
-        put_u32(buf + 4u, edge[i].mask);
+        jet_table_put_u32(buf, edge[i].tick);
+        jet_table_put_u32(buf + 4u, edge[i].mask);
         c = jet_crc32_update(c, buf, JET_TABLE_RECORD_LEN);
     }
-    if (is_v2(h)) {
+    if (jet_table_is_v2(h)) {
         c = jet_crc32_update(c, h->mac, JET_TABLE_MAC_LEN);
     }
     return jet_crc32_final(c);
@@ -187,7 +187,7 @@ jet_table_status_t jet_table_check_limits(const jet_table_limits_t *limits)
 }
 
 /* Rules 1-8. Fills *h (with the MAC and CRC) when they hold. */
-static jet_table_status_t check_format(const uint8_t *p, size_t len, jet_table_header_t *h)
+static jet_table_status_t jet_table_check_format(const uint8_t *p, size_t len, jet_table_header_t *h)
 {
     size_t trailer;
     size_t body;
@@ -197,7 +197,7 @@ static jet_table_status_t check_format(const uint8_t *p, size_t len, jet_table_h
     if (len < (size_t)JET_TABLE_MIN_IMAGE_LEN) { /* 1 */
         return JET_TABLE_E_TOO_SHORT;
     }
-    get_header(p, h); /* the 48 header bytes exist: len >= 52 */
+    jet_table_get_header(p, h); /* the 48 header bytes exist: len >= 52 */
     if (h->magic != JET_TABLE_MAGIC) { /* 2 */
         return JET_TABLE_E_MAGIC;
     }
@@ -212,7 +212,7 @@ static jet_table_status_t check_format(const uint8_t *p, size_t len, jet_table_h
         return JET_TABLE_E_IMAGE_LENGTH;
     }
     /* 6: no multiplication, so no overflow for any edge count */
-    trailer = trailer_len(h->format_major);
+    trailer = jet_table_trailer_len(h->format_major);
     if (len < (size_t)JET_TABLE_HEADER_LEN + trailer) {
         return JET_TABLE_E_EDGE_COUNT;
     }
@@ -221,12 +221,12 @@ static jet_table_status_t check_format(const uint8_t *p, size_t len, jet_table_h
         (body / JET_TABLE_RECORD_LEN) != (size_t)h->edge_count) {
         return JET_TABLE_E_EDGE_COUNT;
     }
-    stored = get_u32(p + (len - JET_TABLE_CRC_LEN));
+    stored = jet_table_get_u32(p + (len - JET_TABLE_CRC_LEN));
     if (jet_crc32(p, len - JET_TABLE_CRC_LEN) != stored) { /* 7 */
         return JET_TABLE_E_CRC;
     }
     h->crc = stored;
-    if (is_v2(h)) {
+    if (jet_table_is_v2(h)) {
         const uint8_t *mac = p + (len - trailer);
         for (i = 0u; i < JET_TABLE_MAC_LEN; ++i) {
             h->mac[i] = mac[i];
@@ -239,7 +239,7 @@ static jet_table_status_t check_format(const uint8_t *p, size_t len, jet_table_h
 }
 
 /* Rules 9a-9c: the authentication policy and the MAC, for an image that passed 1-8. */
-static jet_table_status_t check_auth(const uint8_t *p, size_t len, const jet_table_limits_t *lim,
+static jet_table_status_t jet_table_check_auth(const uint8_t *p, size_t len, const jet_table_limits_t *lim,
                                      const jet_auth_t *auth, const jet_table_header_t *h)
 {
     uint8_t mac[JET_AUTH_MAC_LEN];
@@ -247,7 +247,7 @@ static jet_table_status_t check_auth(const uint8_t *p, size_t len, const jet_tab
     int equal;
     uint32_t i;
 
-    if (!is_v2(h)) {
+    if (!jet_table_is_v2(h)) {
         return lim->require_authentication != 0u ? JET_TABLE_E_UNAUTHENTICATED : JET_TABLE_OK; /* 9a */
     }
     if (auth == NULL || auth->mac == NULL) { /* 9b: no key at all */
@@ -265,7 +265,7 @@ static jet_table_status_t check_auth(const uint8_t *p, size_t len, const jet_tab
     return equal ? JET_TABLE_OK : JET_TABLE_E_MAC; /* 9c; a failing library fails closed */
 }
 
-static int mask_allowed(const jet_table_limits_t *lim, uint32_t mask)
+static int jet_table_mask_allowed(const jet_table_limits_t *lim, uint32_t mask)
 {
     uint32_t i;
 
@@ -281,7 +281,7 @@ static int mask_allowed(const jet_table_limits_t *lim, uint32_t mask)
 }
 
 /* Rules 0-20 on the image at p. Fills *h when the format rules hold. */
-static jet_table_status_t validate_image(const uint8_t *p, size_t len,
+static jet_table_status_t jet_table_validate_image(const uint8_t *p, size_t len,
                                          const jet_table_limits_t *lim, uint32_t floor,
                                          const jet_auth_t *auth, jet_table_header_t *h)
 {
@@ -299,11 +299,11 @@ static jet_table_status_t validate_image(const uint8_t *p, size_t len,
     if (st != JET_TABLE_OK) {
         return st;
     }
-    st = check_format(p, len, h); /* 1-8 */
+    st = jet_table_check_format(p, len, h); /* 1-8 */
     if (st != JET_TABLE_OK) {
         return st;
     }
-    st = check_auth(p, len, lim, auth, h); /* 9a-9c */
+    st = jet_table_check_auth(p, len, lim, auth, h); /* 9a-9c */
     if (st != JET_TABLE_OK) {
         return st;
     }
@@ -336,8 +336,8 @@ static jet_table_status_t validate_image(const uint8_t *p, size_t len,
     for (i = 0u; i < h->edge_count; ++i) { /* 18, edge by edge */
         /* in bounds: 48 + 8 * i + 8 <= 48 + 8 * edge_count = len - trailer */
         const uint8_t *rec = p + JET_TABLE_HEADER_LEN + (size_t)i * JET_TABLE_RECORD_LEN;
-        const uint32_t tick = get_u32(rec);
-        const uint32_t mask = get_u32(rec + 4u);
+        const uint32_t tick = jet_table_get_u32(rec);
+        const uint32_t mask = jet_table_get_u32(rec + 4u);
         jet_pulse_status_t ps;
         uint32_t k;
 
@@ -353,7 +353,7 @@ static jet_table_status_t validate_image(const uint8_t *p, size_t len,
                 return JET_TABLE_E_OPPOSING_JETS;
             }
         }
-        if (!mask_allowed(lim, mask)) { /* 18d */
+        if (!jet_table_mask_allowed(lim, mask)) { /* 18d */
             return JET_TABLE_E_MASK;
         }
         ps = jet_pulse_step(&pulses, tick, mask, NULL); /* 18e, 18f */
@@ -380,7 +380,7 @@ jet_table_status_t jet_table_validate_auth(const uint8_t *image, size_t len,
                                            uint32_t version_floor, const jet_auth_t *auth)
 {
     jet_table_header_t h;
-    return validate_image(image, len, limits, version_floor, auth, &h);
+    return jet_table_validate_image(image, len, limits, version_floor, auth, &h);
 }
 
 jet_table_status_t jet_table_validate(const uint8_t *image, size_t len,
@@ -399,7 +399,7 @@ jet_table_status_t jet_table_read_header(const uint8_t *image, size_t len,
     if (image == NULL || header == NULL) {
         return JET_TABLE_E_NULL;
     }
-    st = check_format(image, len, &h);
+    st = jet_table_check_format(image, len, &h);
     if (st == JET_TABLE_OK) {
         *header = h;
     }
@@ -442,14 +442,14 @@ jet_table_status_t jet_table_encode(const jet_table_info_t *info, jet_edges_t ed
     h.edge_count = edges.count;
     h.reserved = 0u;
     h.key_id = 0u;
-    put_header(out, &h);
+    jet_table_put_header(out, &h);
     off = JET_TABLE_HEADER_LEN;
     for (i = 0u; i < edges.count; ++i) {
-        put_u32(out + off, edges.edge[i].tick);
-        put_u32(out + off + 4u, edges.edge[i].mask);
+        jet_table_put_u32(out + off, edges.edge[i].tick);
+        jet_table_put_u32(out + off + 4u, edges.edge[i].mask);
         off += JET_TABLE_RECORD_LEN;
     }
-    put_u32(out + off, jet_crc32(out, off));
+    jet_table_put_u32(out + off, jet_crc32(out, off));
     *out_len = need;
     return JET_TABLE_OK;
 }
@@ -466,11 +466,11 @@ jet_table_status_t jet_table_sign(const jet_auth_t *auth, uint32_t key_id, uint8
         return JET_TABLE_E_NULL;
     }
     *out_len = 0u;
-    st = check_format(image, len, &h);
+    st = jet_table_check_format(image, len, &h);
     if (st != JET_TABLE_OK) {
         return st;
     }
-    if (is_v2(&h)) {
+    if (jet_table_is_v2(&h)) {
         return JET_TABLE_E_FORMAT_VERSION; /* already authenticated */
     }
     if (cap < len || cap - len < (size_t)JET_TABLE_MAC_LEN ||
@@ -481,62 +481,62 @@ jet_table_status_t jet_table_sign(const jet_auth_t *auth, uint32_t key_id, uint8
     h.format_major = (uint16_t)JET_TABLE_FORMAT_V2;
     h.image_len = (uint32_t)(len + JET_TABLE_MAC_LEN); /* fits: checked above */
     h.key_id = key_id;
-    put_header(image, &h);
+    jet_table_put_header(image, &h);
     as = auth->mac(auth->ctx, key_id, image, body, image + body);
     if (as != JET_AUTH_OK) {
         return as == JET_AUTH_E_UNKNOWN_KEY ? JET_TABLE_E_KEY_UNKNOWN : JET_TABLE_E_MAC;
     }
-    put_u32(image + body + JET_TABLE_MAC_LEN, jet_crc32(image, body + JET_TABLE_MAC_LEN));
+    jet_table_put_u32(image + body + JET_TABLE_MAC_LEN, jet_crc32(image, body + JET_TABLE_MAC_LEN));
     *out_len = len + JET_TABLE_MAC_LEN;
     return JET_TABLE_OK;
 }
 
 /* ---- the store --------------------------------------------------------- */
 
-static int slot_ok(uint8_t index)
+static int jet_table_slot_ok(uint8_t slot)
 {
-    return index < JET_TABLE_SLOTS;
+    return slot < JET_TABLE_SLOTS;
 }
 
 /* The commit word passes its check and names distinct slots (or none). */
-static int commit_valid(uint32_t c)
+static int jet_table_commit_valid(uint32_t c)
 {
     const uint8_t a = JET_TABLE_COMMIT_ACTIVE(c);
     const uint8_t b = JET_TABLE_COMMIT_PREVIOUS(c);
-    return c == JET_TABLE_COMMIT(a, b) && (slot_ok(a) || a == JET_TABLE_NO_SLOT) &&
-           (slot_ok(b) || b == JET_TABLE_NO_SLOT) && (a != b || a == JET_TABLE_NO_SLOT);
+    return c == JET_TABLE_COMMIT(a, b) && (jet_table_slot_ok(a) || a == JET_TABLE_NO_SLOT) &&
+           (jet_table_slot_ok(b) || b == JET_TABLE_NO_SLOT) && (a != b || a == JET_TABLE_NO_SLOT);
 }
 
-static uint8_t active_index(const jet_table_store_t *s)
+static uint8_t jet_table_active_index(const jet_table_store_t *s)
 {
-    return commit_valid(s->commit) ? JET_TABLE_COMMIT_ACTIVE(s->commit) : JET_TABLE_NO_SLOT;
+    return jet_table_commit_valid(s->commit) ? JET_TABLE_COMMIT_ACTIVE(s->commit) : JET_TABLE_NO_SLOT;
 }
 
-static uint8_t previous_index(const jet_table_store_t *s)
+static uint8_t jet_table_previous_index(const jet_table_store_t *s)
 {
-    return commit_valid(s->commit) ? JET_TABLE_COMMIT_PREVIOUS(s->commit) : JET_TABLE_NO_SLOT;
+    return jet_table_commit_valid(s->commit) ? JET_TABLE_COMMIT_PREVIOUS(s->commit) : JET_TABLE_NO_SLOT;
 }
 
 /* The staged slot, when it is one the committed state does not use. */
-static uint8_t staged_index(const jet_table_store_t *s)
+static uint8_t jet_table_staged_index(const jet_table_store_t *s)
 {
     const uint8_t i = s->staged;
-    return (slot_ok(i) && i != active_index(s) && i != previous_index(s)) ? i : JET_TABLE_NO_SLOT;
+    return (jet_table_slot_ok(i) && i != jet_table_active_index(s) && i != jet_table_previous_index(s)) ? i : JET_TABLE_NO_SLOT;
 }
 
-static const jet_table_slot_t *slot_at(const jet_table_store_t *s, uint8_t index)
+static const jet_table_slot_t *jet_table_slot_at(const jet_table_store_t *s, uint8_t slot)
 {
-    return slot_ok(index) ? &s->slot[index] : NULL;
+    return jet_table_slot_ok(slot) ? &s->slot[slot] : NULL;
 }
 
 /* The decoded copy still encodes to the bytes that were validated. */
-static int slot_intact(const jet_table_slot_t *sl)
+static int jet_table_slot_intact(const jet_table_slot_t *sl)
 {
     return sl->header.edge_count <= JET_TABLE_MAX_EDGES &&
-           crc_of_decoded(&sl->header, sl->edge, sl->header.edge_count) == sl->header.crc;
+           jet_table_crc_of_decoded(&sl->header, sl->edge, sl->header.edge_count) == sl->header.crc;
 }
 
-static jet_edges_t slot_edges(const jet_table_slot_t *sl)
+static jet_edges_t jet_table_slot_edges(const jet_table_slot_t *sl)
 {
     jet_edges_t e;
     e.edge = sl->edge;
@@ -544,20 +544,20 @@ static jet_edges_t slot_edges(const jet_table_slot_t *sl)
     return e;
 }
 
-static void set_commit(jet_table_store_t *s, uint8_t active, uint8_t previous)
+static void jet_table_set_commit(jet_table_store_t *s, uint8_t active, uint8_t previous)
 {
     s->commit = JET_TABLE_COMMIT(active, previous); /* the one word that commits */
-    FAULT_POINT();
+    JET_TABLE_FAULT_POINT();
 }
 
-static void set_staged(jet_table_store_t *s, uint8_t index)
+static void jet_table_set_staged(jet_table_store_t *s, uint8_t slot)
 {
-    s->staged = index;
-    FAULT_POINT();
+    s->staged = slot;
+    JET_TABLE_FAULT_POINT();
 }
 
 /* Limits, hooks and an empty store's bookkeeping; the hooks are checked first. */
-static jet_table_status_t configure(jet_table_store_t *store, const jet_table_limits_t *limits,
+static jet_table_status_t jet_table_configure(jet_table_store_t *store, const jet_table_limits_t *limits,
                                     const jet_table_hooks_t *hooks)
 {
     jet_table_status_t st;
@@ -583,12 +583,12 @@ static jet_table_status_t configure(jet_table_store_t *store, const jet_table_li
         store->hooks.floor_write = NULL;
         store->hooks.floor_ctx = NULL;
     }
-    FAULT_POINT();
+    JET_TABLE_FAULT_POINT();
     return JET_TABLE_OK;
 }
 
 /* The floor after init or recovery: the hook's, never below `at_least`. */
-static jet_table_status_t load_floor(jet_table_store_t *store, uint32_t at_least)
+static jet_table_status_t jet_table_load_floor(jet_table_store_t *store, uint32_t at_least)
 {
     uint32_t floor = at_least;
     jet_table_status_t st = JET_TABLE_OK;
@@ -602,7 +602,7 @@ static jet_table_status_t load_floor(jet_table_store_t *store, uint32_t at_least
         floor = persisted > floor ? persisted : floor;
     }
     store->version_floor = floor;
-    FAULT_POINT();
+    JET_TABLE_FAULT_POINT();
     return st;
 }
 
@@ -611,7 +611,7 @@ jet_table_status_t jet_table_store_init_hooks(jet_table_store_t *store,
                                               const jet_table_hooks_t *hooks)
 {
     uint32_t i;
-    jet_table_status_t st = configure(store, limits, hooks);
+    jet_table_status_t st = jet_table_configure(store, limits, hooks);
 
     if (st != JET_TABLE_OK) {
         return st;
@@ -620,9 +620,9 @@ jet_table_status_t jet_table_store_init_hooks(jet_table_store_t *store,
         store->slot[i].header.edge_count = 0u;
         store->slot[i].header.version = 0u;
     }
-    set_staged(store, JET_TABLE_NO_SLOT);
-    set_commit(store, JET_TABLE_NO_SLOT, JET_TABLE_NO_SLOT);
-    return load_floor(store, 0u);
+    jet_table_set_staged(store, JET_TABLE_NO_SLOT);
+    jet_table_set_commit(store, JET_TABLE_NO_SLOT, JET_TABLE_NO_SLOT);
+    return jet_table_load_floor(store, 0u);
 }
 
 jet_table_status_t jet_table_store_init(jet_table_store_t *store,
@@ -635,7 +635,7 @@ jet_table_status_t jet_table_store_recover(jet_table_store_t *store,
                                            const jet_table_limits_t *limits,
                                            const jet_table_hooks_t *hooks)
 {
-    jet_table_status_t st = configure(store, limits, hooks);
+    jet_table_status_t st = jet_table_configure(store, limits, hooks);
     jet_table_status_t fst;
     uint8_t active;
     uint8_t previous;
@@ -645,37 +645,37 @@ jet_table_status_t jet_table_store_recover(jet_table_store_t *store,
     if (st != JET_TABLE_OK) {
         return st;
     }
-    set_staged(store, JET_TABLE_NO_SLOT);
-    if (!commit_valid(store->commit)) {
-        set_commit(store, JET_TABLE_NO_SLOT, JET_TABLE_NO_SLOT);
+    jet_table_set_staged(store, JET_TABLE_NO_SLOT);
+    if (!jet_table_commit_valid(store->commit)) {
+        jet_table_set_commit(store, JET_TABLE_NO_SLOT, JET_TABLE_NO_SLOT);
         st = JET_TABLE_E_CORRUPT;
     }
-    active = active_index(store);
-    previous = previous_index(store);
-    sl = slot_at(store, active);
-    if (sl != NULL && !slot_intact(sl)) {
+    active = jet_table_active_index(store);
+    previous = jet_table_previous_index(store);
+    sl = jet_table_slot_at(store, active);
+    if (sl != NULL && !jet_table_slot_intact(sl)) {
         active = JET_TABLE_NO_SLOT;
         st = JET_TABLE_E_CORRUPT;
     }
-    sl = slot_at(store, previous);
-    if (sl != NULL && !slot_intact(sl)) {
+    sl = jet_table_slot_at(store, previous);
+    if (sl != NULL && !jet_table_slot_intact(sl)) {
         previous = JET_TABLE_NO_SLOT;
         st = JET_TABLE_E_CORRUPT;
     }
-    if (active != active_index(store) || previous != previous_index(store)) {
-        set_commit(store, active, previous);
+    if (active != jet_table_active_index(store) || previous != jet_table_previous_index(store)) {
+        jet_table_set_commit(store, active, previous);
     }
     /* The floor is at least every kept table's version (and the retained floor). */
     kept = store->version_floor;
-    sl = slot_at(store, active);
+    sl = jet_table_slot_at(store, active);
     if (sl != NULL && sl->header.version > kept) {
         kept = sl->header.version;
     }
-    sl = slot_at(store, previous);
+    sl = jet_table_slot_at(store, previous);
     if (sl != NULL && sl->header.version > kept) {
         kept = sl->header.version;
     }
-    fst = load_floor(store, kept);
+    fst = jet_table_load_floor(store, kept);
     return st != JET_TABLE_OK ? st : fst;
 }
 
@@ -691,73 +691,73 @@ jet_table_status_t jet_table_stage(jet_table_store_t *store, const uint8_t *imag
     if (store == NULL || image == NULL) {
         return JET_TABLE_E_NULL;
     }
-    st = validate_image(image, len, &store->limits, store->version_floor, &store->hooks.auth, &h);
+    st = jet_table_validate_image(image, len, &store->limits, store->version_floor, &store->hooks.auth, &h);
     if (st != JET_TABLE_OK) {
         return st; /* nothing touched */
     }
     /* The slot that is neither active nor previous: the staged one, or a free one. */
     for (i = 0u; i < JET_TABLE_SLOTS && target == JET_TABLE_NO_SLOT; ++i) {
-        if (i != active_index(store) && i != previous_index(store)) {
+        if (i != jet_table_active_index(store) && i != jet_table_previous_index(store)) {
             target = i;
         }
     }
-    if (!slot_ok(target)) {
+    if (!jet_table_slot_ok(target)) {
         return JET_TABLE_E_CORRUPT; /* store bookkeeping damaged: refuse */
     }
     sl = &store->slot[target];
-    set_staged(store, JET_TABLE_NO_SLOT); /* the old staged table is overwritten now */
+    jet_table_set_staged(store, JET_TABLE_NO_SLOT); /* the old staged table is overwritten now */
     sl->header = h;
-    FAULT_POINT();
+    JET_TABLE_FAULT_POINT();
     for (k = 0u; k < h.edge_count; ++k) { /* edge_count <= max_edges <= capacity */
         const uint8_t *rec = image + JET_TABLE_HEADER_LEN + (size_t)k * JET_TABLE_RECORD_LEN;
-        sl->edge[k].tick = get_u32(rec);
-        sl->edge[k].mask = get_u32(rec + 4u);
-        FAULT_POINT();
+        sl->edge[k].tick = jet_table_get_u32(rec);
+        sl->edge[k].mask = jet_table_get_u32(rec + 4u);
+        JET_TABLE_FAULT_POINT();
     }
     /* The copy must be what was validated (the image may have changed meanwhile). */
-    if (!slot_intact(sl)) {
+    if (!jet_table_slot_intact(sl)) {
         return JET_TABLE_E_CORRUPT;
     }
-    set_staged(store, target);
+    jet_table_set_staged(store, target);
     return JET_TABLE_OK;
 }
 
 void jet_table_discard_staged(jet_table_store_t *store)
 {
     if (store != NULL) {
-        set_staged(store, JET_TABLE_NO_SLOT);
+        jet_table_set_staged(store, JET_TABLE_NO_SLOT);
     }
 }
 
 /* Load `sl` into the scheduler; on refusal put the active table back. */
-static jet_table_status_t load_or_restore(jet_table_store_t *store, jet_scheduler_t *sched,
+static jet_table_status_t jet_table_load_or_restore(jet_table_store_t *store, jet_scheduler_t *sched,
                                           const jet_table_slot_t *sl)
 {
     const jet_table_slot_t *act;
 
-    if (jet_scheduler_load(sched, slot_edges(sl)) == JET_SCHED_OK) {
+    if (jet_scheduler_load(sched, jet_table_slot_edges(sl)) == JET_SCHED_OK) {
         return JET_TABLE_OK;
     }
-    act = slot_at(store, active_index(store));
+    act = jet_table_slot_at(store, jet_table_active_index(store));
     if (act != NULL) {
-        (void)jet_scheduler_load(sched, slot_edges(act));
+        (void)jet_scheduler_load(sched, jet_table_slot_edges(act));
     }
     return JET_TABLE_E_SCHEDULER;
 }
 
 /* Raise the floor: durable through the hook first, then in the store. */
-static jet_table_status_t raise_floor(jet_table_store_t *store, uint32_t floor)
+static jet_table_status_t jet_table_raise_floor(jet_table_store_t *store, uint32_t floor)
 {
     if (store->hooks.floor_write != NULL &&
         store->hooks.floor_write(store->hooks.floor_ctx, floor) != 0) {
         return JET_TABLE_E_PERSIST;
     }
     store->version_floor = floor;
-    FAULT_POINT();
+    JET_TABLE_FAULT_POINT();
     return JET_TABLE_OK;
 }
 
-static jet_table_status_t activate(jet_table_store_t *store, jet_scheduler_t *sched,
+static jet_table_status_t jet_table_activate_staged(jet_table_store_t *store, jet_scheduler_t *sched,
                                    int abort_running)
 {
     const jet_table_slot_t *sl;
@@ -767,50 +767,50 @@ static jet_table_status_t activate(jet_table_store_t *store, jet_scheduler_t *sc
     if (store == NULL || sched == NULL) {
         return JET_TABLE_E_NULL;
     }
-    staged = staged_index(store);
-    sl = slot_at(store, staged);
+    staged = jet_table_staged_index(store);
+    sl = jet_table_slot_at(store, staged);
     if (sl == NULL) {
         return JET_TABLE_E_NOT_STAGED;
     }
     if (!abort_running && jet_scheduler_state(sched) == JET_SCHED_RUNNING) {
         return JET_TABLE_E_BUSY;
     }
-    if (!slot_intact(sl)) {
-        set_staged(store, JET_TABLE_NO_SLOT);
+    if (!jet_table_slot_intact(sl)) {
+        jet_table_set_staged(store, JET_TABLE_NO_SLOT);
         return JET_TABLE_E_CORRUPT;
     }
     if (sl->header.version <= store->version_floor) {
-        set_staged(store, JET_TABLE_NO_SLOT);
+        jet_table_set_staged(store, JET_TABLE_NO_SLOT);
         return JET_TABLE_E_VERSION_REPLAY;
     }
     /* The floor is durable before the new version can become active, so a
      * reset from here on cannot bring an older version back. */
-    st = raise_floor(store, sl->header.version);
+    st = jet_table_raise_floor(store, sl->header.version);
     if (st != JET_TABLE_OK) {
         return st;
     }
     if (jet_scheduler_state(sched) == JET_SCHED_RUNNING) {
         jet_scheduler_abort(sched); /* only reached with abort_running */
     }
-    st = load_or_restore(store, sched, sl);
+    st = jet_table_load_or_restore(store, sched, sl);
     if (st != JET_TABLE_OK) {
         return st;
     }
     /* The commit: from here on nothing can fail. The old previous slot is
      * simply no longer named, so it is free. */
-    set_commit(store, staged, active_index(store));
-    set_staged(store, JET_TABLE_NO_SLOT);
+    jet_table_set_commit(store, staged, jet_table_active_index(store));
+    jet_table_set_staged(store, JET_TABLE_NO_SLOT);
     return JET_TABLE_OK;
 }
 
 jet_table_status_t jet_table_activate(jet_table_store_t *store, jet_scheduler_t *sched)
 {
-    return activate(store, sched, 0);
+    return jet_table_activate_staged(store, sched, 0);
 }
 
 jet_table_status_t jet_table_activate_abort(jet_table_store_t *store, jet_scheduler_t *sched)
 {
-    return activate(store, sched, 1);
+    return jet_table_activate_staged(store, sched, 1);
 }
 
 jet_table_status_t jet_table_start(jet_table_store_t *store, jet_scheduler_t *sched, uint32_t now)
@@ -824,16 +824,16 @@ jet_table_status_t jet_table_start(jet_table_store_t *store, jet_scheduler_t *sc
         jet_scheduler_abort(sched); /* as jet_scheduler_start: the caller lost track */
         return JET_TABLE_E_BUSY;
     }
-    act = slot_at(store, active_index(store));
+    act = jet_table_slot_at(store, jet_table_active_index(store));
     if (act == NULL) {
         jet_scheduler_abort(sched);
         return JET_TABLE_E_NOT_STAGED;
     }
-    if (!slot_intact(act)) {
+    if (!jet_table_slot_intact(act)) {
         jet_scheduler_abort(sched); /* mask 0; nothing is started */
         return JET_TABLE_E_CORRUPT;
     }
-    if (jet_scheduler_load(sched, slot_edges(act)) != JET_SCHED_OK ||
+    if (jet_scheduler_load(sched, jet_table_slot_edges(act)) != JET_SCHED_OK ||
         jet_scheduler_start(sched, now) != JET_SCHED_OK) {
         return JET_TABLE_E_SCHEDULER;
     }
@@ -859,23 +859,23 @@ jet_table_status_t jet_table_revert(jet_table_store_t *store, jet_scheduler_t *s
     if (store == NULL || sched == NULL) {
         return JET_TABLE_E_NULL;
     }
-    previous = previous_index(store);
-    prev = slot_at(store, previous);
+    previous = jet_table_previous_index(store);
+    prev = jet_table_slot_at(store, previous);
     if (prev == NULL) {
         return JET_TABLE_E_NO_PREVIOUS;
     }
     if (jet_scheduler_state(sched) == JET_SCHED_RUNNING) {
         return JET_TABLE_E_BUSY;
     }
-    if (!slot_intact(prev)) {
-        set_commit(store, active_index(store), JET_TABLE_NO_SLOT);
+    if (!jet_table_slot_intact(prev)) {
+        jet_table_set_commit(store, jet_table_active_index(store), JET_TABLE_NO_SLOT);
         return JET_TABLE_E_CORRUPT;
     }
-    st = load_or_restore(store, sched, prev);
+    st = jet_table_load_or_restore(store, sched, prev);
     if (st != JET_TABLE_OK) {
         return st;
     }
-    set_commit(store, previous, active_index(store));
+    jet_table_set_commit(store, previous, jet_table_active_index(store));
     return JET_TABLE_OK;
 }
 
@@ -886,20 +886,20 @@ jet_table_status_t jet_table_check_active(const jet_table_store_t *store)
     if (store == NULL) {
         return JET_TABLE_E_NULL;
     }
-    sl = slot_at(store, active_index(store));
+    sl = jet_table_slot_at(store, jet_table_active_index(store));
     if (sl == NULL) {
         return JET_TABLE_E_NOT_STAGED;
     }
-    return slot_intact(sl) ? JET_TABLE_OK : JET_TABLE_E_CORRUPT;
+    return jet_table_slot_intact(sl) ? JET_TABLE_OK : JET_TABLE_E_CORRUPT;
 }
 
 jet_edges_t jet_table_active_edges(const jet_table_store_t *store)
 {
     jet_edges_t none;
-    const jet_table_slot_t *sl = (store != NULL) ? slot_at(store, active_index(store)) : NULL;
+    const jet_table_slot_t *sl = (store != NULL) ? jet_table_slot_at(store, jet_table_active_index(store)) : NULL;
 
     if (sl != NULL) {
-        return slot_edges(sl);
+        return jet_table_slot_edges(sl);
     }
     none.edge = NULL;
     none.count = 0u;
@@ -908,29 +908,29 @@ jet_edges_t jet_table_active_edges(const jet_table_store_t *store)
 
 const jet_table_header_t *jet_table_active_header(const jet_table_store_t *store)
 {
-    const jet_table_slot_t *sl = (store != NULL) ? slot_at(store, active_index(store)) : NULL;
+    const jet_table_slot_t *sl = (store != NULL) ? jet_table_slot_at(store, jet_table_active_index(store)) : NULL;
     return (sl != NULL) ? &sl->header : NULL;
 }
 
-static uint32_t version_in(const jet_table_store_t *store, uint8_t index)
+static uint32_t jet_table_version_in(const jet_table_store_t *store, uint8_t slot)
 {
-    const jet_table_slot_t *sl = slot_at(store, index);
+    const jet_table_slot_t *sl = jet_table_slot_at(store, slot);
     return (sl != NULL) ? sl->header.version : 0u;
 }
 
 uint32_t jet_table_active_version(const jet_table_store_t *store)
 {
-    return (store != NULL) ? version_in(store, active_index(store)) : 0u;
+    return (store != NULL) ? jet_table_version_in(store, jet_table_active_index(store)) : 0u;
 }
 
 uint32_t jet_table_previous_version(const jet_table_store_t *store)
 {
-    return (store != NULL) ? version_in(store, previous_index(store)) : 0u;
+    return (store != NULL) ? jet_table_version_in(store, jet_table_previous_index(store)) : 0u;
 }
 
 uint32_t jet_table_staged_version(const jet_table_store_t *store)
 {
-    return (store != NULL) ? version_in(store, staged_index(store)) : 0u;
+    return (store != NULL) ? jet_table_version_in(store, jet_table_staged_index(store)) : 0u;
 }
 
 uint32_t jet_table_version_floor(const jet_table_store_t *store)

@@ -11,40 +11,40 @@
 #include "mbedtls/version.h"
 
 #if MBEDTLS_VERSION_MAJOR >= 3
-#define SHA256_STARTS mbedtls_sha256_starts
-#define SHA256_UPDATE mbedtls_sha256_update
-#define SHA256_FINISH mbedtls_sha256_finish
+#define JET_AUTH_MBEDTLS_SHA256_STARTS mbedtls_sha256_starts
+#define JET_AUTH_MBEDTLS_SHA256_UPDATE mbedtls_sha256_update
+#define JET_AUTH_MBEDTLS_SHA256_FINISH mbedtls_sha256_finish
 #else
-#define SHA256_STARTS mbedtls_sha256_starts_ret
-#define SHA256_UPDATE mbedtls_sha256_update_ret
-#define SHA256_FINISH mbedtls_sha256_finish_ret
+#define JET_AUTH_MBEDTLS_SHA256_STARTS mbedtls_sha256_starts_ret
+#define JET_AUTH_MBEDTLS_SHA256_UPDATE mbedtls_sha256_update_ret
+#define JET_AUTH_MBEDTLS_SHA256_FINISH mbedtls_sha256_finish_ret
 #endif
 
-#define BLOCK 64u
+#define JET_AUTH_MBEDTLS_BLOCK 64u
 
 /* H(a || b); 0 on success. */
-static int sha256_two(const uint8_t *a, size_t alen, const uint8_t *b, size_t blen,
+static int jet_auth_mbedtls_sha256_two(const uint8_t *a, size_t alen, const uint8_t *b, size_t blen,
                       uint8_t out[JET_AUTH_MAC_LEN])
 {
     mbedtls_sha256_context c;
     int rc;
 
     mbedtls_sha256_init(&c);
-    rc = SHA256_STARTS(&c, 0);
+    rc = JET_AUTH_MBEDTLS_SHA256_STARTS(&c, 0);
     if (rc == 0) {
-        rc = SHA256_UPDATE(&c, a, alen);
+        rc = JET_AUTH_MBEDTLS_SHA256_UPDATE(&c, a, alen);
     }
     if (rc == 0 && blen > 0u) {
-        rc = SHA256_UPDATE(&c, b, blen);
+        rc = JET_AUTH_MBEDTLS_SHA256_UPDATE(&c, b, blen);
     }
     if (rc == 0) {
-        rc = SHA256_FINISH(&c, out);
+        rc = JET_AUTH_MBEDTLS_SHA256_FINISH(&c, out);
     }
     mbedtls_sha256_free(&c);
     return rc;
 }
 
-static const jet_auth_key_t *find_key(const jet_auth_keyring_t *ring, uint32_t key_id)
+static const jet_auth_key_t *jet_auth_mbedtls_find_key(const jet_auth_keyring_t *ring, uint32_t key_id)
 {
     uint32_t i;
 
@@ -61,8 +61,8 @@ jet_auth_status_t jet_auth_mbedtls_hmac(void *ctx, uint32_t key_id, const uint8_
 {
     const jet_auth_keyring_t *ring = (const jet_auth_keyring_t *)ctx;
     const jet_auth_key_t *key;
-    uint8_t k0[BLOCK];
-    uint8_t pad[BLOCK];
+    uint8_t k0[JET_AUTH_MBEDTLS_BLOCK];
+    uint8_t pad[JET_AUTH_MBEDTLS_BLOCK];
     uint8_t inner[JET_AUTH_MAC_LEN];
     jet_auth_status_t st = JET_AUTH_OK;
     uint32_t i;
@@ -71,18 +71,18 @@ jet_auth_status_t jet_auth_mbedtls_hmac(void *ctx, uint32_t key_id, const uint8_
         (ring->key == NULL && ring->count > 0u)) {
         return JET_AUTH_E_FAILED;
     }
-    key = find_key(ring, key_id);
+    key = jet_auth_mbedtls_find_key(ring, key_id);
     if (key == NULL) {
         return JET_AUTH_E_UNKNOWN_KEY;
     }
     if (key->secret == NULL) {
         return JET_AUTH_E_FAILED;
     }
-    for (i = 0u; i < BLOCK; ++i) {
+    for (i = 0u; i < JET_AUTH_MBEDTLS_BLOCK; ++i) {
         k0[i] = 0u;
     }
-    if (key->secret_len > BLOCK) {
-        if (sha256_two(key->secret, key->secret_len, NULL, 0u, k0) != 0) {
+    if (key->secret_len > JET_AUTH_MBEDTLS_BLOCK) {
+        if (jet_auth_mbedtls_sha256_two(key->secret, key->secret_len, NULL, 0u, k0) != 0) {
             st = JET_AUTH_E_FAILED;
         }
     } else {
@@ -91,18 +91,18 @@ jet_auth_status_t jet_auth_mbedtls_hmac(void *ctx, uint32_t key_id, const uint8_
         }
     }
     if (st == JET_AUTH_OK) {
-        for (i = 0u; i < BLOCK; ++i) {
+        for (i = 0u; i < JET_AUTH_MBEDTLS_BLOCK; ++i) {
             pad[i] = (uint8_t)(k0[i] ^ 0x36u);
         }
-        if (sha256_two(pad, BLOCK, data, len, inner) != 0) {
+        if (jet_auth_mbedtls_sha256_two(pad, JET_AUTH_MBEDTLS_BLOCK, data, len, inner) != 0) {
             st = JET_AUTH_E_FAILED;
         }
     }
     if (st == JET_AUTH_OK) {
-        for (i = 0u; i < BLOCK; ++i) {
+        for (i = 0u; i < JET_AUTH_MBEDTLS_BLOCK; ++i) {
             pad[i] = (uint8_t)(k0[i] ^ 0x5Cu);
         }
-        if (sha256_two(pad, BLOCK, inner, sizeof inner, mac) != 0) {
+        if (jet_auth_mbedtls_sha256_two(pad, JET_AUTH_MBEDTLS_BLOCK, inner, sizeof inner, mac) != 0) {
             st = JET_AUTH_E_FAILED;
         }
     }

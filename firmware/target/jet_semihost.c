@@ -8,20 +8,20 @@
 
 #include "jet_semihost.h"
 
-#define SYS_WRITEC 0x03u
-#define SYS_WRITE0 0x04u
-#define SYS_EXIT 0x18u
-#define SYS_EXIT_EXTENDED 0x20u
+#define JET_SEMIHOST_SYS_WRITEC 0x03u
+#define JET_SEMIHOST_SYS_WRITE0 0x04u
+#define JET_SEMIHOST_SYS_EXIT 0x18u
+#define JET_SEMIHOST_SYS_EXIT_EXTENDED 0x20u
 
 /* Reason codes of SYS_EXIT (Arm semihosting, "ADP_Stopped_*"). */
-#define ADP_STOPPED_APPLICATION_EXIT 0x20026u
-#define ADP_STOPPED_RUN_TIME_ERROR 0x20023u
+#define JET_SEMIHOST_ADP_STOPPED_APPLICATION_EXIT 0x20026u
+#define JET_SEMIHOST_ADP_STOPPED_RUN_TIME_ERROR 0x20023u
 
 /* Characters gathered per SYS_WRITE0 call: one trap per chunk, not per byte. */
-#define WRITE_CHUNK 64u
+#define JET_SEMIHOST_WRITE_CHUNK 64u
 
 /* One semihosting request: r0 = operation, r1 = argument; returns r0. */
-static uint32_t semihost_call(uint32_t op, uintptr_t arg)
+static uint32_t jet_semihost_call(uint32_t op, uintptr_t arg)
 {
     register uint32_t r0 __asm__("r0") = op;
     register uintptr_t r1 __asm__("r1") = arg;
@@ -32,19 +32,19 @@ static uint32_t semihost_call(uint32_t op, uintptr_t arg)
 
 void jet_semihost_writec(char c)
 {
-    (void)semihost_call(SYS_WRITEC, (uintptr_t)&c);
+    (void)jet_semihost_call(JET_SEMIHOST_SYS_WRITEC, (uintptr_t)&c);
 }
 
 void jet_semihost_write0(const char *s)
 {
     if (s != NULL) {
-        (void)semihost_call(SYS_WRITE0, (uintptr_t)s);
+        (void)jet_semihost_call(JET_SEMIHOST_SYS_WRITE0, (uintptr_t)s);
     }
 }
 
 void jet_semihost_write(const char *buf, size_t len)
 {
-    char chunk[WRITE_CHUNK + 1u];
+    char chunk[JET_SEMIHOST_WRITE_CHUNK + 1u];
     size_t used = 0u;
     size_t i;
 
@@ -61,7 +61,7 @@ void jet_semihost_write(const char *buf, size_t len)
             continue;
         }
         chunk[used++] = buf[i];
-        if (used == WRITE_CHUNK) {
+        if (used == JET_SEMIHOST_WRITE_CHUNK) {
             chunk[used] = '\0';
             jet_semihost_write0(chunk);
             used = 0u;
@@ -79,13 +79,13 @@ void jet_semihost_exit(int status)
     static volatile uint32_t block[2];
 
     if (status == 0) {
-        (void)semihost_call(SYS_EXIT, ADP_STOPPED_APPLICATION_EXIT);
+        (void)jet_semihost_call(JET_SEMIHOST_SYS_EXIT, JET_SEMIHOST_ADP_STOPPED_APPLICATION_EXIT);
     } else {
-        block[0] = ADP_STOPPED_APPLICATION_EXIT;
+        block[0] = JET_SEMIHOST_ADP_STOPPED_APPLICATION_EXIT;
         block[1] = (status > 0 && status <= 255) ? (uint32_t)status : 255u;
-        (void)semihost_call(SYS_EXIT_EXTENDED, (uintptr_t)block);
+        (void)jet_semihost_call(JET_SEMIHOST_SYS_EXIT_EXTENDED, (uintptr_t)block);
         /* Still here: the host does not know SYS_EXIT_EXTENDED. */
-        (void)semihost_call(SYS_EXIT, ADP_STOPPED_RUN_TIME_ERROR);
+        (void)jet_semihost_call(JET_SEMIHOST_SYS_EXIT, JET_SEMIHOST_ADP_STOPPED_RUN_TIME_ERROR);
     }
     for (;;) {
         /* No host took the exit: stop here rather than run on. */

@@ -119,7 +119,7 @@ void jet_target_reset(void)
 }
 
 /* "0123456789" digits of a small number, for the fault message. */
-static void write_decimal(uint32_t v)
+static void jet_startup_write_decimal(uint32_t v)
 {
     char text[11];
     uint32_t n = 0u;
@@ -139,7 +139,7 @@ void jet_target_fault(void)
     const uint32_t exception = JET_SCB_ICSR & 0x1FFu;
 
     jet_semihost_write0("\njetshape target: unexpected exception ");
-    write_decimal(exception);
+    jet_startup_write_decimal(exception);
     jet_semihost_write0(" (2 NMI, 3 HardFault, 4 MemManage, 5 BusFault, 6 UsageFault)\n");
     jet_semihost_exit((int)(128u + exception));
 }

@@ -38,14 +38,14 @@ int _getpid(void);
 void _init(void);
 void _fini(void);
 
-static int is_console(int fd)
+static int jet_syscalls_is_console(int fd)
 {
     return fd == 1 || fd == 2;
 }
 
 int _write(int fd, const char *buf, int len)
 {
-    if (!is_console(fd) || len < 0) {
+    if (!jet_syscalls_is_console(fd) || len < 0) {
         errno = EBADF;
         return -1;
     }
@@ -70,7 +70,7 @@ int _close(int fd)
 
 int _fstat(int fd, struct stat *st)
 {
-    if (!is_console(fd) && fd != 0) {
+    if (!jet_syscalls_is_console(fd) && fd != 0) {
         errno = EBADF;
         return -1;
     }
@@ -94,15 +94,15 @@ off_t _lseek(int fd, off_t offset, int whence)
 
 void *_sbrk(ptrdiff_t increment)
 {
-    static char *brk = jet_ld_heap_start;
-    char *old = brk;
+    static char *heap_top = jet_ld_heap_start;
+    char *old = heap_top;
 
-    if (increment < 0 ? (jet_ld_heap_start - brk > increment)
-                      : (jet_ld_heap_end - brk < increment)) {
+    if (increment < 0 ? (jet_ld_heap_start - heap_top > increment)
+                      : (jet_ld_heap_end - heap_top < increment)) {
         errno = ENOMEM;
         return (void *)-1;
     }
-    brk += increment;
+    heap_top += increment;
     return old;
 }
 
