@@ -125,6 +125,22 @@ def test_generated_c_compiles_with_project_flags(generated, tmp_path, which):
         subprocess.run(["cc", *FLAGS, *extra, f"-I{ROOT / 'firmware'}", f"-I{d}", "-c", str(d / name), "-o", str(tmp_path / (name + ".o"))], check=True)
 
 
+@pytest.mark.skipif(shutil.which("cc") is None or shutil.which("nm") is None, reason="no C compiler or nm")
+@pytest.mark.parametrize("which", ["double", "float"])
+def test_every_symbol_of_the_generated_c_carries_the_prefix(generated, tmp_path, which):
+    """Static ones too: an unprefixed static (finite()) met glibc's math.h under -std=gnu99."""
+    d = generated[0] if which == "double" else generated[2]
+    for name in ("pc1r_table.c", "pc1r_resolve.c", "pc1r_resolve_casadi.c"):
+        obj = tmp_path / (name + ".o")
+        # -O0 keeps every static function and object in the symbol table
+        subprocess.run(["cc", "-std=c99", "-O0", f"-I{ROOT / 'firmware'}", f"-I{d}", "-c", str(d / name), "-o", str(obj)],
+                       check=True)
+        nm = subprocess.run(["nm", "--defined-only", str(obj)], check=True, capture_output=True, text=True).stdout
+        symbols = [line.split()[2] for line in nm.splitlines() if len(line.split()) == 3]
+        # GCC's names for function-local statics, e.g. "pc1r_x.0", keep the prefix as well
+        assert symbols and all(sym.startswith("pc1r_") for sym in symbols), (name, symbols)
+
+
 def test_casadi_float_literal_rewrite():
     code = "  a0=2.;\n  a1=5.0000000000000000e-01;\n  a2=(a0*1.4142135623730951);\n/* CasADi 3.8.2 */\n  *major = 3;\n"
     out = resolve_codegen._c_float_body(code)
