@@ -8,12 +8,14 @@ project(jetshape_runtime LANGUAGES C)
 
 # The flags of docs/design.md "C conventions" live in one INTERFACE target so the
 # runtime, the host tests and generated sources are all held to the same bar.
+# Warnings only, for C and C++ alike: the dialect stays the one of the target
+# that links it (the runtime's own is C99, below; a firmware's is its own).
 # Guarded because a parent project may add this directory more than once.
 if(NOT TARGET jetshape_warnings)
   add_library(jetshape_warnings INTERFACE)
   target_compile_options(jetshape_warnings INTERFACE
-    $<$<COMPILE_LANG_AND_ID:C,GNU,Clang,AppleClang>:
-      -std=c99 -Wall -Wextra -Wpedantic -Wconversion -Wshadow -Werror>)
+    $<$<OR:$<COMPILE_LANG_AND_ID:C,GNU,Clang,AppleClang>,$<COMPILE_LANG_AND_ID:CXX,GNU,Clang,AppleClang>>:
+      -Wall -Wextra -Wpedantic -Wconversion -Wshadow -Werror>)
   add_library(jetshape::warnings ALIAS jetshape_warnings)
 endif()
 
@@ -35,7 +37,8 @@ list(TRANSFORM JETSHAPE_RUNTIME_SOURCES PREPEND "${CMAKE_CURRENT_SOURCE_DIR}/")
 add_library(jetshape_runtime STATIC ${JETSHAPE_RUNTIME_SOURCES})
 add_library(jetshape::runtime ALIAS jetshape_runtime)
 target_include_directories(jetshape_runtime PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}")
-# C_STANDARD makes CMake's own choice agree with the explicit -std=c99 above.
+# The runtime is ISO C99 whatever the project's default dialect (its headers are
+# valid in every dialect and in C++: host_tests/build-dialect-matrix).
 set_target_properties(jetshape_runtime PROPERTIES
   C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF)
 target_link_libraries(jetshape_runtime PRIVATE jetshape_warnings)

@@ -35,7 +35,15 @@ else()
 endif()
 
 add_executable(fw main.c fw_board.h ${board})
-set_target_properties(fw PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF)
+# No C_STANDARD: the firmware is compiled in the compiler's default dialect (gnu17
+# for gcc 12), as a project that sets none gets, and so are the generated sources.
+if(NOT CMAKE_CROSSCOMPILING)
+  # A C++17 source that includes every generated header, as a C++ flight
+  # framework would (the cross toolchain has no C++ library to link).
+  enable_language(CXX)
+  target_sources(fw PRIVATE fw_cxx.cpp)
+  set_target_properties(fw PROPERTIES CXX_STANDARD 17 CXX_STANDARD_REQUIRED ON)
+endif()
 # Generates <build>/jetshape/pc1r/{pc1r_table.c,.h, pc1r_config.h, pc1r_resolve*.c/.h,
 # manifest.json} at build time, compiles them into fw, links the runtime and libm.
 jetshape_add_table(fw SPEC ../paper_case1_robust.toml)
