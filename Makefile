@@ -5,7 +5,7 @@ PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 BUILD  := build
 
-.PHONY: demo check test pytest pytest-quick ctest target-test example-firmware build-step-test consumer-test sanitize fuzz size bench clean
+.PHONY: demo check test pytest pytest-quick ctest target-test example-firmware build-step-test consumer-test dialect-matrix sanitize fuzz size bench clean
 
 # Editable install: the venv runs this checkout's generator, templates and runtime.
 # Exact versions from constraints.txt; pyproject.toml has the ranges a user's pip may pick from.
@@ -29,7 +29,7 @@ demo: $(STAMP)
 # A step whose tool is missing prints one SKIPPED line (host_tests/need-tools.sh);
 # with JETSHAPE_REQUIRE_ALL_TOOLS=1 (set by .ci/run) it fails instead. Every step
 # runs even after one fails; scripts/run-steps prints each one's result and time.
-TEST_STEPS  := pytest fuzz sanitize build-step-test target-test example-firmware consumer-test ctest
+TEST_STEPS  := pytest fuzz sanitize build-step-test target-test example-firmware consumer-test ctest dialect-matrix
 CHECK_STEPS := pytest-quick ctest
 
 test: $(STAMP)
@@ -65,6 +65,12 @@ consumer-test:
 # jetshape_add_table regenerates when the spec, a template or the generator changes, and only then.
 build-step-test: $(STAMP)
 	JETSHAPE_PYTHON=$(abspath $(PY)) firmware/cmake/test-jetshape-add-table
+
+# The runtime and the generated C of the demo (double, float) and of a two-structure re-solver,
+# compiled under every -std from c99 to gnu17 and none, by gcc, clang and arm-none-eabi-gcc,
+# and as C++17 by g++ and clang++ (docs/firmware.md, "Compilers and dialects").
+dialect-matrix: $(STAMP)
+	JETSHAPE_PYTHON=$(abspath $(PY)) host_tests/build-dialect-matrix
 
 sanitize: $(STAMP)
 	JETSHAPE_PYTHON=$(abspath $(PY)) host_tests/run_sanitized

@@ -9,7 +9,7 @@
 #include "jet_scheduler.h"
 
 /* Structural checks only; what the masks mean is the table module's business. */
-static jet_sched_status_t validate_edges(jet_edges_t edges)
+static jet_sched_status_t jet_scheduler_validate_edges(jet_edges_t edges)
 {
     uint32_t i;
 
@@ -34,13 +34,13 @@ static jet_sched_status_t validate_edges(jet_edges_t edges)
     return JET_SCHED_OK;
 }
 
-static void close_all(jet_scheduler_t *s, jet_sched_state_t state)
+static void jet_scheduler_close_all(jet_scheduler_t *s, jet_sched_state_t state)
 {
     s->mask = 0u;
     s->state = state;
 }
 
-static void unload(jet_scheduler_t *s)
+static void jet_scheduler_reset(jet_scheduler_t *s)
 {
     s->edges.edge = NULL;
     s->edges.count = 0u;
@@ -49,11 +49,11 @@ static void unload(jet_scheduler_t *s)
     s->missed = 0u;
     s->grant = NULL;
     s->granted = 0u;
-    close_all(s, JET_SCHED_IDLE);
+    jet_scheduler_close_all(s, JET_SCHED_IDLE);
 }
 
 /* The store that granted the schedule has since changed its grant word. */
-static int revoked(const jet_scheduler_t *s)
+static int jet_scheduler_revoked(const jet_scheduler_t *s)
 {
     return s->grant != NULL && *s->grant != s->granted;
 }
@@ -62,7 +62,7 @@ static int revoked(const jet_scheduler_t *s)
  * Apply every edge due at `elapsed`. Of the edges passed by this call only
  * the last one is ever in force; the others are counted as missed.
  */
-static void advance(jet_scheduler_t *s, uint32_t elapsed)
+static void jet_scheduler_advance(jet_scheduler_t *s, uint32_t elapsed)
 {
     const uint32_t first = s->next;
     uint32_t i = first;
@@ -78,7 +78,7 @@ static void advance(jet_scheduler_t *s, uint32_t elapsed)
     if (i == s->edges.count) {
         /* Forced rather than read: the last edge's mask was 0 at load, and
          * the jets must be closed at the end even if the table changed. */
-        close_all(s, JET_SCHED_DONE);
+        jet_scheduler_close_all(s, JET_SCHED_DONE);
     } else {
         s->mask = s->edges.edge[i - 1u].mask;
     }
@@ -89,7 +89,7 @@ jet_sched_status_t jet_scheduler_init(jet_scheduler_t *s)
     if (s == NULL) {
         return JET_SCHED_E_NULL;
     }
-    unload(s);
+    jet_scheduler_reset(s);
     return JET_SCHED_OK;
 }
 
@@ -102,11 +102,11 @@ jet_sched_status_t jet_scheduler_load_granted(jet_scheduler_t *s, jet_edges_t ed
         return JET_SCHED_E_NULL;
     }
     if (s->state == JET_SCHED_RUNNING) {
-        close_all(s, JET_SCHED_ABORTED);
+        jet_scheduler_close_all(s, JET_SCHED_ABORTED);
         return JET_SCHED_E_BUSY;
     }
-    unload(s);
-    st = validate_edges(edges);
+    jet_scheduler_reset(s);
+    st = jet_scheduler_validate_edges(edges);
     if (st == JET_SCHED_OK) {
         s->edges = edges;
         if (grant != NULL) {
@@ -123,39 +123,39 @@ jet_sched_status_t jet_scheduler_load(jet_scheduler_t *s, jet_edges_t edges)
 }
 
 /* Start when the schedule's grant is `grant` (NULL: none) and still holds. */
-static jet_sched_status_t start_with(jet_scheduler_t *s, uint32_t now, const uint32_t *grant)
+static jet_sched_status_t jet_scheduler_start_with(jet_scheduler_t *s, uint32_t now, const uint32_t *grant)
 {
     if (s == NULL) {
         return JET_SCHED_E_NULL;
     }
     if (s->state == JET_SCHED_RUNNING) {
-        close_all(s, JET_SCHED_ABORTED);
+        jet_scheduler_close_all(s, JET_SCHED_ABORTED);
         return JET_SCHED_E_BUSY;
     }
     if (s->edges.count == 0u || s->edges.edge == NULL) {
         s->mask = 0u;
         return JET_SCHED_E_NOT_LOADED;
     }
-    if (s->grant != grant || revoked(s)) {
+    if (s->grant != grant || jet_scheduler_revoked(s)) {
         s->mask = 0u;
         return JET_SCHED_E_NOT_GRANTED;
     }
     s->start = now;
     s->next = 0u;
     s->missed = 0u;
-    close_all(s, JET_SCHED_RUNNING);
+    jet_scheduler_close_all(s, JET_SCHED_RUNNING);
     return JET_SCHED_OK;
 }
 
 jet_sched_status_t jet_scheduler_start(jet_scheduler_t *s, uint32_t now)
 {
-    return start_with(s, now, NULL);
+    return jet_scheduler_start_with(s, now, NULL);
 }
 
 jet_sched_status_t jet_scheduler_start_granted(jet_scheduler_t *s, uint32_t now,
                                                const uint32_t *grant)
 {
-    return grant == NULL ? JET_SCHED_E_NULL : start_with(s, now, grant);
+    return grant == NULL ? JET_SCHED_E_NULL : jet_scheduler_start_with(s, now, grant);
 }
 
 void jet_scheduler_unload(jet_scheduler_t *s)
@@ -166,7 +166,7 @@ void jet_scheduler_unload(jet_scheduler_t *s)
         return;
     }
     state = (s->state == JET_SCHED_RUNNING) ? JET_SCHED_ABORTED : s->state;
-    unload(s);
+    jet_scheduler_reset(s);
     s->state = state;
 }
 
@@ -181,8 +181,8 @@ uint32_t jet_scheduler_tick(jet_scheduler_t *s, uint32_t now)
         s->mask = 0u;
         return 0u;
     }
-    if (revoked(s)) {
-        close_all(s, JET_SCHED_ABORTED);
+    if (jet_scheduler_revoked(s)) {
+        jet_scheduler_close_all(s, JET_SCHED_ABORTED);
         return 0u;
     }
     /* Unsigned subtraction is the modulo-2^32 distance, across the wrap. */
@@ -190,7 +190,7 @@ uint32_t jet_scheduler_tick(jet_scheduler_t *s, uint32_t now)
     /* Below 2^31: now or later (the last edge plus the lateness slack);
      * from 2^31 on: before the start. */
     if (elapsed <= JET_SCHED_MAX_TICK + JET_SCHED_LATE_SLACK) {
-        advance(s, elapsed);
+        jet_scheduler_advance(s, elapsed);
     }
     return s->mask;
 }
@@ -203,7 +203,7 @@ jet_sched_status_t jet_scheduler_next_edge(const jet_scheduler_t *s, uint32_t *a
     if (s->state != JET_SCHED_RUNNING) {
         return JET_SCHED_E_NOT_RUNNING;
     }
-    if (revoked(s)) {
+    if (jet_scheduler_revoked(s)) {
         return JET_SCHED_E_NOT_GRANTED;
     }
     /* RUNNING implies next < count: reaching the last edge ends the run. */
@@ -217,7 +217,7 @@ void jet_scheduler_abort(jet_scheduler_t *s)
         return;
     }
     if (s->state == JET_SCHED_RUNNING) {
-        close_all(s, JET_SCHED_ABORTED);
+        jet_scheduler_close_all(s, JET_SCHED_ABORTED);
     } else {
         s->mask = 0u;
     }
