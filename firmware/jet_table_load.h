@@ -16,6 +16,10 @@
 #include "jet_scheduler.h"
 #include "jet_table.h"
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 /*
  * Encode `edges` with the header fields of `info` into image[0 .. cap-1]
  * (JET_TABLE_IMAGE_SIZE(edges.count) bytes; JET_TABLE_AUTH_IMAGE_SIZE when
@@ -31,5 +35,9 @@
 jet_table_status_t jet_table_load(jet_table_store_t *store, jet_scheduler_t *sched,
                                   const jet_table_info_t *info, jet_edges_t edges,
                                   uint8_t *image, size_t cap);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif /* JET_TABLE_LOAD_H */

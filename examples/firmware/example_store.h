@@ -23,6 +23,10 @@
 #include "pc1r_config.h"
 #include "pc1r_table.h"
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 #define EXAMPLE_SPACECRAFT_ID 1u
 #define EXAMPLE_TABLE_ID 1u
 #define EXAMPLE_THRUSTER_CONFIG 1u
@@ -55,5 +59,9 @@ static jet_table_status_t example_store_load(jet_table_store_t *store, jet_sched
     }
     return st;
 }
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif /* EXAMPLE_STORE_H */
