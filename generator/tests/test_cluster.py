@@ -47,6 +47,7 @@ def test_the_cluster_result_equals_the_in_process_one_bit_for_bit(local_cluster,
     assert max(most_futures) <= window  # never a future per task, let alone per sample
 
 
+@pytest.mark.slow
 def test_a_worker_killed_mid_run_loses_no_sample(local_cluster, case1):
     spec, schedule, c = case1
     samples = 16 * BLOCK
@@ -84,6 +85,7 @@ def test_montecarlo_command_on_a_cluster_equals_in_process(tmp_path, local_clust
     assert a == b and a["samples"] == 20000
 
 
+@pytest.mark.slow
 def test_montecarlo_command_starts_its_own_local_cluster(tmp_path, capsys):
     out = tmp_path / "mc.txt"
     assert cli.main(["montecarlo", str(EXAMPLES / "paper_case1_robust.toml"), "--samples", "3000", "--workers", "1",
@@ -92,6 +94,7 @@ def test_montecarlo_command_starts_its_own_local_cluster(tmp_path, capsys):
     assert "99.73 %" in out.read_text()
 
 
+@pytest.mark.slow
 def test_a_sweep_on_the_cluster_writes_the_same_family_as_in_process(tmp_path, local_cluster):
     spec = str(EXAMPLES / "paper_case1_robust.toml")
     folders = []

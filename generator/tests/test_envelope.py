@@ -63,6 +63,7 @@ def test_times_off_by_more_than_the_tolerance_fail(tmp_path, capsys, monkeypatch
     assert "on-board edge times" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_hub_plant_with_one_cell_fails_naming_the_points(tmp_path, capsys):
     """One start cell for the hub plant, checked at the envelope's corners: the cell holds every structure
     optimal at its centre and corners, but the 11-edge one is anchored at the centre, too far from the
@@ -115,6 +116,7 @@ def _compiles_warning_free(files, tmp_path):
             subprocess.run([cc, *flags, *extra, "-c", str(d / name), "-o", str(tmp_path / f"{name}.o")], check=True)
 
 
+@pytest.mark.slow
 def test_structures_per_cell_give_the_certified_optimum_on_the_hub_plant(tmp_path):
     """The hub plant's declared envelope, across which its least-time structure changes (7 to 13 edges):
     generation verifies it with a structure per cell, and at the point where one structure's
@@ -158,6 +160,7 @@ def test_structures_per_cell_give_the_certified_optimum_on_the_hub_plant(tmp_pat
     assert solve_mod.within(t_f, bound) and t_f >= 0.99 * bound.tf
 
 
+@pytest.mark.slow
 def test_shrink_envelope_writes_the_largest_verified_box(tmp_path, capsys):
     # one start cell for a wide envelope: far from its centre Newton needs 5 iterations, not 4, or more
     extra = "cells = 1\nmax_iterations = 5\nfrequency_scale = [0.5, 2.5]\nverify_grid = 5\nverify_random = 4\n"

@@ -110,6 +110,7 @@ def test_kkt_test_rejects_a_feasible_non_optimal_table(si, paper_solutions):
     assert not cert.certified and "not a KKT point" in cert.reason
 
 
+@pytest.mark.slow
 def test_damped_si_table(tmp_path):
     doc = _doc([0.85, 1.15])
     doc["plant"]["zeta"] = [0.02]
@@ -134,6 +135,7 @@ def _write(tmp_path, doc):
     return f
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("example", ["paper_case1", "paper_case2"])
 def test_no_schedule_meets_the_band_exits_4_naming_the_key(tmp_path, capsys, example):
     doc = tomllib.loads((EXAMPLES / f"{example}.toml").read_text())
@@ -173,6 +175,7 @@ def test_band_with_pulses_per_jet_or_onboard_exits_2(tmp_path, capsys):
     assert "onboard" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_per_mode_bands_on_a_three_mode_chain():
     """A band per flexible mode: each mode holds its own band (exact response), shorter than order 1 (14.665 s)."""
     doc = tomllib.loads((EXAMPLES / "chain4_robust.toml").read_text())
@@ -189,6 +192,7 @@ def test_per_mode_bands_on_a_three_mode_chain():
         assert np.max(v) <= V, i
 
 
+@pytest.mark.slow
 def test_band_example_generates_its_table(tmp_path):
     import json
 
@@ -223,6 +227,7 @@ def si_case2(order1_band_case2):
     return s, solve.solve(s)
 
 
+@pytest.mark.slow
 def test_case2_si_pulse_train_is_certified_and_shorter_than_order1(si_case2):
     s, sol = si_case2
     assert sol.shippable, sol.refusal()
@@ -234,6 +239,7 @@ def test_case2_si_pulse_train_is_certified_and_shorter_than_order1(si_case2):
     assert sol.levels[0, 0] == 1.0  # the jet along the move fires first
 
 
+@pytest.mark.slow
 def test_case2_si_holds_the_band_by_an_ode(si_case2, order1_band_case2):
     """Dense exact response, and the ODE against the rigid bang-bang built here (u1 on [0, √2), u2 on [√2, 2√2))."""
     s, sol = si_case2
@@ -249,6 +255,7 @@ def test_case2_si_holds_the_band_by_an_ode(si_case2, order1_band_case2):
     assert got_lo <= lo + 1e-9 and got_hi >= hi - 1e-9
 
 
+@pytest.mark.slow
 def test_case2_band_example_generates_its_table(tmp_path):
     """The example ships a certified pulse train (its report: test_report.py)."""
     import json
@@ -288,6 +295,7 @@ def _hub_amplitude(scale, times, levels):
     ([0.8, 1.2], 0.01, None),  # no robust root's structure holds this band
     ([0.98, 1.4], 0.05, 8.9685),  # one does, 1.3 % slower than the LP's
 ])
+@pytest.mark.slow
 def test_hub_si_takes_the_structure_the_lp_bound_shows(band, limit, robust_tf):
     """Robust orders 0, 1, 2 give 3, 5 and 7 switches; the least time here needs a structure the LP shows."""
     s = spec_mod.parse({"plant": {"form": "matrices", "M": HUB_M, "K": HUB_K, "G": HUB_G},

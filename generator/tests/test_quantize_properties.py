@@ -139,6 +139,7 @@ def quantize_or_refuse(spec, solution):
     return sched
 
 
+@pytest.mark.slow
 @PROPERTY
 @given(name=st.sampled_from(PAPER), timing=timings(), jets=jet_sets())
 def test_paper_solutions_under_generated_timing(paper_solutions, name, timing, jets):

@@ -209,6 +209,7 @@ def test_certified_report_is_quiet(tmp_path, capsys):
     assert "WARNING" not in (tmp_path / "rep" / "index.html").read_text()
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("example, band", [("paper_case1_band", (0.87, 1.12)), ("paper_case2_band", (0.86, 1.11))])
 def test_si_report_compares_with_robust_orders_and_shapers_on_one_plot(tmp_path, monkeypatch, example, band):
     """The SI table against the robust orders 1 and 2 and the ZVD/EI-shaped bang-bang, each curve on one figure.
@@ -242,6 +243,7 @@ def test_si_report_compares_with_robust_orders_and_shapers_on_one_plot(tmp_path,
     assert "certified (KKT + LP bound)" in page
 
 
+@pytest.mark.slow
 def test_damped_report_has_a_damped_ei_baseline(tmp_path):
     out = tmp_path / "d"
     assert cli.main(["report", str(EXAMPLES / "paper_case1_robust_damped.toml"), "-o", str(out)]) == 0

@@ -154,6 +154,7 @@ def test_certificate_rejects_the_wrong_plant(paper_solutions):
     assert not cert.certified
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("seed", range(6))
 def test_random_chains_solve_and_pass_independent_checks(seed):
     rng = np.random.default_rng(seed)
@@ -226,6 +227,7 @@ def test_no_root_anywhere_exits_4(tmp_path, monkeypatch, capsys):
     assert not (tmp_path / "o.txt").exists()
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("n_modes", [4, 5])
 def test_many_modes_second_order_robust_is_found_and_certified(n_modes):
     """25 and 31 switches: the sizes where sorted-uniform seeds stopped finding any root."""

@@ -50,6 +50,7 @@ def test_least_time_over_structures_is_certified_at_the_bound(doc, order, least,
     assert (sol.structure.source == "paper") == (paper_tf - sol.tf <= ROUNDING)
 
 
+@pytest.mark.slow
 def test_the_hub_needs_seven_switches_with_short_pulses():
     sol = solve(_spec(HUB, 1))
     assert len(sol.switch_times) == 7
@@ -65,6 +66,7 @@ def _bound(name, pieces):
     return lpbound.least_time(s.plant, modes, s.orders, bounds_of(s.actuator), bracket, pieces), s, modes
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name, least", [("paper_case1", 4.218), ("paper_case1_robust", 5.8660),
                                          ("paper_case2", 3.1218), ("paper_case2_robust", 4.8818)])
 def test_bound_is_above_the_papers_least_time_and_closes_in_as_the_grid_refines(name, least):
