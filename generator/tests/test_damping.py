@@ -20,6 +20,8 @@ from jetshape.problem import Structure
 
 from conftest import EXAMPLES
 
+pytestmark = pytest.mark.numerical
+
 ZETA = 0.02
 PAPER = ["paper_case1", "paper_case1_robust", "paper_case2", "paper_case2_robust"]
 
@@ -126,7 +128,14 @@ def test_damped_robustness_order_by_ode(damped, name, order):
     assert large / small == pytest.approx(2.0 ** (order + 1), rel=0.1)
 
 
-# Edge times (float.hex) of the undamped examples as computed before damped modes were solved.
+# Edge times (float.hex) of the undamped examples as computed before damped modes were solved,
+# on one machine. Another BLAS kernel rounds the residuals' sums differently; Newton then stops
+# at another point of the residual's rounding floor (about 1e-15 for these sums of a few dozen
+# O(1) terms), which moves each time by that floor over the smallest singular value of the
+# scaled Jacobian (at least 1e-2 at these roots), so by about 1e-13 t_f. Seen across OpenBLAS's
+# SkylakeX, Haswell, Sandybridge, Nehalem and Katmai kernels: at most a few units in the last
+# place. The tolerance is ten times the estimate.
+SAME_ROOT_RTOL = 1e-12
 BEFORE = {
     "paper_case1": ["0x0.0p+0", "0x1.00af889ae0f0ap+0", "0x1.0df1866051f3ep+1", "0x1.9b8b4873336f7p+1", "0x1.0df1866051f3ep+2"],
     "paper_case1_robust": ["0x0.0p+0", "0x1.6cbf83797a78fp-1", "0x1.a8063c0f4f151p+0", "0x1.776bdcf1d0eeep+1", "0x1.0d6a4dedfd29ap+2", "0x1.49d3ec82a19fcp+2", "0x1.776bdcf1d0eeep+2"],
@@ -136,19 +145,16 @@ BEFORE = {
 }
 
 
+@pytest.mark.parametrize("all_seeds", [True, False], ids=["every seed", "ends at certified"])
 @pytest.mark.parametrize("name", list(BEFORE))
-def test_undamped_results_are_unchanged_bit_for_bit(name):
-    """With every seed refined, as the search then did; the default search ends at a certified root."""
-    sol = solve.solve(dataclasses.replace(spec_mod.load(EXAMPLES / f"{name}.toml"), all_seeds=True))
-    assert [float(t).hex() for t in sol.times] == BEFORE[name]
-
-
-@pytest.mark.parametrize("name", list(BEFORE))
-def test_the_search_ending_at_a_certified_root_finds_the_same_root(paper_solutions, name):
-    sol = paper_solutions[name] if name in paper_solutions else solve.solve(spec_mod.load(EXAMPLES / f"{name}.toml"))
+def test_undamped_results_are_unchanged(paper_solutions, name, all_seeds):
+    """With every seed refined, as the search then did, and with the default search, which ends at a certified root."""
+    s = spec_mod.load(EXAMPLES / f"{name}.toml")
+    sol = paper_solutions.get(name) if not all_seeds else None
+    sol = sol or solve.solve(dataclasses.replace(s, all_seeds=all_seeds))
     before = np.array([float.fromhex(t) for t in BEFORE[name]])
     assert sol.certificate.certified
-    assert np.max(np.abs(sol.times - before)) <= 1e-12 * before[-1]
+    assert sol.times.shape == before.shape and np.max(np.abs(sol.times - before)) <= SAME_ROOT_RTOL * before[-1]
 
 
 # ------------------------------------------------ closed forms
