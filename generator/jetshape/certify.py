@@ -22,6 +22,34 @@ finds lambda_0 from the switch instants alone.
 The sign test proves the schedule fastest to wherever it ends, so the
 certificate also requires that end to be the target at rest (simulated exactly
 on the augmented plant).
+
+Rounding. On plants with close modes sigma(t) = R(t) lambda_0 adds up terms
+up to 10^9 times larger than max |sigma| (the sensitivities of two modes 1 %
+apart nearly coincide, so lambda_0 weighs them with large opposite signs).
+Its last digits then depend on how BLAS orders its sums, which differs
+between processors and OpenBLAS kernels: a random plant (two modes 0.6 %
+apart, second-order robust) was certified on one kernel and refused on
+another, its sampled sigma stepped along a recurrence whose error (2e-5 of
+max |sigma|) was of the size of the margin (5e-5). So the decision is made
+only on quantities that rounding cannot flip:
+
+  - every R(t) is the product of two exponentials scipy computes directly
+    (switching_rows), never a long recurrence, whose error compounds with
+    the number of steps (there it was 100 times the direct one);
+  - each sampled sigma carries a bound on its rounding error,
+    ROUNDING_EPS eps sum_j |R(t)_kj lambda_0j| (the largest error measured
+    there against an 80-bit evaluation was 97 eps sum |terms|, over 20,000
+    samples and OpenBLAS's SkylakeX, Haswell and Sandybridge kernels; the
+    recurrence's was 1,069);
+  - a sign counts only where |sigma| exceeds RESOLVED times that bound: the
+    margin must, every sampled point off the switches must, and the points
+    too close to a switch for that (where sigma is within its rounding of
+    zero) are covered by the slope at the switch, which must be steep enough
+    for that zone to stay inside the interval's switching ends.
+
+A schedule whose sign test is within rounding of failing is thus refused on
+every machine; one that passes, passes by a factor RESOLVED above anything a
+kernel's rounding can change.
 """
 from __future__ import annotations
 
@@ -42,6 +70,8 @@ ENDPOINT_TOL = 1e-9
 # sigma(t_s) is a sum of terms that cancel; on plants with close modes they are
 # 10^7 times larger than sigma itself, so "vanishes" is judged against them.
 SWITCH_RTOL = 1e-9
+ROUNDING_EPS = 256  # |computed sigma - sigma| <= this * eps * sum of |its terms| (module docstring, "Rounding")
+RESOLVED = 4  # a sign counts where |sigma| exceeds its rounding bound this many times
 
 
 @dataclass(frozen=True)
@@ -54,6 +84,8 @@ class Certificate:
     costate_dimension: int  # dimension of the costates that vanish at every switch
     states: int  # order of the (augmented) plant the test ran on
     reason: str
+    # largest rounding bound on sigma / max|sigma| over the samples: margin and signs count above RESOLVED times it
+    rounding: float = 0.0
     # lambda_0 of the test (sigma(t) = (exp(-A t) B)^T lambda_0), when one was found: where
     # a failed test's sigma has the wrong sign is where the structure lacks a pulse.
     costate: np.ndarray | None = field(default=None, compare=False, repr=False)
@@ -142,25 +174,23 @@ def _rows(a, b, t):
     return (scipy.linalg.expm(-a * t) @ b).T
 
 
-GRID_BLOCK = 64  # grid points stepped at once by _grid_rows
+def switching_rows(a, b, start: float, step: float, count: int) -> np.ndarray:
+    """R(t) at t = start + j step for j < count, shape (count, n_inputs, n).
 
-
-def _grid_rows(a, b, grid):
-    """R(t) at every point of an even grid: exp(-A h)^k B for k < GRID_BLOCK, then whole blocks stepped by exp(-A h GRID_BLOCK)."""
-    step = grid[1] - grid[0]
-    e_step = scipy.linalg.expm(-a * step)
-    first = np.empty((GRID_BLOCK, b.shape[0], b.shape[1]))
-    first[0] = b
-    for k in range(1, GRID_BLOCK):
-        first[k] = e_step @ first[k - 1]
-    e_block = np.linalg.matrix_power(e_step, GRID_BLOCK)
-    blocks = -(-grid.size // GRID_BLOCK)
-    out = np.empty((blocks * GRID_BLOCK, b.shape[1], b.shape[0]))
-    x = first.transpose(1, 0, 2).reshape(b.shape[0], -1)  # (n, GRID_BLOCK * inputs)
-    for j in range(blocks):
-        out[j * GRID_BLOCK:(j + 1) * GRID_BLOCK] = x.reshape(b.shape[0], GRID_BLOCK, b.shape[1]).transpose(1, 2, 0)
-        x = e_block @ x
-    return out[:grid.size]
+    With blocks of g = ceil(sqrt(count)) samples,
+    R(start + (i g + k) step) = exp(-A (start + i g step)) (exp(-A k step) B):
+    about 2 sqrt(count) exponentials, each computed directly by scipy, so
+    every sample has the rounding of one product of two (module docstring,
+    "Rounding"), however long the grid.
+    """
+    n, m = b.shape
+    g = max(1, int(np.ceil(np.sqrt(count))))
+    inner = np.array([scipy.linalg.expm(-a * (k * step)) @ b for k in range(g)])  # (g, n, m)
+    blocks = -(-count // g)
+    out = np.empty((blocks, g, m, n))
+    for i in range(blocks):
+        out[i] = (scipy.linalg.expm(-a * (start + i * g * step)) @ inner).transpose(0, 2, 1)
+    return out.reshape(-1, m, n)[:count]
 
 
 def _wanted_sign(levels, bounds):
@@ -192,7 +222,8 @@ def certify(plant: Plant, modes, orders, times, levels, bounds) -> Certificate:
     w_max = float(np.max(plant.omega[list(modes)], initial=0.0))
     count = max(MIN_SAMPLES, int(np.ceil(tf * w_max / (2 * np.pi) * SAMPLES_PER_PERIOD)))
     grid = np.linspace(0.0, tf, count + 1)
-    sig_basis = _grid_rows(a, b, grid) @ basis  # (grid, inputs, basis)
+    rows = switching_rows(a, b, 0.0, tf / count, grid.size)
+    sig_basis = rows @ basis  # (grid, inputs, basis)
     interval = np.clip(np.searchsorted(times, grid, side="right") - 1, 0, times.size - 2)
     want = signs[interval]  # (grid, inputs)
     interior = _interior_mask(grid, times, levels, interval)
@@ -205,36 +236,46 @@ def certify(plant: Plant, modes, orders, times, levels, bounds) -> Certificate:
         return _fail(n, basis.shape[1], "the switching function is identically zero")
     lam0 = basis @ coef / scale
     signed = want * sigma / scale
+    resolved = RESOLVED * ROUNDING_EPS * np.finfo(float).eps * (np.abs(rows) @ np.abs(lam0))  # (grid, inputs)
     margin = float(np.min(signed[interior]))
     switch_res = max((_vanishing(_rows(a, b, t)[k], lam0) for t, k in switches), default=0.0)
     slopes = [abs(float((-(scipy.linalg.expm(-a * t) @ a @ b).T)[k] @ lam0)) * tf for t, k in switches]
     min_slope = min(slopes, default=np.inf)
+    # Within `near` of a switch sigma = slope (t - t_s) is within its resolved rounding of zero:
+    # there the slope proves the sign, so that zone must lie inside the interval's switching ends.
     off_switch = np.ones_like(signed, dtype=bool)
-    for t, k in switches:
-        off_switch[np.isclose(grid, t, rtol=0, atol=1e-12 * tf), k] = False
-    wrong = np.any(signed[off_switch] <= 0)
+    steep = True
+    for (t, k), slope in zip(switches, slopes):
+        near = 2 * float(np.max(resolved[:, k])) * tf / max(slope, 1e-300)
+        e = int(np.searchsorted(times, t))
+        steep &= near < INTERIOR * min(times[e] - times[e - 1], times[e + 1] - times[e])
+        off_switch[np.abs(grid - t) <= near, k] = False
+    wrong = np.any(signed[off_switch] <= resolved[off_switch])
     endpoint = float(np.max(endpoint_deviation(plant, modes, orders, times, levels)))
-    ok = margin > MARGIN_TOL and not wrong and min_slope > MARGIN_TOL and switch_res < SWITCH_RTOL and endpoint < ENDPOINT_TOL
+    rounding = float(np.max(resolved)) / RESOLVED
+    ok = (margin > max(MARGIN_TOL, RESOLVED * rounding) and not wrong and steep and min_slope > MARGIN_TOL
+          and switch_res < SWITCH_RTOL and endpoint < ENDPOINT_TOL)
     reason = (
         "switching function has the sign of -u on every interval and vanishes only at the switches;"
         " the schedule ends at the target at rest"
     )
     if not ok:
-        reason = _why_not(margin, wrong, min_slope, switch_res, endpoint)
-    return Certificate(ok, margin, float(min_slope), switch_res, endpoint, basis.shape[1], n, reason, lam0)
+        reason = _why_not(margin, wrong, min_slope if steep else 0.0, switch_res, endpoint, rounding)
+    return Certificate(ok, margin, float(min_slope), switch_res, endpoint, basis.shape[1], n, reason, rounding, lam0)
 
 
 def _fail(n, dim, reason):
     return Certificate(False, float("-inf"), 0.0, float("inf"), float("inf"), dim, n, reason)
 
 
-def _why_not(margin, wrong, min_slope, switch_res, endpoint):
+def _why_not(margin, wrong, min_slope, switch_res, endpoint, rounding):
     if endpoint >= ENDPOINT_TOL:
         return f"optimal only for where it ends: the schedule misses the target or leaves motion (deviation {endpoint:.3g})"
-    if wrong or margin <= MARGIN_TOL:
-        return f"switching function has the wrong sign or an extra zero (margin {margin:.3g})"
+    if wrong or margin <= max(MARGIN_TOL, RESOLVED * rounding):
+        return (f"switching function has the wrong sign or an extra zero, or is within rounding of one"
+                f" (margin {margin:.3g}, rounding {rounding:.2g})")
     if min_slope <= MARGIN_TOL:
-        return "switching function touches zero without crossing at a switch"
+        return "switching function touches zero without crossing at a switch, or crosses within rounding of that"
     return f"switching function does not vanish at a switch (residual {switch_res:.3g})"
 
 

@@ -15,10 +15,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.linalg
 
 from . import lpbound
-from .certify import augmented_plant
+from .certify import augmented_plant, switching_rows
 from .plant import Plant
 from .problem import Structure
 
@@ -45,16 +44,14 @@ class Candidate:
 
 
 def switching_samples(plant: Plant, modes, orders, grid: lpbound.GridInput, count: int) -> tuple[np.ndarray, np.ndarray]:
-    """(t, sigma): the LP's switching function B^T exp(A^T (t_f - t)) costate at count + 1 even samples."""
+    """(t, sigma): the LP's switching function B^T exp(A^T (t_f - t)) costate at count + 1 even samples.
+
+    Evaluated as (exp(A s) B)^T costate at s = t_f - t by certify.switching_rows, so the
+    structure read off it does not hang on the rounding of a long recurrence.
+    """
     a, b = augmented_plant(plant, modes, orders)
     t = np.linspace(0.0, grid.tf, count + 1)
-    step = scipy.linalg.expm(a.T * (grid.tf / count))
-    lam = grid.costate.copy()
-    sigma = np.empty((count + 1, b.shape[1]))
-    for k in range(count, -1, -1):
-        sigma[k] = b.T @ lam
-        lam = step @ lam
-    return t, sigma
+    return t, switching_rows(-a, b, grid.tf, -grid.tf / count, count + 1) @ grid.costate
 
 
 def _orient(grid: lpbound.GridInput, t, sigma, bounds) -> np.ndarray:
@@ -93,11 +90,7 @@ def from_costate(plant: Plant, modes, orders, bounds, tf: float, costate: np.nda
     """
     a, b = augmented_plant(plant, modes, orders)
     t = np.linspace(0.0, tf, count + 1)
-    step = scipy.linalg.expm(-a * (tf / count))
-    x, sigma = b.copy(), np.empty((count + 1, b.shape[1]))
-    for k in range(count + 1):
-        sigma[k] = x.T @ costate
-        x = step @ x
+    sigma = switching_rows(a, b, 0.0, tf / count, count + 1) @ costate
     return _structure_of(plant, modes, orders, bounds, t, -sigma)  # the level is at its upper bound where sigma < 0
 
 

@@ -11,6 +11,8 @@ from jetshape import spec as spec_mod
 from jetshape.solve import bounds_of, find_roots, make_problem, solve
 from conftest import EXAMPLES
 
+pytestmark = pytest.mark.numerical
+
 SHIP_RESIDUAL = 1e-10
 SHIP_REST = 1e-9
 
@@ -242,6 +244,46 @@ def test_vanishing_is_judged_against_the_terms_that_cancel():
     assert certify._vanishing(np.array([1e7, -1e7 + 1]), np.array([1.0, 1.0])) > certify.SWITCH_RTOL
     assert certify._vanishing(np.array([1e7, -1e7]), np.array([1.0, 1.0])) == 0.0
     assert certify._vanishing(np.array([3.0, 4.0]), np.array([0.0, 0.0])) == 0.0
+
+
+def _expm_80bit(m):
+    """exp(m) by Taylor series with scaling and squaring in numpy's long double: no BLAS, no scipy."""
+    m = np.asarray(m, dtype=np.longdouble)
+    norm = float(np.max(np.sum(np.abs(m), axis=1)))
+    halvings = max(0, int(np.ceil(np.log2(norm / 0.25)))) if norm > 0 else 0
+    x = m / np.longdouble(2) ** halvings
+    term = np.eye(m.shape[0], dtype=np.longdouble)
+    out = term.copy()
+    for k in range(1, 30):  # |x| <= 1/4: the terms fall below 1e-19 of the sum long before
+        term = term @ x / k
+        out = out + term
+    for _ in range(halvings):
+        out = out @ out
+    return out
+
+
+@pytest.mark.skipif(np.finfo(np.longdouble).eps > 1e-18, reason="long double is no wider than double here")
+def test_sampled_switching_function_is_within_its_rounding_bound():
+    """Two modes 0.6 % apart, second-order robust (random plant 136): the terms of sigma cancel by 10^9.
+
+    The certificate and the structure search read signs of sigma only above
+    certify.ROUNDING_EPS eps sum|terms|; over 20,000 samples (the structure
+    search's count) every sample must be that close to an 80-bit evaluation.
+    A recurrence exp(-A h) R(t) was 4 times past the bound here.
+    """
+    from jetshape.problem import constrained_modes
+    from jetshape.testing.plants import random_spec
+
+    spec = spec_mod.parse(random_spec(np.random.default_rng(1136), seeds=8))
+    modes, _ = constrained_modes(spec.plant, spec.orders)
+    a, b = certify.augmented_plant(spec.plant, modes, spec.orders)
+    tf, count = 49.5, 20000
+    lam = np.random.default_rng(0).standard_normal(a.shape[0]) / np.linalg.norm(certify._rows(a, b, tf), axis=0)
+    rows = certify.switching_rows(a, b, 0.0, tf / count, count + 1)
+    for j in range(0, count + 1, 1250):
+        exact = (_expm_80bit(-a * (j * tf / count)) @ b.astype(np.longdouble)).T @ lam.astype(np.longdouble)
+        bound = certify.ROUNDING_EPS * np.finfo(float).eps * (np.abs(rows[j]) @ np.abs(lam))
+        assert np.all(np.abs(rows[j] @ lam - exact.astype(float)) <= bound), j
 
 
 def test_a_pulse_pinned_at_the_start_is_an_edge_at_0_despite_rounding(paper_solutions):
