@@ -5,7 +5,7 @@ PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 BUILD  := build
 
-.PHONY: demo test pytest ctest target-test example-firmware build-step-test consumer-test sanitize fuzz size bench clean
+.PHONY: demo test pytest pytest-other-blas ctest target-test example-firmware build-step-test consumer-test sanitize fuzz size bench clean
 
 # Editable install: the venv runs this checkout's generator, templates and runtime.
 # Exact versions from constraints.txt; pyproject.toml has the ranges a user's pip may pick from.
@@ -32,6 +32,14 @@ test: pytest fuzz sanitize build-step-test target-test example-firmware consumer
 
 pytest: $(STAMP)
 	$(PY) -m pytest -q
+
+# The numerical tests again with OpenBLAS forced to another kernel family than this
+# machine's (jetshape/testing/other_blas.py): no result or ship/refuse decision may hang on rounding.
+PYTEST_JOBS ?= 2
+pytest-other-blas: $(STAMP)
+	core=$$($(PY) -m jetshape.testing.other_blas) && \
+	OPENBLAS_CORETYPE=$$core $(PY) -m jetshape.testing.other_blas --check && \
+	OPENBLAS_CORETYPE=$$core $(PY) -m pytest -q -m numerical -n $(PYTEST_JOBS)
 
 ctest: $(STAMP)
 	JETSHAPE_PYTHON=$(abspath $(PY)) host_tests/run-host-tests

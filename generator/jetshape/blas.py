@@ -17,3 +17,32 @@ VARIABLES = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
 def single_threaded() -> None:
     for name in VARIABLES:
         os.environ.setdefault(name, "1")
+
+
+# OpenBLAS picks its kernels (the order of the sums in a dot product or a
+# matrix product) by processor unless OPENBLAS_CORETYPE names a family, so
+# its last bits differ between machines. numpy and scipy each bundle their
+# own copy (scipy-openblas), with these prefixes on its exported names.
+_CORENAME = ("scipy_openblas_get_corename64_", "scipy_openblas_get_corename", "openblas_get_corename")
+
+
+def cores() -> dict[str, str]:
+    """{"numpy": core, "scipy": core}: the OpenBLAS kernel family each library runs ("unknown" if not OpenBLAS)."""
+    import ctypes
+    import glob
+
+    import numpy
+    import scipy
+
+    found = {}
+    for module in (numpy, scipy):
+        name = module.__name__
+        found[name] = "unknown"
+        libs = os.path.join(os.path.dirname(os.path.dirname(module.__file__)), f"{name}.libs", "*openblas*")
+        for path in sorted(glob.glob(libs)):
+            lib = ctypes.CDLL(path)
+            getter = next((getattr(lib, s) for s in _CORENAME if hasattr(lib, s)), None)
+            if getter is not None:
+                getter.restype = ctypes.c_char_p
+                found[name] = getter().decode()
+    return found

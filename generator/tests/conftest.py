@@ -15,6 +15,15 @@ FIRMWARE = ROOT / "firmware"
 HOST_TESTS = ROOT / "host_tests"
 
 
+def pytest_configure(config):
+    config.addinivalue_line("markers", "numerical: results computed through BLAS (solver, certificate, bounds, "
+                                       "responses); `make pytest-other-blas` runs them on another OpenBLAS kernel")
+
+
+def pytest_report_header():
+    return "OpenBLAS kernels: " + ", ".join(f"{k} {v}" for k, v in blas.cores().items())
+
+
 @pytest.fixture(scope="session")
 def paper_solutions():
     """The four paper examples, solved once per test session."""

@@ -12,6 +12,8 @@ from jetshape import cli, resources
 from jetshape.testing import vectors
 from conftest import EXAMPLES
 
+pytestmark = pytest.mark.numerical
+
 PACKAGE = Path(cli.__file__).parent
 HEAVY = {"casadi", "numpy", "scipy", "jinja2", "matplotlib"}
 

@@ -14,6 +14,8 @@ from jetshape.errors import OutputError
 
 from conftest import EXAMPLES
 
+pytestmark = pytest.mark.numerical
+
 FILES = ["pc1_table.c", "pc1_table.h", "pc1_config.h", "manifest.json"]
 
 

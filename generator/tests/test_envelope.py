@@ -13,6 +13,8 @@ from jetshape import cli, envelope
 
 from conftest import EXAMPLES, ROOT
 
+pytestmark = pytest.mark.numerical
+
 SPECS = Path(__file__).parent / "specs"
 HUB = SPECS / "hub_appendage_onboard.toml"
 

@@ -13,6 +13,8 @@ from jetshape.problem import Structure
 
 from conftest import EXAMPLES
 
+pytestmark = pytest.mark.numerical
+
 V = 0.05
 
 

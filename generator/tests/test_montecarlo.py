@@ -15,6 +15,8 @@ from jetshape.quantize import quantize
 from jetshape.solve import solve
 from jetshape.spec import parse
 
+pytestmark = pytest.mark.numerical
+
 # Two flexible modes, both excited, on a two-sided modal plant: a quick solve.
 TWO_MODES = {
     "plant": {"form": "modal", "rigid_gain": 1.0,

@@ -11,6 +11,8 @@ from jetshape import plant as plant_mod
 from jetshape import spec as spec_mod
 from jetshape.solve import make_problem, find_roots, solve, time_bracket
 
+pytestmark = pytest.mark.numerical
+
 OMEGA = np.sqrt(2.0)
 
 

@@ -15,6 +15,8 @@ from jetshape.spec import SpecError, load
 
 from conftest import EXAMPLES
 
+pytestmark = pytest.mark.numerical
+
 
 def spec_with(name, **timing):
     s = load(EXAMPLES / f"{name}.toml")

@@ -14,6 +14,8 @@ from jetshape import spec as spec_mod
 from jetshape.solve import solve
 from jetshape.testing.plants import random_spec
 
+pytestmark = pytest.mark.numerical
+
 SEED0 = 1000
 COUNT = 200
 ODE = dict(method="DOP853", rtol=1e-11, atol=1e-13)

@@ -11,6 +11,8 @@ from jetshape import cli, codegen, quantize, resolve_cells, resolve_codegen, res
 
 from conftest import EXAMPLES, ROOT
 
+pytestmark = pytest.mark.numerical
+
 SPEC1 = EXAMPLES / "paper_case1_robust.toml"
 RESOLVE_FILES = ["pc1r_resolve.c", "pc1r_resolve.h", "pc1r_resolve_casadi.c", "pc1r_resolve_casadi.h"]
 FLAGS = ["-std=c99", "-Wall", "-Wextra", "-Wpedantic", "-Wconversion", "-Wshadow", "-Werror"]

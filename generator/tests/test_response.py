@@ -19,6 +19,8 @@ from jetshape.response import (
     stiffness_sensitivity_curve,
 )
 
+pytestmark = pytest.mark.numerical
+
 ODE = dict(method="DOP853", rtol=1e-12, atol=1e-14)
 TOL = 1e-9  # absolute, on states of order 1
 

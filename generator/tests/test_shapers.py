@@ -14,6 +14,8 @@ from jetshape.plant import from_modal
 
 from conftest import EXAMPLES
 
+pytestmark = pytest.mark.numerical
+
 V = 0.05
 OMEGA = math.sqrt(2.0)
 

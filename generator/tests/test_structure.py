@@ -13,6 +13,8 @@ from jetshape.problem import constrained_modes
 from jetshape.solve import bounds_of, solve, time_bracket
 from conftest import EXAMPLES
 
+pytestmark = pytest.mark.numerical
+
 HUB = {
     "plant": {"form": "matrices", "M": [[311.3842, 25.4184], [25.4184, 49.5436]], "K": [[0.0, 0.0], [0.0, 200.0]],
               "G": [[2.0], [0.0]]},

@@ -7,6 +7,8 @@ from conftest import EXAMPLES
 from jetshape import cli
 from jetshape.cluster import IN_PROCESS
 
+pytestmark = pytest.mark.numerical
+
 SPEC = str(EXAMPLES / "paper_case1_robust.toml")
 PAPER_TF = 5.8660  # Liu & Wie (1992), robust case 1, unit masses, unit spring, unit move
 
