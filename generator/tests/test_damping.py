@@ -129,12 +129,11 @@ def test_damped_robustness_order_by_ode(damped, name, order):
 
 
 # Edge times (float.hex) of the undamped examples as computed before damped modes were solved,
-# on one machine. Another BLAS kernel rounds the residuals' sums differently; Newton then stops
-# at another point of the residual's rounding floor (about 1e-15 for these sums of a few dozen
-# O(1) terms), which moves each time by that floor over the smallest singular value of the
-# scaled Jacobian (at least 1e-2 at these roots), so by about 1e-13 t_f. Seen across OpenBLAS's
-# SkylakeX, Haswell, Sandybridge, Nehalem and Katmai kernels: at most a few units in the last
-# place. The tolerance is ten times the estimate.
+# on one machine. Another BLAS kernel rounds the residual's sums differently and Newton stops
+# elsewhere on their rounding floor: over OpenBLAS's SkylakeX, Haswell, Sandybridge, Nehalem and
+# Katmai kernels hub_appendage_robust's times moved by up to 2.1e-16 t_f (4 units in the last
+# place), the paper cases' not at all. The tolerance is that floor with room for other machines,
+# and still 1e5 times finer than what tells two roots apart (solve.DISTINCT_RTOL = 1e-7).
 SAME_ROOT_RTOL = 1e-12
 BEFORE = {
     "paper_case1": ["0x0.0p+0", "0x1.00af889ae0f0ap+0", "0x1.0df1866051f3ep+1", "0x1.9b8b4873336f7p+1", "0x1.0df1866051f3ep+2"],
