@@ -5,7 +5,7 @@ PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 BUILD  := build
 
-.PHONY: demo check test pytest pytest-quick ctest target-test example-firmware build-step-test consumer-test dialect-matrix sanitize fuzz size bench clean
+.PHONY: demo check test pytest pytest-quick pytest-other-blas ctest target-test example-firmware build-step-test consumer-test dialect-matrix sanitize fuzz size bench clean
 
 # Editable install: the venv runs this checkout's generator, templates and runtime.
 # Exact versions from constraints.txt; pyproject.toml has the ranges a user's pip may pick from.
@@ -45,6 +45,13 @@ pytest: $(STAMP)
 
 pytest-quick: $(STAMP)
 	$(PY) -m pytest -q -n $(PYTEST_JOBS) -m "not slow"
+
+# The numerical tests again with OpenBLAS forced to another kernel family than this
+# machine's (jetshape/testing/other_blas.py): no result or ship/refuse decision may hang on rounding.
+pytest-other-blas: $(STAMP)
+	core=$$($(PY) -m jetshape.testing.other_blas) && \
+	OPENBLAS_CORETYPE=$$core $(PY) -m jetshape.testing.other_blas --check && \
+	OPENBLAS_CORETYPE=$$core $(PY) -m pytest -q -m numerical -n $(PYTEST_JOBS)
 
 ctest: $(STAMP)
 	JETSHAPE_PYTHON=$(abspath $(PY)) host_tests/run-host-tests
