@@ -30,7 +30,7 @@ demo: $(STAMP)
 # with JETSHAPE_REQUIRE_ALL_TOOLS=1 (set by .ci/run) it fails instead. Every step
 # runs even after one fails; scripts/run-steps prints each one's result and time.
 TEST_STEPS  := pytest fuzz sanitize build-step-test target-test example-firmware consumer-test ctest dialect-matrix
-CHECK_STEPS := pytest-quick ctest
+CHECK_STEPS := pytest-quick
 
 test: $(STAMP)
 	@MAKE="$(MAKE)" scripts/run-steps $(TEST_STEPS)
@@ -41,10 +41,10 @@ check: $(STAMP)
 # pytest-xdist spreads the tests over the cores; `slow` marks the long numerical sweeps.
 PYTEST_JOBS ?= auto
 pytest: $(STAMP)
-	$(PY) -m pytest -q -n $(PYTEST_JOBS)
+	$(PY) -m pytest -q -n $(PYTEST_JOBS) --durations=25
 
 pytest-quick: $(STAMP)
-	$(PY) -m pytest -q -n $(PYTEST_JOBS) -m "not slow"
+	$(PY) -m pytest -q -n $(PYTEST_JOBS) -m "not slow" --durations=15
 
 # The numerical tests again with OpenBLAS forced to another kernel family than this
 # machine's (jetshape/testing/other_blas.py): no result or ship/refuse decision may hang on rounding.

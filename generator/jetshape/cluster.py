@@ -78,8 +78,10 @@ class Engine:
         from distributed import Client, LocalCluster
 
         if self.scheduler is None:
+            # A task's error reaches the client as its exception; what the workers would log besides is
+            # noise on the user's terminal, such as the heartbeat tracebacks of a cluster stopped by a signal.
             self._cluster = LocalCluster(n_workers=self.workers or os.cpu_count() or 1, threads_per_worker=1,
-                                         processes=True, dashboard_address=":0", silence_logs=logging.ERROR)
+                                         processes=True, dashboard_address=":0", silence_logs=logging.CRITICAL)
             self._client = Client(self._cluster)
         else:
             _probe(self.scheduler)

@@ -15,8 +15,8 @@ def test_help_lists_the_exit_statuses(capsys, argv):
     assert e.value.code == 0
     out = capsys.readouterr().out
     assert "exit status:" in out
-    for status, words in ((0, "done"), (2, "bad spec, usage or output path"), (3, "a required check failed"),
-                          (4, "no shippable solution"), (141, "standard output went away")):
+    for status, words in ((0, "done"), (2, "bad spec, usage, input or output path"), (3, "a required check failed"),
+                          (4, "no shippable solution"), (130, "stopped by SIGINT"), (141, "standard output went away")):
         assert any(line.split()[:1] == [str(status)] and words in line for line in out.splitlines()), (status, out)
 
 
