@@ -88,13 +88,14 @@ extern "C" {
     X(E_MIN_OFF)           /* (18f) a gap between two pulses of one jet shorter than the minimum off-time */ \
     X(E_JETS_ON_AT_END)    /* (19) the last edge leaves a jet open */ \
     X(E_DURATION_MISMATCH) /* (20) the last edge's tick differs from the duration field */ \
-    X(E_NOT_STAGED)        /* no validated table staged (activate), or none active */ \
+    X(E_NOT_STAGED)        /* no validated table staged (activate) */ \
     X(E_BUSY)              /* the scheduler is RUNNING */ \
     X(E_CORRUPT)           /* a stored table no longer matches its CRC */ \
     X(E_NO_PREVIOUS)       /* revert with no previous table */ \
     X(E_SCHEDULER)         /* the scheduler refused the edges */ \
     X(E_BUFFER)            /* output buffer too small */ \
     X(E_PERSIST)           /* the version floor could not be read or written */ \
+    X(E_NO_ACTIVE)         /* no active table (start, scrub, check_active) */ \
 
 #ifdef __cplusplus
 }

@@ -924,7 +924,7 @@ jet_table_status_t jet_table_start(jet_table_store_t *store, jet_scheduler_t *sc
         return JET_TABLE_E_BUSY;
     }
     act = jet_table_slot_at(store, jet_table_active_index(store));
-    st = (act != NULL) ? jet_table_check_stored(store, act) : JET_TABLE_E_NOT_STAGED;
+    st = (act != NULL) ? jet_table_check_stored(store, act) : JET_TABLE_E_NO_ACTIVE;
     if (st == JET_TABLE_OK && (jet_table_load_granted(store, sched, act) != JET_SCHED_OK ||
                                jet_scheduler_start_granted(sched, now, &store->grant) != JET_SCHED_OK)) {
         st = JET_TABLE_E_SCHEDULER;
@@ -987,7 +987,7 @@ jet_table_status_t jet_table_check_active(const jet_table_store_t *store)
     }
     sl = jet_table_slot_at(store, jet_table_active_index(store));
     if (sl == NULL) {
-        return JET_TABLE_E_NOT_STAGED;
+        return JET_TABLE_E_NO_ACTIVE;
     }
     return jet_table_check_stored(store, sl);
 }

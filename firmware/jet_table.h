@@ -333,7 +333,7 @@ jet_table_status_t jet_table_activate_abort(jet_table_store_t *store, jet_schedu
 /*
  * Start a maneuver on the active table at absolute tick `now`: E_NULL;
  * E_BUSY if the scheduler is RUNNING (which, as jet_scheduler_start, aborts
- * it); E_NOT_STAGED if no table is active; E_CORRUPT if the active copy no
+ * it); E_NO_ACTIVE if no table is active; E_CORRUPT if the active copy no
  * longer matches its CRC, or the status of the rule it breaks under the
  * limits in force; E_SCHEDULER if the scheduler refuses it. On any of the
  * last three the grant is revoked and the scheduler unloaded (jets closed,
@@ -344,7 +344,7 @@ jet_table_status_t jet_table_start(jet_table_store_t *store, jet_scheduler_t *sc
 
 /*
  * Periodic scrubbing: re-check the active table (CRC and limits). OK;
- * E_NOT_STAGED when none is active; E_CORRUPT when it no longer matches, or
+ * E_NO_ACTIVE when none is active; E_CORRUPT when it no longer matches, or
  * the rule it breaks. On anything but OK (and E_NULL) the grant is revoked
  * and the scheduler unloaded: a RUNNING maneuver is aborted (all jets
  * closed) and cannot be restarted. Changes no table in the store.
@@ -360,7 +360,7 @@ jet_table_status_t jet_table_scrub(jet_table_store_t *store, jet_scheduler_t *sc
 jet_table_status_t jet_table_revert(jet_table_store_t *store, jet_scheduler_t *sched);
 
 /* Re-check the active table (CRC and limits): OK, E_CORRUPT or a rule's status
- * (E_NOT_STAGED when none is active). Changes nothing; jet_table_scrub()
+ * (E_NO_ACTIVE when none is active). Changes nothing; jet_table_scrub()
  * also revokes and stops a maneuver. */
 jet_table_status_t jet_table_check_active(const jet_table_store_t *store);
 

@@ -140,7 +140,7 @@ static void exercise(const uint8_t *img, size_t len, const jet_table_limits_t *l
         check(jet_table_staged_version(&store) == 0u);
         check(memcmp(&sched, &sched_before, sizeof sched) == 0);
         check(jet_table_activate(&store, &sched) == JET_TABLE_E_NOT_STAGED);
-        check(jet_table_check_active(&store) == (floor == 0u ? JET_TABLE_E_NOT_STAGED : JET_TABLE_OK));
+        check(jet_table_check_active(&store) == (floor == 0u ? JET_TABLE_E_NO_ACTIVE : JET_TABLE_OK));
         return;
     }
 

@@ -118,7 +118,7 @@ static void assert_unchanged(const char *msg)
         TEST_ASSERT_EQUAL_MEMORY_MESSAGE(&snap.header, h, sizeof *h, msg);
     }
     TEST_ASSERT_EQUAL_MEMORY_MESSAGE(&snap.sched, &sched, sizeof sched, msg);
-    ASSERT_STATUS_MSG(snap.active_version != 0u ? JET_TABLE_OK : JET_TABLE_E_NOT_STAGED,
+    ASSERT_STATUS_MSG(snap.active_version != 0u ? JET_TABLE_OK : JET_TABLE_E_NO_ACTIVE,
                       jet_table_check_active(&store), msg);
 }
 
@@ -625,7 +625,7 @@ static void test_revert_with_corrupt_previous_is_refused(void)
 
 static void test_check_active_detects_corruption(void)
 {
-    ASSERT_STATUS(JET_TABLE_E_NOT_STAGED, jet_table_check_active(&store));
+    ASSERT_STATUS(JET_TABLE_E_NO_ACTIVE, jet_table_check_active(&store));
     activate_base();
     ASSERT_STATUS(JET_TABLE_OK, jet_table_check_active(&store));
     active_slot()->edge[2].mask ^= 0x8u;
@@ -637,7 +637,7 @@ static void test_check_active_detects_corruption(void)
 static void test_start_plays_the_checked_active_table(void)
 {
     const jet_vector_t *v = vector("base_v4");
-    ASSERT_STATUS(JET_TABLE_E_NOT_STAGED, jet_table_start(&store, &sched, 0u));
+    ASSERT_STATUS(JET_TABLE_E_NO_ACTIVE, jet_table_start(&store, &sched, 0u));
     TEST_ASSERT_EQUAL_INT(JET_SCHED_IDLE, jet_scheduler_state(&sched));
     activate_base();
     ASSERT_STATUS(JET_TABLE_OK, jet_table_start(&store, &sched, 100u));
@@ -689,7 +689,7 @@ static void test_scrub_aborts_a_maneuver_whose_table_is_corrupted(void)
     ASSERT_STATUS(JET_TABLE_E_CORRUPT, jet_table_start(&store, &sched, 300u));
     TEST_ASSERT_EQUAL_HEX32(0u, jet_scheduler_tick(&sched, 300u));
     setUp();
-    ASSERT_STATUS(JET_TABLE_E_NOT_STAGED, jet_table_scrub(&store, &sched));
+    ASSERT_STATUS(JET_TABLE_E_NO_ACTIVE, jet_table_scrub(&store, &sched));
     ASSERT_STATUS(JET_TABLE_E_NULL, jet_table_scrub(NULL, &sched));
 }
 
@@ -761,7 +761,7 @@ static void test_stored_table_is_rechecked_against_the_limits_in_force(void)
         ASSERT_STATUS_MSG(x->status, jet_table_store_recover(&store, &x->limits, NULL), x->name);
         TEST_ASSERT_EQUAL_UINT32_MESSAGE(0u, jet_table_active_version(&store), x->name);
         TEST_ASSERT_EQUAL_UINT32_MESSAGE(4u, jet_table_version_floor(&store), x->name);
-        ASSERT_STATUS_MSG(JET_TABLE_E_NOT_STAGED, jet_table_start(&store, &sched, 0u), x->name);
+        ASSERT_STATUS_MSG(JET_TABLE_E_NO_ACTIVE, jet_table_start(&store, &sched, 0u), x->name);
         assert_scheduler_start_fires_nothing(x->name);
 
         setUp();
@@ -997,7 +997,7 @@ static void test_recover_drops_what_is_corrupted(void)
     TEST_ASSERT_EQUAL_UINT32(0u, jet_table_active_version(&store));
     TEST_ASSERT_EQUAL_UINT32(4u, jet_table_previous_version(&store));
     TEST_ASSERT_EQUAL_UINT32(5u, jet_table_version_floor(&store)); /* kept: no replay of v5 */
-    ASSERT_STATUS(JET_TABLE_E_NOT_STAGED, jet_table_start(&store, &sched, 0u));
+    ASSERT_STATUS(JET_TABLE_E_NO_ACTIVE, jet_table_start(&store, &sched, 0u));
     ASSERT_STATUS(JET_TABLE_OK, jet_table_revert(&store, &sched));
     TEST_ASSERT_EQUAL_UINT32(4u, jet_table_active_version(&store));
     /* a damaged commit word names no table at all */

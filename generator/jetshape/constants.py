@@ -99,13 +99,15 @@ STATUSES: tuple[tuple[str, str, str], ...] = (
     ("E_JETS_ON_AT_END", "19", "the last edge leaves a jet open"),
     ("E_DURATION_MISMATCH", "20", "the last edge's tick differs from the duration field"),
     # the store and the encoder, never the validator
-    ("E_NOT_STAGED", "", "no validated table staged (activate), or none active"),
+    ("E_NOT_STAGED", "", "no validated table staged (activate)"),
     ("E_BUSY", "", "the scheduler is RUNNING"),
     ("E_CORRUPT", "", "a stored table no longer matches its CRC"),
     ("E_NO_PREVIOUS", "", "revert with no previous table"),
     ("E_SCHEDULER", "", "the scheduler refused the edges"),
     ("E_BUFFER", "", "output buffer too small"),
     ("E_PERSIST", "", "the version floor could not be read or written"),
+    # appended after the others so that no status number changes
+    ("E_NO_ACTIVE", "", "no active table (start, scrub, check_active)"),
 )
 STATUS_NAMES = tuple(name for name, _, _ in STATUSES)
 # What validate() can return: every status up to the last rule's.

@@ -29,6 +29,16 @@ def test_c_header_defines_every_number():
     assert tuple(names) == C.STATUS_NAMES
 
 
+def test_store_statuses_keep_their_numbers():
+    """Ground software decodes status numbers: a new status is appended, none renumbered.
+    OK, E_NULL, then one status per rule of docs/table-format.md (rules 0..20, with
+    9a-c and 18a-f: 28 statuses), then the store's."""
+    assert len(C.VALIDATION_STATUSES) == 2 + 28
+    assert {name: C.STATUS_NAMES.index(name) for name in C.STORE_STATUSES} == {
+        "E_NOT_STAGED": 30, "E_BUSY": 31, "E_CORRUPT": 32, "E_NO_PREVIOUS": 33,
+        "E_SCHEDULER": 34, "E_BUFFER": 35, "E_PERSIST": 36, "E_NO_ACTIVE": 37}
+
+
 def test_header_fields_tile_the_header():
     at = 0
     for _, off, size in C.HEADER_FIELDS:
