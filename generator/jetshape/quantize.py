@@ -35,7 +35,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from fractions import Fraction
 
 import numpy as np
 
@@ -134,16 +133,6 @@ def nearest_tick(x: float) -> int:
     return k + 1 if x - k >= 0.5 else k
 
 
-def limit_ticks(seconds: float, rate: int) -> int:
-    """Fewest whole ticks lasting at least `seconds`, read as the decimal the user wrote.
-
-    The double nearest 0.02 is slightly above 0.02, so ceil(0.02 * 1000) on it
-    could be 21; the shortest decimal that round-trips (repr) is what the spec
-    says, and Fraction makes the product exact.
-    """
-    return math.ceil(Fraction(repr(float(seconds))) * rate)
-
-
 def commanded_x(t: float, opens: bool, timing: Timing) -> float:
     shift = 0.0 if opens else timing.open_delay - timing.close_delay
     return (t + shift) * float(timing.tick_rate)
@@ -238,7 +227,7 @@ def violation(trans, ticks, jets: Jets, timing: Timing) -> SpecError | None:
         return SpecError("timing.close_delay", "exceeds open_delay by more than the first pulse lasts: a closing would be commanded before tick 0")
     if max(ticks) > MAX_TICK:
         return SpecError("timing.tick_rate", f"the maneuver lasts {max(ticks)} ticks, more than the scheduler's {MAX_TICK}")
-    min_on, min_off = limit_ticks(timing.min_on_time, rate), limit_ticks(timing.min_off_time, rate)
+    min_on, min_off = timing.min_on_ticks, timing.min_off_ticks
     for side in (1, -1):
         names = ", ".join(j.name for j in jets.jets if j.side == side)
         what = f"{SIDE_NAMES[side]} jets ({names})"

@@ -292,8 +292,8 @@ def context(spec, table: resolve_cells.StartTable, banner: str) -> dict:
         "tick_rate": t.tick_rate,
         "rate_real": c_real(float(t.tick_rate), prec),
         "shift": c_real(float(closing_shift(t, prec)), prec),
-        "min_on_ticks": quantize_mod.limit_ticks(t.min_on_time, t.tick_rate),
-        "min_off_ticks": quantize_mod.limit_ticks(t.min_off_time, t.tick_rate),
+        "min_on_ticks": t.min_on_ticks,
+        "min_off_ticks": t.min_off_ticks,
         "positive_mask": f"0x{spec.jets.side_mask(1):08X}u",
         "negative_mask": f"0x{spec.jets.side_mask(-1):08X}u",
     }

@@ -14,6 +14,7 @@ import re
 import reprlib
 import tomllib
 from dataclasses import dataclass
+from fractions import Fraction
 from pathlib import Path
 
 import numpy as np
@@ -185,6 +186,23 @@ class Timing:
     max_residual_vibration: float
     max_position_error: float
     max_velocity_error: float
+
+    def ticks_at_least(self, seconds: float) -> int:
+        """Fewest whole ticks lasting at least `seconds`, read as the decimal the user wrote.
+
+        The double nearest 0.02 is slightly above 0.02, so ceil(0.02 * 1000) on it
+        could be 21; the shortest decimal that round-trips (repr) is what the spec
+        says, and Fraction makes the product exact.
+        """
+        return math.ceil(Fraction(repr(float(seconds))) * self.tick_rate)
+
+    @property
+    def min_on_ticks(self) -> int:
+        return self.ticks_at_least(self.min_on_time)
+
+    @property
+    def min_off_ticks(self) -> int:
+        return self.ticks_at_least(self.min_off_time)
 
 
 @dataclass(frozen=True)

@@ -13,7 +13,7 @@ import json
 from dataclasses import dataclass
 
 from . import ccsds, cfe, outputs, table, unwrap
-from .quantize import Schedule, limit_ticks, quantize
+from .quantize import Schedule, quantize
 
 
 def limits_for(spec, spacecraft_id: int, table_id: int, thruster_config_id: int,
@@ -34,18 +34,17 @@ def limits_for(spec, spacecraft_id: int, table_id: int, thruster_config_id: int,
     else:  # the robust one-sided schedules fire both jets at once (paper Eq. 59)
         allowed = (pos, neg, pos | neg)
         pairs = ()
-    rate = spec.timing.tick_rate
     return table.OnboardLimits(
         spacecraft_id=spacecraft_id,
         table_id=table_id,
         thruster_config_id=thruster_config_id,
-        tick_rate_hz=rate,
+        tick_rate_hz=spec.timing.tick_rate,
         max_edges=table.CAP_MAX_EDGES,
         jet_count=max(j.bit for j in jets.jets) + 1,
         allowed_masks=allowed,
         forbidden_pairs=pairs,
-        min_on_ticks=limit_ticks(spec.timing.min_on_time, rate),
-        min_off_ticks=limit_ticks(spec.timing.min_off_time, rate),
+        min_on_ticks=spec.timing.min_on_ticks,
+        min_off_ticks=spec.timing.min_off_ticks,
         require_authentication=spec.require_authentication or require_authentication,
     )
 

@@ -45,11 +45,12 @@ def test_nearest_tick_is_not_floor_of_x_plus_half():
     assert math.floor(x + 0.5) == 1 and quantize.nearest_tick(x) == 0
 
 
-def test_limit_ticks_reads_the_decimal_the_user_wrote():
-    assert quantize.limit_ticks(0.02, 1000) == 20  # ceil(0.02 * 1000) on the double could be 21
-    assert quantize.limit_ticks(0.0201, 1000) == 21
-    assert quantize.limit_ticks(0.0, 1000) == 0
-    assert quantize.limit_ticks(0.015, 100) == 2
+def test_timing_ticks_read_the_decimal_the_user_wrote():
+    t = spec_with("paper_case1", tick_rate=1000, min_on_time=0.02, min_off_time=0.0201).timing
+    assert t.ticks_at_least(0.02) == t.min_on_ticks == 20  # ceil(0.02 * 1000) on the double could be 21
+    assert t.ticks_at_least(0.0201) == t.min_off_ticks == 21
+    assert t.ticks_at_least(0.0) == 0
+    assert spec_with("paper_case1", tick_rate=100).timing.ticks_at_least(0.015) == 2
 
 
 # ---------------------------------------------------------------- nearest
