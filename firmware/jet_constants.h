@@ -1,7 +1,7 @@
 /*
  * jet_constants.h - the numbers the generator and the C runtime share: the
- * table image format (docs/table-format.md), the scheduler's tick bound and
- * the table statuses.
+ * table image format (docs/table-format.md), the scheduler's tick bound,
+ * the table statuses and the re-solver's (docs/resolve.md).
  *
  * Generated from generator/jetshape/constants.py by
  *     python -m jetshape.constants firmware/jet_constants.h
@@ -96,6 +96,22 @@ extern "C" {
     X(E_BUFFER)            /* output buffer too small */ \
     X(E_PERSIST)           /* the version floor could not be read or written */ \
     X(E_NO_ACTIVE)         /* no active table (start, scrub, check_active) */ \
+
+/* The re-solver statuses in enum order, for X-macros: jet_resolve.h builds
+ * jet_resolve_status_t from it, jet_resolve.c the names. */
+#define JET_RESOLVE_STATUS_LIST(X) \
+    X(OK)           /* converged; times ordered and positive */ \
+    X(E_NULL)       /* a pointer argument was NULL */ \
+    X(E_NOT_FINITE) /* an input (scale) is NaN or infinite */ \
+    X(E_ENVELOPE)   /* an input is outside the spec's [onboard] envelope */ \
+    X(E_ITERATIONS) /* iteration cap of a sub-step reached */ \
+    X(E_NO_DESCENT) /* line search found no step lowering the residual */ \
+    X(E_SINGULAR)   /* Jacobian singular (LU pivot too small) */ \
+    X(E_ORDERING)   /* switch times out of order / not positive, or active set changed */ \
+    X(E_DIVERGED)   /* residual or iterate not finite during the solve */ \
+    X(E_QUANTIZE)   /* ticks break a valve rule (min on/off, two switches in a tick, range) */ \
+    X(E_TABLE)      /* the encoded image failed jet_table_validate (see table_status) */ \
+    X(E_SIZE)       /* a size argument of the solver core is 0 or above its bound */ \
 
 #ifdef __cplusplus
 }

@@ -11,10 +11,11 @@
 #include "jet_pulse.h"
 #include "jet_scheduler.h"
 
+#define JET_RESOLVE_NAME_ENTRY(name) #name,
 static const char *const jet_resolve_status_names[JET_RESOLVE_STATUS_COUNT] = {
-    "OK", "E_NULL", "E_NOT_FINITE", "E_ENVELOPE", "E_ITERATIONS", "E_NO_DESCENT",
-    "E_SINGULAR", "E_ORDERING", "E_DIVERGED", "E_QUANTIZE", "E_TABLE", "E_SIZE",
+    JET_RESOLVE_STATUS_LIST(JET_RESOLVE_NAME_ENTRY)
 };
+#undef JET_RESOLVE_NAME_ENTRY
 
 const char *jet_resolve_status_name(jet_resolve_status_t status)
 {

@@ -16,6 +16,7 @@
 #define JET_RESOLVE_H
 
 #include <stdint.h>
+#include "jet_constants.h"
 #include "jet_edge.h"
 
 #ifdef __cplusplus
@@ -35,21 +36,18 @@ extern "C" {
 #define JET_NEWTON_WORK_REALS(n) ((n) * (n) + 4u * (n)) /* Jacobian/LU, F, trial z, trial F, step */
 #define JET_NEWTON_WORK_INDICES(n) (n)                  /* LU pivots */
 
+/*
+ * Statuses, from jet_constants.h (generated from the generator's constants
+ * module, so the Python side cannot drift): JET_RESOLVE_OK = 0, then the
+ * errors in a fixed order; a new status is appended. jet_resolve_status_name()
+ * gives the name without the "JET_RESOLVE_" prefix ("OK", "E_ENVELOPE", ...).
+ */
+#define JET_RESOLVE_ENUM_ENTRY_(name) JET_RESOLVE_##name,
 typedef enum {
-    JET_RESOLVE_OK = 0,          /* converged; times ordered and positive */
-    JET_RESOLVE_E_NULL,          /* a pointer argument was NULL */
-    JET_RESOLVE_E_NOT_FINITE,    /* an input (scale) is NaN or infinite */
-    JET_RESOLVE_E_ENVELOPE,      /* an input is outside the spec's [onboard] envelope */
-    JET_RESOLVE_E_ITERATIONS,    /* iteration cap of a sub-step reached */
-    JET_RESOLVE_E_NO_DESCENT,    /* line search found no step lowering the residual */
-    JET_RESOLVE_E_SINGULAR,      /* Jacobian singular (LU pivot too small) */
-    JET_RESOLVE_E_ORDERING,      /* switch times out of order / not positive, or active set changed */
-    JET_RESOLVE_E_DIVERGED,      /* residual or iterate not finite during the solve */
-    JET_RESOLVE_E_QUANTIZE,      /* ticks break a valve rule (min on/off, two switches in a tick, range) */
-    JET_RESOLVE_E_TABLE,         /* the encoded image failed jet_table_validate (see table_status) */
-    JET_RESOLVE_E_SIZE,          /* a size argument of the solver core is 0 or above its bound */
-    JET_RESOLVE_STATUS_COUNT     /* not a status */
+    JET_RESOLVE_STATUS_LIST(JET_RESOLVE_ENUM_ENTRY_)
+    JET_RESOLVE_STATUS_COUNT /* not a status: the number of statuses */
 } jet_resolve_status_t;
+#undef JET_RESOLVE_ENUM_ENTRY_
 
 /* One commanded change of a side's jets. side 0: positive jets, 1: negative. */
 typedef struct {

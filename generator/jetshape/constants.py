@@ -115,10 +115,35 @@ VALIDATION_STATUSES = STATUS_NAMES[: STATUS_NAMES.index("E_DURATION_MISMATCH") +
 STORE_STATUSES = STATUS_NAMES[len(VALIDATION_STATUSES):]
 STATUS_DESCRIPTIONS = {name: meaning for name, _, meaning in STATUSES}
 
+# Re-solver statuses in C enum order (JET_RESOLVE_<name> = index) with their
+# meaning (docs/resolve.md, "Statuses"); numbers are an interface, so new
+# ones are appended.
+RESOLVE_STATUSES: tuple[tuple[str, str], ...] = (
+    ("OK", "converged; times ordered and positive"),
+    ("E_NULL", "a pointer argument was NULL"),
+    ("E_NOT_FINITE", "an input (scale) is NaN or infinite"),
+    ("E_ENVELOPE", "an input is outside the spec's [onboard] envelope"),
+    ("E_ITERATIONS", "iteration cap of a sub-step reached"),
+    ("E_NO_DESCENT", "line search found no step lowering the residual"),
+    ("E_SINGULAR", "Jacobian singular (LU pivot too small)"),
+    ("E_ORDERING", "switch times out of order / not positive, or active set changed"),
+    ("E_DIVERGED", "residual or iterate not finite during the solve"),
+    ("E_QUANTIZE", "ticks break a valve rule (min on/off, two switches in a tick, range)"),
+    ("E_TABLE", "the encoded image failed jet_table_validate (see table_status)"),
+    ("E_SIZE", "a size argument of the solver core is 0 or above its bound"),
+)
+RESOLVE_STATUS_NAMES = tuple(name for name, _ in RESOLVE_STATUSES)
+
 
 def _define(name: str, value: int, comment: str = "", hex_digits: int = 8) -> str:
     text = f"#define {name} 0x{value:0{hex_digits}X}u" if hex_digits else f"#define {name} {value}u"
     return f"{text} /* {comment} */" if comment else text
+
+
+def _x_list(entries) -> list[str]:
+    """The body of an X-macro list: one `X(name) /* note */` line each, aligned."""
+    width = max(len(name) for name, _ in entries) + 3
+    return [f"    {f'X({name})':<{width}} /* {note} */ \\" for name, note in entries]
 
 
 def c_header() -> str:
@@ -126,8 +151,8 @@ def c_header() -> str:
     out = [
         "/*",
         " * jet_constants.h - the numbers the generator and the C runtime share: the",
-        " * table image format (docs/table-format.md), the scheduler's tick bound and",
-        " * the table statuses.",
+        " * table image format (docs/table-format.md), the scheduler's tick bound,",
+        " * the table statuses and the re-solver's (docs/resolve.md).",
         " *",
         " * Generated from generator/jetshape/constants.py by",
         " *     python -m jetshape.constants firmware/jet_constants.h",
@@ -174,10 +199,14 @@ def c_header() -> str:
         " * jet_table_status_t from it, jet_table.c the names. (rule) meaning */",
         "#define JET_TABLE_STATUS_LIST(X) \\",
     ]
-    width = max(len(name) for name in STATUS_NAMES) + 3
-    for name, rule, meaning in STATUSES:
-        note = f"({rule}) {meaning}" if rule else meaning
-        out.append(f"    {f'X({name})':<{width}} /* {note} */ \\")
+    out += _x_list([(name, f"({rule}) {meaning}" if rule else meaning) for name, rule, meaning in STATUSES])
+    out += [
+        "",
+        "/* The re-solver statuses in enum order, for X-macros: jet_resolve.h builds",
+        " * jet_resolve_status_t from it, jet_resolve.c the names. */",
+        "#define JET_RESOLVE_STATUS_LIST(X) \\",
+    ]
+    out += _x_list(RESOLVE_STATUSES)
     out += ["", "#ifdef __cplusplus", "}", "#endif", "", "#endif /* JET_CONSTANTS_H */", ""]
     return "\n".join(out)
 

@@ -25,8 +25,20 @@ def test_c_header_defines_every_number():
         assert value[f"JET_TABLE_OFF_{name.upper()}"] == off
     assert value["JET_TABLE_DEFAULT_MAX_PAIRS"] == 16 * 16
     assert value["JET_AUTH_KEY_MIN_LEN"] == table.KEY_MIN_BYTES == 32
-    names = re.findall(r"^\s+X\((\w+)\)", HEADER.read_text(), re.M)
-    assert tuple(names) == C.STATUS_NAMES
+    table_list, resolve_list = HEADER.read_text().split("#define JET_RESOLVE_STATUS_LIST(X)")
+    assert tuple(re.findall(r"^\s+X\((\w+)\)", table_list, re.M)) == C.STATUS_NAMES
+    assert tuple(re.findall(r"^\s+X\((\w+)\)", resolve_list, re.M)) == C.RESOLVE_STATUS_NAMES
+
+
+def test_resolve_statuses_are_the_documented_ones_with_their_numbers():
+    """docs/resolve.md lists the re-solver statuses in enum order; the numbers never change."""
+    doc = (ROOT / "docs" / "resolve.md").read_text()
+    section = doc.split("## Statuses (`jet_resolve_status_t`)")[1].split("\n## ")[0]
+    listed = re.findall(r"`(OK|E_[A-Z_]+)`", section)
+    assert tuple(listed) == C.RESOLVE_STATUS_NAMES
+    assert dict(zip(C.RESOLVE_STATUS_NAMES, range(12))) == {
+        "OK": 0, "E_NULL": 1, "E_NOT_FINITE": 2, "E_ENVELOPE": 3, "E_ITERATIONS": 4, "E_NO_DESCENT": 5,
+        "E_SINGULAR": 6, "E_ORDERING": 7, "E_DIVERGED": 8, "E_QUANTIZE": 9, "E_TABLE": 10, "E_SIZE": 11}
 
 
 def test_store_statuses_keep_their_numbers():
