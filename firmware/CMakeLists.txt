@@ -25,7 +25,8 @@ set(JETSHAPE_RUNTIME_SOURCES
   jet_crc32.c
   jet_pulse.c   # the minimum on/off rule, for the validator and the re-solver
   jet_auth.c    # the MAC hook's constant-time compare (authenticated tables)
-  jet_table.c
+  jet_table_image.c # the image codec: validate, encode, sign
+  jet_table_store.c # slots, staging, activation, revert, recovery
   jet_table_load.c # encode -> stage -> activate: the glue around the store
   jet_resolve.c # on-board re-solve: statuses, integer edge builder (docs/resolve.md)
   jet_lu.c      # its solver core in double (jet_real.h) ...

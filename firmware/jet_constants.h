@@ -56,7 +56,7 @@ extern "C" {
 #define JET_TABLE_MAX_JETS 32u /* bits of a jet mask */
 
 /* The table statuses in enum order, for X-macros: jet_table.h builds
- * jet_table_status_t from it, jet_table.c the names. (rule) meaning */
+ * jet_table_status_t from it, jet_table_image.c the names. (rule) meaning */
 #define JET_TABLE_STATUS_LIST(X) \
     X(OK)                  /* the image is valid */ \
     X(E_NULL)              /* a pointer argument was NULL (C only) */ \

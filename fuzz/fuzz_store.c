@@ -3,7 +3,7 @@
  * and scheduler calls (fuzz/store_sequence.h), checked against the model of
  * what may fire. A violation prints it and aborts (a finding).
  *
- * Built and run by fuzz/run with jet_table.c compiled with
+ * Built and run by fuzz/run with jet_table_store.c compiled with
  * JET_TABLE_FAULT_INJECTION (the sequences cut the power at chosen writes).
  */
 #include <stdint.h>

@@ -22,7 +22,7 @@
  * pristine bytes. A direct jet_scheduler_start() must never succeed.
  *
  * Used by fuzz/fuzz_store.c (libFuzzer) and host_tests/test_store_sequences.c
- * (a fixed pseudo-random set, also on the target). jet_table.c must be
+ * (a fixed pseudo-random set, also on the target). jet_table_store.c must be
  * compiled with JET_TABLE_FAULT_INJECTION: this file defines its fault point.
  */
 #ifndef STORE_SEQUENCE_H

@@ -203,11 +203,11 @@ jet_add_unity_test(NAME test_table
   SOURCES test_table.c "${JETSHAPE_TABLE_VECTORS_DIR}/jet_table_vectors.h"
   INCLUDE_DIRS "${JETSHAPE_TABLE_VECTORS_DIR}"
   LABELS table)
-# Power loss at every write of the store: jet_table.c compiled in with its
-# fault hook (it then defines every jet_table_* symbol, so the runtime's own
-# jet_table.o is not linked).
+# Power loss at every write of the store: jet_table_store.c compiled in with its
+# fault hook (it then defines every symbol of the store, so the runtime's own
+# jet_table_store.o is not linked; the codec comes from the runtime).
 jet_add_unity_test(NAME test_store_faults
-  SOURCES test_store_faults.c "${CMAKE_CURRENT_SOURCE_DIR}/../firmware/jet_table.c"
+  SOURCES test_store_faults.c "${CMAKE_CURRENT_SOURCE_DIR}/../firmware/jet_table_store.c"
           "${JETSHAPE_TABLE_VECTORS_DIR}/jet_table_vectors.h"
   INCLUDE_DIRS "${JETSHAPE_TABLE_VECTORS_DIR}"
   LABELS table)
@@ -216,7 +216,7 @@ target_compile_definitions(test_store_faults PRIVATE JET_TABLE_FAULT_INJECTION)
 # table that failed validation is played (the driver fuzz/fuzz_store.c runs).
 jet_add_unity_test(NAME test_store_sequences
   SOURCES test_store_sequences.c "${CMAKE_CURRENT_SOURCE_DIR}/../fuzz/store_sequence.c"
-          "${CMAKE_CURRENT_SOURCE_DIR}/../firmware/jet_table.c"
+          "${CMAKE_CURRENT_SOURCE_DIR}/../firmware/jet_table_store.c"
           "${JETSHAPE_TABLE_VECTORS_DIR}/jet_table_vectors.h"
   INCLUDE_DIRS "${JETSHAPE_TABLE_VECTORS_DIR}" "${CMAKE_CURRENT_SOURCE_DIR}/../fuzz"
   LABELS table scheduler)

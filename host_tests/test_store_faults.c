@@ -1,7 +1,7 @@
 /*
  * test_store_faults.c - power loss at every write of the table store.
  *
- * firmware/jet_table.c is compiled into this test with
+ * firmware/jet_table_store.c is compiled into this test with
  * JET_TABLE_FAULT_INJECTION: after every write to the store it calls
  * jet_table_fault_point(), defined here. A run with a budget of k cuts the
  * power (longjmp) at the k-th such point, as a reset would stop the

@@ -1,5 +1,5 @@
 /*
- * test_table.c - the table module (firmware/jet_table.c, jet_crc32.c)
+ * test_table.c - the table module (firmware/jet_table_image.c, jet_table_store.c, jet_crc32.c)
  * against the shared vectors written by `python -m jetshape.testing.vectors`
  * (jet_table_vectors.h, generated into the build tree).
  *

@@ -196,7 +196,7 @@ def c_header() -> str:
         _define("JET_TABLE_MAX_JETS", CAP_MAX_JETS, "bits of a jet mask", 0),
         "",
         "/* The table statuses in enum order, for X-macros: jet_table.h builds",
-        " * jet_table_status_t from it, jet_table.c the names. (rule) meaning */",
+        " * jet_table_status_t from it, jet_table_image.c the names. (rule) meaning */",
         "#define JET_TABLE_STATUS_LIST(X) \\",
     ]
     out += _x_list([(name, f"({rule}) {meaning}" if rule else meaning) for name, rule, meaning in STATUSES])

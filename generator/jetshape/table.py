@@ -2,7 +2,7 @@
 
 This module is the ground-side half of the table image format
 (``docs/table-format.md``): v1 (unauthenticated) and v2 (authenticated with
-HMAC-SHA-256); ``firmware/jet_table.c`` is the on-board half. Both apply the
+HMAC-SHA-256); ``firmware/jet_table_image.c`` is the on-board half. Both apply the
 same validation rules in the same order and return the same status names,
 and both encode a table to the same bytes. The shared test vectors
 (``python -m jetshape.testing.vectors OUTDIR``) hold them to that. The format's

@@ -1,6 +1,6 @@
 """Table image formats v1 and v2: encoder, decoder, on-board rules, keys, vectors, tools.
 
-The C half (firmware/jet_table.c) is compiled here with the host C compiler
+The C half (firmware/jet_table_image.c, jet_table_store.c) is compiled here with the host C compiler
 when one is available, so that the two implementations are held to the same
 bytes and the same statuses on thousands of images (the C Unity tests in
 host_tests/test_table.c check the other direction on the shared vectors).

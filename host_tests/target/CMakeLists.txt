@@ -112,7 +112,7 @@ endfunction()
 #   test_table.c      - runtime + the table-image vectors, which Python writes
 #                       at build time as a C header and the test compiles in:
 #                       no file I/O on the target
-#   test_store_faults.c - the same vectors, jet_table.c compiled in with its
+#   test_store_faults.c - the same vectors, jet_table_store.c compiled in with its
 #                       fault hook: power loss at every write of the store
 #   test_store_sequences.c - random store/scheduler call sequences with
 #                       upsets and power cuts (fuzz/store_sequence.c)
@@ -155,14 +155,14 @@ if(_jet_vec_python)
     INCLUDE_DIRS "${_jet_vec_dir}"
     LABELS table)
   jet_add_target_test(NAME target_test_store_faults
-    SOURCES "${_jet_host_tests}/test_store_faults.c" "${_jet_root}/firmware/jet_table.c"
+    SOURCES "${_jet_host_tests}/test_store_faults.c" "${_jet_root}/firmware/jet_table_store.c"
             "${_jet_vec_dir}/jet_table_vectors.h"
     INCLUDE_DIRS "${_jet_vec_dir}"
     LABELS table)
   target_compile_definitions(target_test_store_faults PRIVATE JET_TABLE_FAULT_INJECTION)
   jet_add_target_test(NAME target_test_store_sequences
     SOURCES "${_jet_host_tests}/test_store_sequences.c" "${_jet_root}/fuzz/store_sequence.c"
-            "${_jet_root}/firmware/jet_table.c" "${_jet_vec_dir}/jet_table_vectors.h"
+            "${_jet_root}/firmware/jet_table_store.c" "${_jet_vec_dir}/jet_table_vectors.h"
     INCLUDE_DIRS "${_jet_vec_dir}" "${_jet_root}/fuzz"
     LABELS table scheduler)
   target_compile_definitions(target_test_store_sequences PRIVATE JET_TABLE_FAULT_INJECTION)
