@@ -47,10 +47,10 @@ pytest-quick: $(STAMP)
 	$(PY) -m pytest -q -n $(PYTEST_JOBS) -m "not slow" --durations=15
 
 # The numerical tests again with OpenBLAS forced to another kernel family than this
-# machine's (jetshape/testing/other_blas.py): no result or ship/refuse decision may hang on rounding.
+# machine's (testing/jetshape_testing/other_blas.py): no result or ship/refuse decision may hang on rounding.
 pytest-other-blas: $(STAMP)
-	core=$$($(PY) -m jetshape.testing.other_blas) && \
-	OPENBLAS_CORETYPE=$$core $(PY) -m jetshape.testing.other_blas --check && \
+	core=$$(PYTHONPATH=testing $(PY) -m jetshape_testing.other_blas) && \
+	OPENBLAS_CORETYPE=$$core PYTHONPATH=testing $(PY) -m jetshape_testing.other_blas --check && \
 	OPENBLAS_CORETYPE=$$core $(PY) -m pytest -q -m numerical -n $(PYTEST_JOBS)
 
 ctest: $(STAMP)

@@ -1,6 +1,6 @@
 """Sweep of random plants: the certified fraction and solve-time percentiles of solve().
 
-Plant k is jetshape.testing.plants.random_spec(default_rng(SEED0 + k), seeds)
+Plant k is jetshape_testing.plants.random_spec(default_rng(SEED0 + k), seeds)
 (chains, hub-dominated and coupled plants, masses and stiffnesses over two
 decades, orders 0 to 2, both actuator types; the same families as
 generator/tests/test_random_plants.py, other seeds). Each is solved with the
@@ -37,7 +37,7 @@ def solve_one(args) -> dict:
     from jetshape import spec as spec_mod
     from jetshape.errors import NoSolution
     from jetshape.solve import solve
-    from jetshape.testing.plants import random_spec
+    from jetshape_testing.plants import random_spec
 
     doc = random_spec(np.random.default_rng(SEED0 + k), seeds=seeds)
     row = {"k": k, "form": doc["plant"]["form"], "actuator": doc["actuator"]["type"], "order": doc["robustness"]["order"]}

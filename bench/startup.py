@@ -21,7 +21,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from jetshape.testing import vectors
+from jetshape_testing import vectors
 
 REPEAT = 15
 BASELINE_IMPORTS = "import jetshape.codegen, jetshape.report, jetshape.solve, jetshape.uplink"

@@ -58,7 +58,7 @@
  *       the power (longjmp) at every one (host_tests/test_store_faults.c)
  *
  * The ground-side mirror of the validator is generator/jetshape/table.py
- * (validate()); both are held to the shared vectors of jetshape.testing.vectors.
+ * (validate()); both are held to the shared vectors of testing/jetshape_testing/vectors.py.
  *
  * All functions are reentrant for distinct stores; a store must not be used
  * from two contexts at once (e.g. stage from a task while the tick ISR only

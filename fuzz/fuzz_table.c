@@ -2,7 +2,7 @@
  * fuzz_table.c - libFuzzer harness for the table-image validator and store.
  *
  * Built and run by fuzz/run (clang -fsanitize=fuzzer,address,undefined),
- * seeded with the shared vectors of `python -m jetshape.testing.vectors`; the
+ * seeded with the shared vectors of `PYTHONPATH=testing python -m jetshape_testing.vectors`; the
  * limits and the (public) test key are the vectors' (jet_table_vectors.h),
  * the MAC is computed through the mbed TLS adapter (firmware/auth).
  *

@@ -181,7 +181,7 @@ jet_add_unity_test(NAME test_table_load
   LABELS table)
 
 # The shared table-image vectors are written by the Python encoder at build
-# time (python -m jetshape.testing.vectors) and compiled into the test as C data, so
+# time (python -m jetshape_testing.vectors) and compiled into the test as C data, so
 # the C validator is checked on images made by Python (docs/table-format.md).
 if(JETSHAPE_PYTHON)
   set(_jet_vec_python "${JETSHAPE_PYTHON}")
@@ -191,11 +191,12 @@ else()
 endif()
 set(JETSHAPE_TABLE_VECTORS_DIR "${CMAKE_CURRENT_BINARY_DIR}/table_vectors")
 set(_jet_generator "${CMAKE_CURRENT_SOURCE_DIR}/../generator")
+set(_jet_testing "${CMAKE_CURRENT_SOURCE_DIR}/../testing") # the test-only helpers, not in the wheel
 add_custom_command(
   OUTPUT "${JETSHAPE_TABLE_VECTORS_DIR}/jet_table_vectors.h"
-  COMMAND "${CMAKE_COMMAND}" -E env "PYTHONPATH=${_jet_generator}"
-          "${_jet_vec_python}" -m jetshape.testing.vectors "${JETSHAPE_TABLE_VECTORS_DIR}"
-  DEPENDS "${_jet_generator}/jetshape/table.py" "${_jet_generator}/jetshape/testing/vectors.py"
+  COMMAND "${CMAKE_COMMAND}" -E env "PYTHONPATH=${_jet_generator}:${_jet_testing}"
+          "${_jet_vec_python}" -m jetshape_testing.vectors "${JETSHAPE_TABLE_VECTORS_DIR}"
+  DEPENDS "${_jet_generator}/jetshape/table.py" "${_jet_testing}/jetshape_testing/vectors.py"
           "${_jet_generator}/jetshape/constants.py" "${_jet_generator}/jetshape/pulses.py"
   COMMENT "jetshape: writing table-image test vectors"
   VERBATIM)

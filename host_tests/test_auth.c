@@ -5,7 +5,7 @@
  *   - the adapter computes HMAC-SHA-256 as RFC 4231 publishes it (all seven
  *     test cases), and refuses key ids it does not hold;
  *   - jet_auth_equal() tells equal from different at every byte and bit;
- *   - every shared vector (python -m jetshape.testing.vectors), v1 and v2, gets its
+ *   - every shared vector (PYTHONPATH=testing python -m jetshape_testing.vectors), v1 and v2, gets its
  *     listed status from jet_table_validate_auth() and through a store with
  *     the key, and the C encoder and signer reproduce the v2 images byte for
  *     byte;

@@ -1,6 +1,6 @@
 /*
  * test_table.c - the table module (firmware/jet_table_image.c, jet_table_store.c, jet_crc32.c)
- * against the shared vectors written by `python -m jetshape.testing.vectors`
+ * against the shared vectors written by `PYTHONPATH=testing python -m jetshape_testing.vectors`
  * (jet_table_vectors.h, generated into the build tree).
  *
  * Every vector is checked twice: by jet_table_validate() alone and through

@@ -18,7 +18,7 @@
  *       first line is the stage status, the last the scheduler state
  *       (IDLE, RUNNING, DONE or ABORTED).
  *
- * Needs jet_table_vectors.h (python -m jetshape.testing.vectors DIR) on the
+ * Needs jet_table_vectors.h (PYTHONPATH=testing python -m jetshape_testing.vectors DIR) on the
  * include path for the limits and the key. Built with -DJET_TOOL_AUTH the key
  * is held through the mbed TLS adapter (firmware/auth); without it there is no
  * key on board, and `sign` is refused. Exit code 0, or 2 on a usage or I/O error.

@@ -5,7 +5,7 @@ This module is the ground-side half of the table image format
 HMAC-SHA-256); ``firmware/jet_table_image.c`` is the on-board half. Both apply the
 same validation rules in the same order and return the same status names,
 and both encode a table to the same bytes. The shared test vectors
-(``python -m jetshape.testing.vectors OUTDIR``) hold them to that. The format's
+(``PYTHONPATH=testing python -m jetshape_testing.vectors OUTDIR``) hold them to that. The format's
 numbers and status names are defined in :mod:`jetshape.constants`.
 
 Public API:
@@ -222,10 +222,8 @@ class TableImage:
 
     ``format_major`` 1: unauthenticated; 2: authenticated, ``key_id`` names
     the key and :func:`encode` needs it. ``duration_ticks`` defaults to the
-    last edge's tick. ``format_minor``, ``flags``, ``reserved``,
-    ``header_len``, ``image_len``, ``edge_count``, ``mac`` and ``crc``
-    default to the correct values; setting them makes a deliberately faulty
-    image (test vectors).
+    last edge's tick. The fields the encoder derives (lengths, edge count,
+    MAC, CRC) are not here: the test vectors overwrite them in the bytes.
     """
 
     spacecraft_id: int
@@ -238,14 +236,6 @@ class TableImage:
     format_major: int = FORMAT_V1
     format_minor: int = FORMAT_MINOR
     key_id: int | None = None  # v2 only
-    flags: int = 0
-    reserved: int = 0  # v1 only
-    magic: int = MAGIC
-    header_len: int | None = None
-    image_len: int | None = None
-    edge_count: int | None = None
-    mac: bytes | None = None
-    crc: int | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "edges", tuple((int(t), int(m)) for t, m in self.edges))
@@ -294,22 +284,18 @@ def encode(image: TableImage, key: TableKey | None = None) -> bytes:
     """
     n = len(image.edges)
     v2 = image.format_major == FORMAT_V2
-    header_len = HEADER_LEN if image.header_len is None else image.header_len
-    image_len = HEADER_LEN + RECORD_LEN * n + _trailer_len(image.format_major) if image.image_len is None else image.image_len
-    edge_count = n if image.edge_count is None else image.edge_count
-    word44 = image.key_id if v2 else image.reserved
-    if v2 and image.mac is None:
-        if key is None or key.key_id != image.key_id:
-            raise ValueError(f"an authenticated (v2) image with key id {image.key_id} needs that key")
+    image_len = HEADER_LEN + RECORD_LEN * n + _trailer_len(image.format_major)
+    word44 = image.key_id if v2 else 0
+    if v2 and (key is None or key.key_id != image.key_id):
+        raise ValueError(f"an authenticated (v2) image with key id {image.key_id} needs that key")
     u32 = [
-        ("magic", image.magic), ("spacecraft_id", image.spacecraft_id),
+        ("spacecraft_id", image.spacecraft_id),
         ("table_id", image.table_id), ("version", image.version),
         ("thruster_config_id", image.thruster_config_id), ("tick_rate_hz", image.tick_rate_hz),
-        ("duration_ticks", image.duration_ticks), ("edge_count", edge_count),
+        ("duration_ticks", image.duration_ticks), ("edge_count", n),
         ("key_id" if v2 else "reserved", word44), ("image_len", image_len),
     ]
-    u16 = [("format_major", image.format_major), ("format_minor", image.format_minor),
-           ("header_len", header_len), ("flags", image.flags)]
+    u16 = [("format_major", image.format_major), ("format_minor", image.format_minor)]
     for name, value in u32:
         _check_range(name, value, U32_MAX)
     for name, value in u16:
@@ -319,11 +305,11 @@ def encode(image: TableImage, key: TableKey | None = None) -> bytes:
         _check_range(f"edges[{i}].mask", mask, U32_MAX)
 
     out = bytearray()
-    out += image.magic.to_bytes(4, "big")
+    out += MAGIC.to_bytes(4, "big")
     out += image.format_major.to_bytes(2, "big")
     out += image.format_minor.to_bytes(2, "big")
-    out += header_len.to_bytes(2, "big")
-    out += image.flags.to_bytes(2, "big")
+    out += HEADER_LEN.to_bytes(2, "big")
+    out += (0).to_bytes(2, "big")  # flags
     out += image_len.to_bytes(4, "big")
     out += image.spacecraft_id.to_bytes(4, "big")
     out += image.table_id.to_bytes(4, "big")
@@ -331,19 +317,14 @@ def encode(image: TableImage, key: TableKey | None = None) -> bytes:
     out += image.thruster_config_id.to_bytes(4, "big")
     out += image.tick_rate_hz.to_bytes(4, "big")
     out += image.duration_ticks.to_bytes(4, "big")
-    out += edge_count.to_bytes(4, "big")
+    out += n.to_bytes(4, "big")
     out += word44.to_bytes(4, "big")
     assert len(out) == HEADER_LEN
     for tick, mask in image.edges:
         out += tick.to_bytes(4, "big") + mask.to_bytes(4, "big")
     if v2:
-        mac = key.mac(bytes(out)) if image.mac is None else image.mac
-        if len(mac) != MAC_LEN:
-            raise ValueError(f"mac must be {MAC_LEN} bytes, got {len(mac)}")
-        out += mac
-    crc = crc32(bytes(out)) if image.crc is None else image.crc
-    _check_range("crc", crc, U32_MAX)
-    out += crc.to_bytes(4, "big")
+        out += key.mac(bytes(out))
+    out += crc32(bytes(out)).to_bytes(4, "big")
     return bytes(out)
 
 

@@ -67,7 +67,7 @@ def c_tool(tmp_path_factory):
     if not cc:
         pytest.skip("no C compiler on this machine")
     d = tmp_path_factory.mktemp("ctool")
-    from jetshape.testing import vectors
+    from jetshape_testing import vectors
 
     vectors.write_vectors(d)
     exe = d / "test_table_tool"

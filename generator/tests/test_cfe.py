@@ -22,7 +22,7 @@ from jetshape import cfe, cli, table
 from jetshape import spec as spec_mod
 from jetshape.quantize import quantize
 from jetshape.solve import solve
-from jetshape.testing import vectors as V
+from jetshape_testing import vectors as V
 from conftest import EXAMPLES, assert_uplink_refused
 
 # cFE v7.0.1: CFE_FS_Header_t and CFE_TBL_File_Hdr_t, (offset, size) of every field.

@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 
 from jetshape import cli, resources
-from jetshape.testing import vectors
+from jetshape_testing import vectors
 from conftest import EXAMPLES
 
 pytestmark = pytest.mark.numerical
@@ -20,7 +20,7 @@ HEAVY = {"casadi", "numpy", "scipy", "jinja2", "matplotlib"}
 
 def _imports(path: Path) -> set[str]:
     """Modules a file imports, relative ones as jetshape.<name>."""
-    package = ".".join(path.relative_to(PACKAGE.parent).parent.parts)  # jetshape, jetshape.testing
+    package = ".".join(path.relative_to(PACKAGE.parent).parent.parts)  # jetshape
     found = set()
     for node in ast.walk(ast.parse(path.read_text())):
         if isinstance(node, ast.Import):

@@ -14,7 +14,7 @@ import pytest
 
 from conftest import EXAMPLES
 from jetshape import cli
-from jetshape.testing import vectors
+from jetshape_testing import vectors
 
 SPEC = EXAMPLES / "paper_case1.toml"
 IDS = ["--spacecraft-id", "7", "--table-id", "1", "--version", "3", "--thruster-config", "0x22"]

@@ -1,4 +1,4 @@
-"""Random plants (jetshape.testing.plants): every one certified, within its LP bound, and on target in an ODE.
+"""Random plants (jetshape_testing.plants): every one certified, within its LP bound, and on target in an ODE.
 
 Seeded: plant k is random_spec(default_rng(SEED0 + k)), so a failure names a
 plant that can be solved again by hand. The ODE integrates the physical
@@ -12,7 +12,7 @@ from scipy.integrate import solve_ivp
 from jetshape import plant as plant_mod
 from jetshape import spec as spec_mod
 from jetshape.solve import solve
-from jetshape.testing.plants import random_spec
+from jetshape_testing.plants import random_spec
 
 pytestmark = [pytest.mark.numerical, pytest.mark.slow]
 

@@ -274,7 +274,7 @@ def test_sampled_switching_function_is_within_its_rounding_bound():
     A recurrence exp(-A h) R(t) was 4 times past the bound here.
     """
     from jetshape.problem import constrained_modes
-    from jetshape.testing.plants import random_spec
+    from jetshape_testing.plants import random_spec
 
     spec = spec_mod.parse(random_spec(np.random.default_rng(1136), seeds=8))
     modes, _ = constrained_modes(spec.plant, spec.orders)

@@ -20,7 +20,8 @@ import pytest
 
 from jetshape import cli
 from jetshape import table as T
-from jetshape.testing import vectors as V
+from jetshape_testing import vectors as V
+from jetshape_testing.faults import encode_faulty
 
 ROOT = Path(__file__).resolve().parents[2]
 FIRMWARE = ROOT / "firmware"
@@ -77,7 +78,7 @@ def test_duration_defaults_to_last_tick():
 
 @pytest.mark.parametrize("field,value", [
     ("spacecraft_id", -1), ("table_id", 2**32), ("version", 1.5), ("tick_rate_hz", True),
-    ("format_minor", 2**16), ("flags", -1),
+    ("format_minor", 2**16), ("format_major", -1),
 ])
 def test_encode_refuses_out_of_range_fields(field, value):
     with pytest.raises(ValueError, match=field):
@@ -195,10 +196,8 @@ def test_rules_apply_in_documented_order():
     # broken twice: the earlier rule wins
     both = replace(VALID.table, spacecraft_id=99, edges=((0, 0x3), (10, 0)))
     assert T.validate(T.encode(both), lim, 4) == "E_SPACECRAFT"
-    both = replace(VALID.table, reserved=1, crc=0)
-    assert T.validate(T.encode(both), lim, 4) == "E_CRC"
-    both = replace(VALID.table, magic=0, format_major=9)
-    assert T.validate(T.encode(both), lim, 4) == "E_MAGIC"
+    assert T.validate(encode_faulty(VALID.table, reserved=1, crc=0), lim, 4) == "E_CRC"
+    assert T.validate(encode_faulty(replace(VALID.table, format_major=9), magic=0), lim, 4) == "E_MAGIC"
     both = replace(VALID.table, version=1, tick_rate_hz=1)
     assert T.validate(T.encode(both), lim, 4) == "E_TICK_RATE"
     both = table(version=1, edges=())
@@ -363,8 +362,7 @@ def test_every_truncation_is_rejected(vec):
 
 @pytest.mark.parametrize("records", [0, 1, 9, 100])
 def test_huge_edge_count_is_rejected_without_reading_or_allocating(records):
-    img = table(edges=tuple((i * 10, 0) for i in range(records)), edge_count=0xFFFFFFFF)
-    data = T.encode(img)
+    data = encode_faulty(table(edges=tuple((i * 10, 0) for i in range(records))), edge_count=0xFFFFFFFF)
     assert len(data) == 52 + 8 * records
     tracemalloc.start()
     try:
@@ -383,7 +381,7 @@ def test_huge_consistent_image_is_rejected_before_its_records_are_read():
     max_edges: rule 16 refuses it from the header, as on board, without
     decoding (or allocating per) record."""
     n = 400_000  # 3.2 MB of records
-    header = bytearray(T.encode(table(edges=(), edge_count=n, image_len=52 + 8 * n))[:48])
+    header = bytearray(encode_faulty(table(edges=()), edge_count=n, image_len=52 + 8 * n)[:48])
     data = bytes(header) + bytes(8 * n)
     data += T.crc32(data).to_bytes(4, "big")
     assert T._format_status(data) == ("OK", "format valid")
@@ -402,7 +400,7 @@ def test_inspect_of_a_huge_consistent_image_reads_only_its_header(tmp_path, caps
     from jetshape import cli
 
     n = 400_000
-    header = bytearray(T.encode(table(edges=(), edge_count=n, image_len=52 + 8 * n))[:48])
+    header = bytearray(encode_faulty(table(edges=()), edge_count=n, image_len=52 + 8 * n)[:48])
     data = bytes(header) + bytes(8 * n)
     data += T.crc32(data).to_bytes(4, "big")
     image = tmp_path / "huge.bin"
@@ -420,7 +418,7 @@ def test_inspect_of_a_huge_consistent_image_reads_only_its_header(tmp_path, caps
 
 def test_huge_lengths_in_header():
     # image length field at its maximum: the length rule catches it first
-    data = T.encode(replace(VALID.table, image_len=0xFFFFFFFF, edge_count=0xFFFFFFFF))
+    data = encode_faulty(VALID.table, image_len=0xFFFFFFFF, edge_count=0xFFFFFFFF)
     assert T.validate(data, V.LIMITS, 4) == "E_IMAGE_LENGTH"
 
 

@@ -14,7 +14,7 @@ from dataclasses import replace
 import pytest
 
 from jetshape import table as T
-from jetshape.testing import vectors as V
+from jetshape_testing import vectors as V
 
 VALID = {v.name: v for v in V.build_vectors()}
 SIGNED = VALID["auth_valid"]

@@ -21,7 +21,7 @@ from hypothesis import strategies as st
 
 from jetshape import pulses
 from jetshape import table as T
-from jetshape.testing import vectors as V
+from jetshape_testing import vectors as V
 
 PROPERTY = settings(max_examples=150, deadline=None, derandomize=True, database=None,
                     suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])

@@ -29,7 +29,7 @@ endif()
 set(UNITY_SOURCE_DIR "" CACHE PATH
   "A Unity source tree (the folder that holds src/unity.c)")
 set(JETSHAPE_PYTHON "" CACHE FILEPATH
-  "Python interpreter for the table-image test vectors (python -m jetshape.testing.vectors)")
+  "Python interpreter for the table-image test vectors (python -m jetshape_testing.vectors)")
 set(JETSHAPE_TARGET_TEST_TIMEOUT 120 CACHE STRING "CTest timeout of each on-target test, seconds")
 
 set(_jet_host_tests "${CMAKE_CURRENT_SOURCE_DIR}/..")
@@ -142,11 +142,12 @@ endif()
 if(_jet_vec_python)
   set(_jet_vec_dir "${CMAKE_CURRENT_BINARY_DIR}/table_vectors")
   set(_jet_generator "${_jet_root}/generator")
+  set(_jet_testing "${_jet_root}/testing") # the test-only helpers, not in the wheel
   add_custom_command(
     OUTPUT "${_jet_vec_dir}/jet_table_vectors.h"
-    COMMAND "${CMAKE_COMMAND}" -E env "PYTHONPATH=${_jet_generator}"
-            "${_jet_vec_python}" -m jetshape.testing.vectors "${_jet_vec_dir}"
-    DEPENDS "${_jet_generator}/jetshape/table.py" "${_jet_generator}/jetshape/testing/vectors.py"
+    COMMAND "${CMAKE_COMMAND}" -E env "PYTHONPATH=${_jet_generator}:${_jet_testing}"
+            "${_jet_vec_python}" -m jetshape_testing.vectors "${_jet_vec_dir}"
+    DEPENDS "${_jet_generator}/jetshape/table.py" "${_jet_testing}/jetshape_testing/vectors.py"
             "${_jet_generator}/jetshape/constants.py" "${_jet_generator}/jetshape/pulses.py"
     COMMENT "jetshape: writing table-image test vectors"
     VERBATIM)

@@ -1,6 +1,6 @@
 """The OpenBLAS kernel family to run the numerical tests on a second time: not this machine's own.
 
-`python -m jetshape.testing.other_blas` prints the kernels numpy and scipy run
+`PYTHONPATH=testing python -m jetshape_testing.other_blas` prints the kernels numpy and scipy run
 now (on stderr) and the family to force (on stdout) for
 `OPENBLAS_CORETYPE=<it>`; with `--check` it fails unless both run the family
 OPENBLAS_CORETYPE names (OpenBLAS falls back silently on a name it lacks). The family: Sandybridge (AVX without FMA, so every dot product

@@ -1,4 +1,4 @@
-"""Shared table-image test vectors: ``python -m jetshape.testing.vectors OUTDIR``.
+"""Shared table-image test vectors: ``PYTHONPATH=testing python -m jetshape_testing.vectors OUTDIR``.
 
 Writes into OUTDIR:
 
@@ -33,7 +33,9 @@ import sys
 from dataclasses import dataclass, replace
 from pathlib import Path
 
-from .. import table as T
+from jetshape import table as T
+
+from .faults import encode_faulty
 
 # The limits the vectors are checked against: a 4-jet configuration, jets
 # 0/1 and 2/3 opposing, single jets and two same-sense couples allowed.
@@ -122,9 +124,9 @@ def build_vectors() -> list[Vector]:
     def canon(name, status, tbl, description, floor=FLOOR, require_auth=False):
         add(name, status, T.encode(tbl, KEY), description, floor, tbl, require_auth)
 
-    def fault(name, status, tbl, description, floor=FLOOR, key=KEY):
-        # header fields overridden, or a key the C signer does not hold
-        add(name, status, T.encode(tbl, key), description, floor)
+    def fault(name, status, tbl, description, floor=FLOOR, key=KEY, **header):
+        # header fields written over (faults.FIELDS), or a key the C signer does not hold
+        add(name, status, encode_faulty(tbl, key, **header), description, floor)
 
     canon("base_v4", "OK", _table(version=BASE_VERSION), "the table made active first (version 4)", 0)
     canon("valid", "OK", valid, "a valid two-axis bang-bang table, version 5")
@@ -141,29 +143,28 @@ def build_vectors() -> list[Vector]:
     add("short_of_minimum", "E_TOO_SHORT", valid_bytes[:T.MIN_IMAGE_LEN - 1], "51 bytes")
     add("one_byte_short", "E_IMAGE_LENGTH", valid_bytes[:-1], "the valid image less its last byte")
     add("one_byte_long", "E_IMAGE_LENGTH", valid_bytes + b"\x00", "the valid image plus a zero byte")
-    fault("bad_magic", "E_MAGIC", replace(valid, magic=0x4A455454), "magic 'JETT'")
-    fault("magic_byte_swapped", "E_MAGIC", replace(valid, magic=0x5354454A),
-          "magic written little-endian")
+    fault("bad_magic", "E_MAGIC", valid, "magic 'JETT'", magic=0x4A455454)
+    fault("magic_byte_swapped", "E_MAGIC", valid, "magic written little-endian", magic=0x5354454A)
     fault("format_major_3", "E_FORMAT_VERSION", replace(valid, format_major=3),
           "unsupported major version 3")
     fault("format_major_0", "E_FORMAT_VERSION", replace(valid, format_major=0), "major version 0")
     fault("format_minor_1", "E_FORMAT_VERSION", replace(valid, format_minor=1),
           "minor version newer than the reader")
-    fault("header_len_52", "E_HEADER_LENGTH", replace(valid, header_len=52), "header length 52")
-    fault("header_len_0", "E_HEADER_LENGTH", replace(valid, header_len=0), "header length 0")
+    fault("header_len_52", "E_HEADER_LENGTH", valid, "header length 52", header_len=52)
+    fault("header_len_0", "E_HEADER_LENGTH", valid, "header length 0", header_len=0)
     fault("image_len_field_long", "E_IMAGE_LENGTH",
-          replace(valid, image_len=len(valid_bytes) + 8), "image length field 8 too large")
+          valid, "image length field 8 too large", image_len=len(valid_bytes) + 8)
     fault("image_len_field_short", "E_IMAGE_LENGTH",
-          replace(valid, image_len=len(valid_bytes) - 8), "image length field 8 too small")
-    fault("edge_count_ffffffff", "E_EDGE_COUNT", replace(valid, edge_count=0xFFFFFFFF),
-          "edge count 0xFFFFFFFF with 9 records (must not read past the image)")
+          valid, "image length field 8 too small", image_len=len(valid_bytes) - 8)
+    fault("edge_count_ffffffff", "E_EDGE_COUNT", valid,
+          "edge count 0xFFFFFFFF with 9 records (must not read past the image)", edge_count=0xFFFFFFFF)
     fault("edge_count_ffffffff_no_records", "E_EDGE_COUNT",
-          replace(valid, edges=(), duration_ticks=0, edge_count=0xFFFFFFFF),
-          "edge count 0xFFFFFFFF in a 52-byte image")
+          replace(valid, edges=(), duration_ticks=0),
+          "edge count 0xFFFFFFFF in a 52-byte image", edge_count=0xFFFFFFFF)
     fault("edge_count_plus_one", "E_EDGE_COUNT",
-          replace(valid, edge_count=len(VALID_EDGES) + 1), "edge count one more than the records")
+          valid, "edge count one more than the records", edge_count=len(VALID_EDGES) + 1)
     fault("edge_count_minus_one", "E_EDGE_COUNT",
-          replace(valid, edge_count=len(VALID_EDGES) - 1), "edge count one less than the records")
+          valid, "edge count one less than the records", edge_count=len(VALID_EDGES) - 1)
     padded = valid_bytes[:-4] + b"\x00\x00\x00\x00" + valid_bytes[-4:]
     padded = padded[:T.OFF_IMAGE_LEN] + len(padded).to_bytes(4, "big") + padded[T.OFF_IMAGE_LEN + 4:]
     add("partial_record", "E_EDGE_COUNT", _recrc(padded),
@@ -172,9 +173,8 @@ def build_vectors() -> list[Vector]:
     add("record_corrupted", "E_CRC", _flip(valid_bytes, T.HEADER_LEN + 7, 3),
         "a mask bit flipped, CRC not updated")
     add("crc_zero", "E_CRC", valid_bytes[:-4] + b"\x00\x00\x00\x00", "CRC trailer zero")
-    fault("flags_nonzero", "E_RESERVED", replace(valid, flags=0x0001), "flags 0x0001")
-    fault("reserved_nonzero", "E_RESERVED", replace(valid, reserved=0x80000000),
-          "reserved 0x80000000")
+    fault("flags_nonzero", "E_RESERVED", valid, "flags 0x0001", flags=0x0001)
+    fault("reserved_nonzero", "E_RESERVED", valid, "reserved 0x80000000", reserved=0x80000000)
 
     # identity and version rules 9-13
     canon("wrong_spacecraft", "E_SPACECRAFT", replace(valid, spacecraft_id=43), "spacecraft 43")
@@ -251,7 +251,7 @@ def build_vectors() -> list[Vector]:
     stripped = no_mac[:T.OFF_MAJOR] + b"\x00\x01" + no_mac[T.OFF_MAJOR + 2:]
     add("auth_stripped_to_v1", "E_RESERVED", _recrc(stripped),
         "MAC removed and relabelled v1: the key id is left in the reserved field")
-    fault("auth_flags_nonzero", "E_RESERVED", replace(signed, flags=0x0001), "v2 with flags 0x0001")
+    fault("auth_flags_nonzero", "E_RESERVED", signed, "v2 with flags 0x0001", flags=0x0001)
     fault("auth_format_minor_1", "E_FORMAT_VERSION", replace(signed, format_minor=1), "format 2.1")
     canon("auth_wrong_spacecraft", "E_SPACECRAFT", replace(signed, spacecraft_id=43),
           "authentic, but for spacecraft 43")
@@ -308,7 +308,7 @@ def build_stricter() -> list[Stricter]:
 # Writers
 # --------------------------------------------------------------------------
 
-_BANNER = "generated by `python -m jetshape.testing.vectors`; do not edit"
+_BANNER = "generated by `python -m jetshape_testing.vectors`; do not edit"
 
 
 def _c_bytes(data: bytes, indent: str = "    ") -> str:
@@ -525,7 +525,7 @@ def write_vectors(outdir: str | Path) -> list[Vector]:
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
     if len(argv) != 1 or argv[0].startswith("-"):
-        print("usage: python -m jetshape.testing.vectors OUTDIR", file=sys.stderr)
+        print("usage: python -m jetshape_testing.vectors OUTDIR", file=sys.stderr)
         return 2
     vectors = write_vectors(argv[0])
     print(f"wrote {len(vectors)} table-image vectors to {argv[0]}")
