@@ -835,7 +835,8 @@ def main(argv=None) -> int:
         sys.stdout = stdout
 
 
-def _main(argv) -> int:
+def build_parser() -> argparse.ArgumentParser:
+    """The parser of every command (docs/design.md's command table is checked against it)."""
     parser = _Parser(prog="jetshape", description="Robust time-optimal thruster switch tables for flexible spacecraft.")
     parser.add_argument("--version", action=_PrintAndExit, text=_version, help="print the version and exit")
     parser.add_argument("--cmake-dir", action=_PrintAndExit, text=_cmake_dir,
@@ -846,7 +847,11 @@ def _main(argv) -> int:
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     for command in COMMANDS:
         command.add_parser(sub)
-    args = parser.parse_args(argv)
+    return parser
+
+
+def _main(argv) -> int:
+    args = build_parser().parse_args(argv)
     run = {c.name: c.run for c in COMMANDS}[args.command]
     try:
         return run(args)
