@@ -29,7 +29,7 @@ import signal
 import sys
 from pathlib import Path
 
-from . import blas, inputs, outputs, signals, table
+from . import blas, inputs, outputs, progress, signals, table
 from .errors import ClusterError, EnvelopeError, NoSolution, OutputError, QualityError, SpecError, UsageError
 from .signals import Terminated
 
@@ -171,6 +171,19 @@ def report_envelope(verification) -> None:
               f"{verification.declared.text()}", file=sys.stderr)
 
 
+def _verification_cache(args):
+    """The vcache.Cache of --cache-dir (or its default), None with --no-cache; UsageError if it is not a folder."""
+    from . import vcache
+
+    if args.no_cache:
+        return None
+    folder = Path(args.cache_dir) if args.cache_dir is not None else vcache.default_dir()
+    option = "--cache-dir" if args.cache_dir is not None else f"the cache folder (${vcache.ENV_VAR} or the default)"
+    if folder.exists() and not folder.is_dir():
+        raise UsageError(option, f"{folder} is not a folder; give a folder, or --no-cache")
+    return vcache.Cache(folder)
+
+
 class GenerateCommand:
     name = "generate"
 
@@ -185,6 +198,13 @@ class GenerateCommand:
                             " instead of failing (exit 3), and say so")
         s.add_argument("--require-authentication", action="store_true",
                        help="<PREFIX>_TABLE_LIMITS accept only authenticated (v2) images, as output.require_authentication = true")
+        s.add_argument("--cache-dir", metavar="DIR",
+                       help="with [onboard]: keep envelope checks here and skip one made before (default "
+                            "$JETSHAPE_CACHE_DIR, else $XDG_CACHE_HOME/jetshape, else ~/.cache/jetshape)")
+        s.add_argument("--no-cache", action="store_true", help="with [onboard]: check the envelope even if checked before")
+        s.add_argument("--progress", action="store_true",
+                       help="show the stage, points verified and start table size on standard error even when it is "
+                            "not a terminal (on a terminal it is shown anyway)")
         add_solve_options(s)
 
     @staticmethod
@@ -194,13 +214,18 @@ class GenerateCommand:
         from . import codegen
 
         outputs.check_folder(args.output)
-        spec, solution = solved_spec(args, generation=True)
-        if args.require_authentication:
-            spec = replace(spec, require_authentication=True)
-        files, verification = codegen.generate(spec, solution, shrink_envelope=args.shrink_envelope,
-                                               bound=False if args.no_bound else None)
+        cache = _verification_cache(args)
+        with progress.shown(sys.stderr, args.progress or sys.stderr.isatty()):
+            progress.stage("solve")
+            spec, solution = solved_spec(args, generation=True)
+            if args.require_authentication:
+                spec = replace(spec, require_authentication=True)
+            files, verification = codegen.generate(spec, solution, shrink_envelope=args.shrink_envelope,
+                                                   bound=False if args.no_bound else None, cache=cache)
         if verification is not None:
             report_envelope(verification)
+            if cache is not None:
+                print(f"jetshape: verification: {cache.outcome} (cache {cache.folder})", file=sys.stderr)
         removed, kept = codegen.write_outputs(args.output, files, [args.spec])
         print(f"jetshape: wrote {', '.join(files)} to {args.output}", file=sys.stderr)
         if removed:

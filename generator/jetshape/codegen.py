@@ -20,7 +20,7 @@ import jinja2
 
 from . import quantize as quantize_mod
 from . import resolve_cells, resolve_codegen
-from . import envelope, inputs, outputs, resources, uplink, versions
+from . import envelope, inputs, outputs, progress, resources, uplink, versions
 
 MANIFEST_SCHEMA = "jetshape.manifest/1"
 # More than any file generate writes; an earlier output larger than this is not one of its files.
@@ -259,17 +259,18 @@ def manifest(spec, solution, schedule, files: dict[str, bytes], verification=Non
 # ------------------------------------------------------------------ output
 
 
-def render(spec, solution, schedule, verification=None, optima=None) -> dict[str, bytes]:
+def render(spec, solution, schedule, verification=None, optima=None, resolver=None) -> dict[str, bytes]:
     """Every generated file, name -> bytes; manifest.json last.
 
     `optima` (resolve_cells.GroundOptima) keeps the ground optima the
-    envelope check solved at the start-table cells' centres.
+    envelope check solved at the start-table cells' centres; `resolver`, when
+    given, is the re-solver's files as the check verified them.
     """
     env = environment()
     ctx = context(spec, solution, schedule)
     files = {name: WRITERS[template](env, ctx) for template, name in file_names(spec.prefix).items()}
     # [onboard]: the re-solver (resolve_codegen.py, docs/resolve.md).
-    files.update(resolve_codegen.render(env, spec, solution, ctx["banner"], optima))
+    files.update(resolver if resolver is not None else resolve_codegen.render(env, spec, solution, ctx["banner"], optima))
     files["manifest.json"] = manifest(spec, solution, schedule, files, verification)
     return files
 
@@ -339,25 +340,43 @@ def verify_envelope(spec, solution, shrink: bool = False, bound=None, optima=Non
     optima = optima or resolve_cells.GroundOptima(bound)
 
     def build(s):
-        table = resolve_cells.start_table(s, solution, s.onboard.cells, optima)
-        return resolve_codegen.render(env, s, solution, banner(s), table=table), table
+        cells = s.onboard.cells
+        progress.stage("start table", f"{cells} cell{'s' if cells != 1 else ''} per axis")
+        table = resolve_cells.start_table(s, solution, cells, optima)
+        files = resolve_codegen.render(env, s, solution, banner(s), table=table)
+        progress.stage("verify", f"{table.n_starts} starts, {len(table.systems)} structures, "
+                                 f"{sum(len(f) for f in files.values()) // 1024} kB of C")
+        return files, table
 
     return envelope.verify(spec, solution, build, shrink, bound)
 
 
-def generate(spec, solution, shrink_envelope: bool = False, bound=None, optima=None):
+def verified_resolver(spec, solution, shrink: bool, bound, optima, cache=None):
+    """(Verification, spec to generate for, re-solver files): from `cache` (vcache.Cache) when it holds them,
+    else checked (verify_envelope) and kept there."""
+    hit = cache.lookup(spec, solution, shrink, bound) if cache is not None else None
+    if hit is not None:
+        return hit
+    verification, chosen = verify_envelope(spec, solution, shrink, bound, optima)
+    resolver = resolve_codegen.render(environment(), chosen, solution, banner(chosen), optima)
+    if cache is not None:
+        cache.keep(verification, resolver)
+    return verification, chosen, resolver
+
+
+def generate(spec, solution, shrink_envelope: bool = False, bound=None, optima=None, cache=None):
     """(files, verification): every generated file, and the envelope check (None without [onboard]).
 
     With [onboard] the envelope must verify (envelope.EnvelopeError if not);
     with `shrink_envelope` the files are generated for the largest verified
     box instead. `bound` is passed to the ground solves of the check;
-    `optima` (resolve_cells.GroundOptima) keeps them for the caller.
+    `optima` (resolve_cells.GroundOptima) keeps them for the caller; `cache`
+    (vcache.Cache) skips a check made before.
     """
     spec.require_generation()
     schedule = quantize_mod.quantize(spec, solution)
-    verification = None
+    verification = resolver = None
     optima = optima or resolve_cells.GroundOptima(bound)
     if spec.onboard is not None:
-        verification, spec = verify_envelope(spec, solution, shrink_envelope, bound, optima)
-    return render(spec, solution, schedule, verification, optima), verification
-
+        verification, spec, resolver = verified_resolver(spec, solution, shrink_envelope, bound, optima, cache)
+    return render(spec, solution, schedule, verification, optima, resolver), verification

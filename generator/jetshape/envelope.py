@@ -42,7 +42,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import resolve_cells, resolve_codegen, resources
+from . import progress, resolve_cells, resolve_codegen, resources
 from .errors import EnvelopeError, NoSolution
 
 TIME_TOL = {"double": 1e-9, "float": 1e-4}  # s: an on-board edge time this close to the ground's agrees
@@ -336,11 +336,13 @@ def check(spec, solution, built, bound=None, max_iterations=None) -> list[Outcom
     build = OnboardBuild(files, spec.prefix, max(s.n_z for s in table.systems))
     try:
         out = []
-        for point in points(spec.onboard, int(spec.sha256[:16], 16)):
+        checking = points(spec.onboard, int(spec.sha256[:16], 16))
+        for point in checking:
             status, z, counts = build.solve(point)
             if max_iterations is not None and counts[1] > max_iterations:
                 return out
             out.append(judge(spec, solution, table, point, status, z, counts, bound, max_iterations is None))
+            progress.verified(len(out), len(checking))
             if max_iterations is not None and not out[-1].agrees:
                 return out
         return out

@@ -19,6 +19,13 @@ def pytest_report_header():
     return "OpenBLAS kernels: " + ", ".join(f"{k} {v}" for k, v in blas.cores().items())
 
 
+@pytest.fixture(autouse=True)
+def _own_verification_cache(tmp_path_factory, monkeypatch):
+    """Each test its own, empty verification cache (vcache.py): never the user's, and no test's
+    envelope check skipped because another test made it (some change the check's constants)."""
+    monkeypatch.setenv("JETSHAPE_CACHE_DIR", str(tmp_path_factory.mktemp("vcache")))
+
+
 @pytest.fixture(scope="session")
 def paper_solutions():
     """The four paper examples, solved once per test session."""

@@ -125,3 +125,31 @@ def test_a_signal_whose_exception_a_finalizer_swallowed_still_stops_the_run(tmp_
     err = capsys.readouterr().err
     assert rc == 143 and "jetshape: stopped by SIGTERM; nothing half written" in err, err
     assert len(calls) == 1 and not out.exists()
+
+
+def test_sigint_while_generate_verifies_the_envelope_leaves_the_earlier_outputs(tmp_path):
+    """Ctrl-C in the envelope check (the progress line counting points): exit 130, the progress line
+    erased and one line said, the output folder exactly as the earlier run left it."""
+    spec = tmp_path / "spec.toml"
+    spec.write_text((EXAMPLES / "paper_case1_robust.toml").read_text().replace("[onboard]\n", "[onboard]\nverify_grid = 60\n"))
+    out = tmp_path / "out"
+    out.mkdir()
+    earlier = {"pc1r_table.c": b"/* an earlier run's */\n",
+               "manifest.json": b'{"schema": "jetshape.manifest/1", "files": {"pc1r_table.c": "0"}}\n'}
+    for name, data in earlier.items():
+        (out / name).write_bytes(data)
+    p = subprocess.Popen([sys.executable, "-m", "jetshape", "generate", str(spec), "-o", str(out), "--no-bound",
+                          "--progress", "--no-cache"],
+                         stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    seen = _wait_for(p, "points verified")
+    p.send_signal(signal.SIGINT)
+    try:
+        stdout, rest = p.communicate(timeout=120)
+    except subprocess.TimeoutExpired:
+        p.kill()
+        pytest.fail("generate did not stop within 120 s of SIGINT")
+    err = (seen + rest.decode()).replace("\x1b[K", "")
+    assert p.returncode == 130 and stdout == b"", err
+    assert "Traceback" not in err and err.count("\n") == 1
+    assert err.split("\r")[-1] == "jetshape: stopped by SIGINT; nothing half written\n", err
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == earlier
