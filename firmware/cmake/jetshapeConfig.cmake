@@ -44,6 +44,13 @@
 #               --require-authentication), as [output] require_authentication
 #               = true in the spec does.
 #
+# Where the generator keeps its [onboard] envelope checks (cache variable
+# JETSHAPE_CACHE_DIR; generate --cache-dir, docs/resolve.md): a second build
+# directory or a re-configure of the same spec with the same jetshape and
+# compiler does not check again. Empty (the default): $JETSHAPE_CACHE_DIR of
+# the build's environment, else the user's cache ($XDG_CACHE_HOME/jetshape or
+# ~/.cache/jetshape). OFF: check every time (--no-cache).
+#
 # Which Python runs the generator (cache variable JETSHAPE_PYTHON), first hit:
 #   1. -DJETSHAPE_PYTHON=...
 #   2. the Python of the installation this package is part of
@@ -111,6 +118,8 @@ list(GET _jet_probe 0 _jet_python_version)
 list(GET _jet_probe 1 _jet_package_dir)
 list(GET _jet_probe 2 _jet_templates_dir)
 # For jetshape_add_table, wherever in the project it is called.
+set(JETSHAPE_CACHE_DIR "" CACHE STRING
+  "where jetshape generate keeps [onboard] envelope checks (empty: the user's cache; OFF: none)")
 set(JETSHAPE_PACKAGE_DIR "${_jet_package_dir}" CACHE INTERNAL "jetshape's Python sources")
 set(JETSHAPE_TEMPLATES_DIR "${_jet_templates_dir}" CACHE INTERNAL "jetshape's templates")
 if(NOT _jet_python_version STREQUAL _jet_version)
@@ -201,6 +210,11 @@ function(jetshape_add_table target)
   endif()
   if(J_REQUIRE_AUTHENTICATION)
     list(APPEND allow --require-authentication)
+  endif()
+  if(JETSHAPE_CACHE_DIR STREQUAL "OFF")
+    list(APPEND allow --no-cache)
+  elseif(NOT JETSHAPE_CACHE_DIR STREQUAL "")
+    list(APPEND allow --cache-dir "${JETSHAPE_CACHE_DIR}")
   endif()
   add_custom_command(
     OUTPUT ${outputs}
