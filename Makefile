@@ -29,6 +29,10 @@ demo: $(STAMP)
 # A step whose tool is missing prints one SKIPPED line (host_tests/need-tools.sh);
 # with JETSHAPE_REQUIRE_ALL_TOOLS=1 (set by .ci/run) it fails instead. Every step
 # runs even after one fails; scripts/run-steps prints each one's result and time.
+# One verification cache for every step (docs/resolve.md): the [onboard] envelope of a spec is
+# checked once, not again by each build directory, the consumer's wheel included.
+export JETSHAPE_CACHE_DIR ?= $(abspath $(BUILD)/cache)
+
 TEST_STEPS  := pytest fuzz sanitize build-step-test target-test example-firmware consumer-test ctest dialect-matrix
 CHECK_STEPS := pytest-quick
 
