@@ -47,7 +47,6 @@ def test_an_entry_gives_back_what_was_stored_and_the_spec_it_was_chosen_for(tmp_
 
 def _corruptions(path):
     text = path.read_text()
-    doc = json.loads(text)
     yield "truncated", text[: len(text) // 2]
     yield "not JSON", "\0\1\2"
     yield "a list", "[]"
@@ -64,7 +63,6 @@ def _corruptions(path):
     foreign["payload"]["verification"] = {"type": "Path", "fields": {}}
     foreign["checksum"] = vcache._checksum(foreign["payload"])
     yield "a type no entry holds", json.dumps(foreign)
-    assert doc["key"] == "k"
 
 
 def test_a_corrupt_truncated_or_foreign_entry_is_ignored(tmp_path):
