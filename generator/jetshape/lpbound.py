@@ -44,7 +44,10 @@ MAX_LP = 80  # LP solves per bound: the bracket search cannot run away
 # its interior-point method when that reports numerical trouble.
 # Each capped in iterations: the dual simplex can cycle for minutes on the
 # degenerate LPs of a thin reachable set (a few hundred iterations do otherwise).
-TIGHT = {"primal_feasibility_tolerance": 1e-10, "dual_feasibility_tolerance": 1e-10, "maxiter": 4000}
+# No presolve: the rows are few, dense and orthonormal (_solve_alpha), so it
+# removes nothing and took two thirds of each solve.
+TIGHT = {"primal_feasibility_tolerance": 1e-10, "dual_feasibility_tolerance": 1e-10, "maxiter": 4000,
+         "presolve": False}
 SOLVERS = (("highs-ds", TIGHT), ("highs-ds", {"maxiter": 4000}), ("highs-ipm", {"maxiter": 400}))
 STEP_DOWN = 0.85  # the search for an infeasible t_f below a feasible one steps down by this factor
 # A bound's grid input must end this close to the target at rest, in every

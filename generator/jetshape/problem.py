@@ -41,26 +41,26 @@ def _moment(times, coeffs, omega, center, order, unit=None, zeta=0.0):
     """Complex moment sum_e c_e (a s_e)^m exp(-j w_d s_e) d_e, as (real, imag); a = unit, or w by default.
 
     zeta = 0 builds exactly the undamped expression (no decay factor at all).
+    Built on the vector of edge times: one CasADi call per operation, not per
+    edge and operation, which made building the expressions of a long
+    structure take longer than solving them.
     """
-    re = 0
-    im = 0
-    for t, c in zip(times, coeffs):
-        ws = omega * (t - center)
-        weight = c * (ws if unit is None else unit * (t - center)) ** order if order else c
-        if zeta:
-            # In the damped frequency w_d = w sqrt(1 - zeta^2): ws is w_d s_e and the
-            # decay exp(-zeta w (t_f - t_e)) = exp(-zeta w (2 center - t)).
-            ws = ws * (1.0 - zeta * zeta) ** 0.5
-            weight = weight * ca.exp(-zeta * omega * (2 * center - t))
-        re += weight * ca.cos(ws)
-        im -= weight * ca.sin(ws)
-    return re, im
+    t = ca.vertcat(*times)
+    c = ca.DM(coeffs)
+    ws = omega * (t - center)
+    weight = c * (ws if unit is None else unit * (t - center)) ** order if order else c
+    if zeta:
+        # In the damped frequency w_d = w sqrt(1 - zeta^2): ws is w_d s_e and the
+        # decay exp(-zeta w (t_f - t_e)) = exp(-zeta w (2 center - t)).
+        ws = ws * (1.0 - zeta * zeta) ** 0.5
+        weight = weight * ca.exp(-zeta * omega * (2 * center - t))
+    return ca.sum1(weight * ca.cos(ws)), -ca.sum1(weight * ca.sin(ws))
 
 
 def _rigid(times, coeffs, tf):
-    vel = sum(c * (tf - t) for t, c in zip(times, coeffs))
-    pos = sum(c * (tf - t) ** 2 / 2 for t, c in zip(times, coeffs))
-    return vel, pos
+    lever = tf - ca.vertcat(*times)
+    c = ca.DM(coeffs)
+    return ca.sum1(c * lever), ca.sum1(c * lever**2 / 2)
 
 
 @dataclass(frozen=True)
@@ -328,11 +328,16 @@ class Structure(ProblemBase):
         grad[self.n_unknowns - 1] = 1.0
         kkt = ca.vertcat(grad + ca.mtimes(jac.T, mu), g)
         z = ca.vertcat(x, mu)
+        # dF/dz = [[H, J^T], [J, 0]], H the Hessian of mu . g: written in blocks, as
+        # CasADi's Jacobian of J^T mu took ten times longer to build and its
+        # expression is half as large again.
+        hess = ca.hessian(ca.dot(mu, g), x)[0]
+        kkt_jac = ca.blockcat([[hess, jac.T], [jac, ca.SX.zeros(self.n_constraints, self.n_constraints)]])
         return (
             ca.Function("constraints", [x, p], [g]),
             ca.Function("constraints_jac", [x, p], [jac]),
             ca.Function("kkt", [z, p], [kkt]),
-            ca.Function("kkt_jac", [z, p], [ca.densify(ca.jacobian(kkt, z))]),
+            ca.Function("kkt_jac", [z, p], [ca.densify(kkt_jac)]),
         )
 
     def edges(self, x) -> tuple[np.ndarray, np.ndarray]:
