@@ -50,6 +50,10 @@ TIGHT = {"primal_feasibility_tolerance": 1e-10, "dual_feasibility_tolerance": 1e
          "presolve": False}
 SOLVERS = (("highs-ds", TIGHT), ("highs-ds", {"maxiter": 4000}), ("highs-ipm", {"maxiter": 400}))
 STEP_DOWN = 0.85  # the search for an infeasible t_f below a feasible one steps down by this factor
+# An infeasible upper guess (usually the certified least time: the grid's is a
+# little above it) grows by these fractions in turn, then by 1 / STEP_DOWN:
+# a bracket as narrow as the grid's gap takes one or two regula falsi solves.
+GROW = (1e-5, 1e-4, 1e-3, 1e-2, 0.1)
 # A bound's grid input must end this close to the target at rest, in every
 # state (certify.endpoint_deviation's units: relative to the move).
 VERIFY_TOL = 1e-8
@@ -176,8 +180,9 @@ def _alpha(grid: GridInput | None) -> float:
 def least_time(plant: Plant, modes, orders, bounds, bracket, pieces: int = DEFAULT_PIECES) -> Bound:
     """The grid's least time inside `bracket` = (lower, upper guess).
 
-    From the upper end (grown until feasible) t_f steps down by STEP_DOWN
-    until the LP is infeasible, so no LP is solved far below the least time,
+    From the upper end t_f steps down by STEP_DOWN until the LP is infeasible
+    (or, when the upper end is infeasible, grows by GROW until it is feasible),
+    so no LP is solved far below the least time,
     where the reachable set is thin and the LP degenerate. Then Illinois
     regula falsi on alpha(t_f) - 1 - ALPHA_TOL / 2 closes the bracket: alpha
     is monotone and smooth between the LP's vertex changes, so it takes a
@@ -189,13 +194,14 @@ def least_time(plant: Plant, modes, orders, bounds, bracket, pieces: int = DEFAU
     floor, hi = float(bracket[0]), float(bracket[1])
     best = _solve_alpha(p, hi, pieces)
     solves = 1
+    lo, f_lo = None, None
     while _alpha(best) < 1.0:
         if solves >= MAX_LP:
             raise BoundError(f"the grid LP reaches only {_alpha(best):.3g} of the move in {hi:.6g} s")
-        hi /= STEP_DOWN
+        lo, f_lo = hi, _alpha(best) - aim
+        hi *= 1.0 + GROW[solves - 1] if solves <= len(GROW) else 1.0 / STEP_DOWN
         best = _solve_alpha(p, hi, pieces)
         solves += 1
-    lo, f_lo = None, None
     while lo is None:
         trial_tf = max(floor, hi * STEP_DOWN)
         trial = _solve_alpha(p, trial_tf, pieces) if trial_tf > floor else None
