@@ -6,7 +6,8 @@ decades, orders 0 to 2, both actuator types; the same families as
 generator/tests/test_random_plants.py, other seeds). Each is solved with the
 LP bound on, in worker processes (one per core); a plant counts as shipped
 when its solution is certified and within its bound. Failures are listed with
-their index, so each can be solved again by hand.
+their index, so each can be solved again by hand. Solve times are the worker's
+CPU time (time.process_time): on a machine others load, wall time measures them.
 
     .venv/bin/python bench/random_plants.py [--count N] [--workers W] [--seeds S] [--json FILE]
 
@@ -41,16 +42,16 @@ def solve_one(args) -> dict:
 
     doc = random_spec(np.random.default_rng(SEED0 + k), seeds=seeds)
     row = {"k": k, "form": doc["plant"]["form"], "actuator": doc["actuator"]["type"], "order": doc["robustness"]["order"]}
-    start = time.perf_counter()
+    start = time.process_time()
     try:
         sol = solve(spec_mod.parse(doc))
     except NoSolution as e:
-        return {**row, "seconds": time.perf_counter() - start, "outcome": "no solution", "why": str(e)[:200]}
+        return {**row, "seconds": time.process_time() - start, "outcome": "no solution", "why": str(e)[:200]}
     except Exception as e:  # a crash is a finding: listed with its plant, and the sweep goes on
-        return {**row, "seconds": time.perf_counter() - start, "outcome": "crashed",
+        return {**row, "seconds": time.process_time() - start, "outcome": "crashed",
                 "why": f"{type(e).__name__}: {e}"[:200]}
-    row.update(seconds=time.perf_counter() - start, tf=sol.tf, source=sol.structure.source,
-               edges=sol.structure.edges, modes=len(sol.modes))
+    row.update(seconds=time.process_time() - start, tf=sol.tf, source=sol.structure.source,
+               edges=sol.structure.edges, modes=len(sol.modes), bound=None if sol.bound is None else sol.bound.tf)
     if sol.shippable:
         return {**row, "outcome": "shipped"}
     return {**row, "outcome": "not certified" if not sol.certificate.certified else "above bound",
@@ -78,7 +79,7 @@ def summary(rows: list[dict], wall: float, workers: int) -> list[str]:
         "",
         "| solve time | p50 | p90 | p99 | max | mean |",
         "|---|---|---|---|---|---|",
-        f"| seconds (one process each) | {pct(0.5):.2f} | {pct(0.9):.2f} | {pct(0.99):.2f} | {seconds[-1]:.2f} "
+        f"| CPU seconds (one process each) | {pct(0.5):.2f} | {pct(0.9):.2f} | {pct(0.99):.2f} | {seconds[-1]:.2f} "
         f"| {statistics.mean(seconds):.2f} |",
     ]
     failed = [r for r in rows if r["outcome"] != "shipped"]

@@ -34,9 +34,9 @@ def paper_only(spec):
 def median_seconds(run, repeat: int):
     times, out = [], None
     for _ in range(repeat):
-        start = time.perf_counter()
+        start = time.process_time()  # CPU time: others load the machine
         out = run()
-        times.append(time.perf_counter() - start)
+        times.append(time.process_time() - start)
     return statistics.median(times), out
 
 
@@ -53,7 +53,7 @@ def measure(repeat: int) -> list[dict]:
 
 def lines(rows, repeat: int) -> list[str]:
     out = [
-        f"Median of {repeat} runs each, same process. baseline = the paper's structure only (multi-start, checks, "
+        f"Median CPU time of {repeat} runs each, same process. baseline = the paper's structure only (multi-start, checks, "
         "certificate); bound off / on = `solve(spec, bound=False / True)`; ratio = that / baseline.",
         "",
         "| spec | baseline s | bound off s | ratio | bound on s | ratio | t_f (s) | structure | paper's t_f (s) "
