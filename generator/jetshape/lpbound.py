@@ -180,9 +180,10 @@ def _alpha(grid: GridInput | None) -> float:
 def least_time(plant: Plant, modes, orders, bounds, bracket, pieces: int = DEFAULT_PIECES) -> Bound:
     """The grid's least time inside `bracket` = (lower, upper guess).
 
-    From the upper end t_f steps down by STEP_DOWN until the LP is infeasible
-    (or, when the upper end is infeasible, grows by GROW until it is feasible),
-    so no LP is solved far below the least time,
+    From the upper end t_f steps down (by STEP_DOWN, or less when alpha is
+    close to 1) until the LP is infeasible (or, when the upper end is
+    infeasible, grows by GROW until it is feasible), so no LP is solved far
+    below the least time,
     where the reachable set is thin and the LP degenerate. Then Illinois
     regula falsi on alpha(t_f) - 1 - ALPHA_TOL / 2 closes the bracket: alpha
     is monotone and smooth between the LP's vertex changes, so it takes a
@@ -203,7 +204,9 @@ def least_time(plant: Plant, modes, orders, bounds, bracket, pieces: int = DEFAU
         best = _solve_alpha(p, hi, pieces)
         solves += 1
     while lo is None:
-        trial_tf = max(floor, hi * STEP_DOWN)
+        # alpha grows at least linearly in t_f near the least time, so a t_f 2 (alpha - 1) lower is
+        # just below it: a refined grid's guess (the coarser bound) steps down by its own small gap.
+        trial_tf = max(floor, hi * (1.0 - min(1.0 - STEP_DOWN, max(2.0 * (best.alpha - 1.0), ALPHA_TOL))))
         trial = _solve_alpha(p, trial_tf, pieces) if trial_tf > floor else None
         solves += 1
         if _alpha(trial) >= 1.0 and solves < MAX_LP:
