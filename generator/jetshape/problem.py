@@ -29,6 +29,7 @@ minimises t_f.
 from __future__ import annotations
 
 import functools
+import weakref
 from dataclasses import dataclass
 
 import casadi as ca
@@ -318,7 +319,10 @@ class Structure(ProblemBase):
 
     @functools.cached_property
     def functions(self):
-        """CasADi (constraints g(x, p), KKT residual F(x, mu, p), dF/d(x, mu))."""
+        """CasADi (constraints g(x, p), KKT residual F(x, mu, p), dF/d(x, mu)); see _built."""
+        return _built(self)
+
+    def _build(self):
         x = ca.SX.sym("x", self.n_unknowns)
         mu = ca.SX.sym("mu", self.n_constraints)
         p = ca.SX.sym("p", self.n_params)
@@ -343,3 +347,22 @@ class Structure(ProblemBase):
     def edges(self, x) -> tuple[np.ndarray, np.ndarray]:
         times = np.asarray(self.edge_times(np.asarray(x, dtype=float)), dtype=float)
         return times, np.asarray(self.levels, dtype=float)
+
+
+# Structure functions by plant object, then (orders, modes, levels). The
+# structure search refines the same structure again from other first guesses
+# (each grid, each grown certificate), and building its KKT system costs more
+# than refining it. Entries live as long as their plant object.
+_BUILT: dict[int, tuple[weakref.ref, dict]] = {}
+
+
+def _built(problem: Structure):
+    entry = _BUILT.get(id(problem.plant))
+    if entry is None or entry[0]() is not problem.plant:
+        entry = (weakref.ref(problem.plant), {})
+        _BUILT[id(problem.plant)] = entry
+        weakref.finalize(problem.plant, _BUILT.pop, id(problem.plant), None)
+    key = (problem.orders, problem.modes, problem.levels)
+    if key not in entry[1]:
+        entry[1][key] = problem._build()
+    return entry[1][key]
