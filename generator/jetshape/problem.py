@@ -29,6 +29,7 @@ minimises t_f.
 from __future__ import annotations
 
 import functools
+import weakref
 from dataclasses import dataclass
 
 import casadi as ca
@@ -41,26 +42,26 @@ def _moment(times, coeffs, omega, center, order, unit=None, zeta=0.0):
     """Complex moment sum_e c_e (a s_e)^m exp(-j w_d s_e) d_e, as (real, imag); a = unit, or w by default.
 
     zeta = 0 builds exactly the undamped expression (no decay factor at all).
+    Built on the vector of edge times: one CasADi call per operation, not per
+    edge and operation, which made building the expressions of a long
+    structure take longer than solving them.
     """
-    re = 0
-    im = 0
-    for t, c in zip(times, coeffs):
-        ws = omega * (t - center)
-        weight = c * (ws if unit is None else unit * (t - center)) ** order if order else c
-        if zeta:
-            # In the damped frequency w_d = w sqrt(1 - zeta^2): ws is w_d s_e and the
-            # decay exp(-zeta w (t_f - t_e)) = exp(-zeta w (2 center - t)).
-            ws = ws * (1.0 - zeta * zeta) ** 0.5
-            weight = weight * ca.exp(-zeta * omega * (2 * center - t))
-        re += weight * ca.cos(ws)
-        im -= weight * ca.sin(ws)
-    return re, im
+    t = ca.vertcat(*times)
+    c = ca.DM(coeffs)
+    ws = omega * (t - center)
+    weight = c * (ws if unit is None else unit * (t - center)) ** order if order else c
+    if zeta:
+        # In the damped frequency w_d = w sqrt(1 - zeta^2): ws is w_d s_e and the
+        # decay exp(-zeta w (t_f - t_e)) = exp(-zeta w (2 center - t)).
+        ws = ws * (1.0 - zeta * zeta) ** 0.5
+        weight = weight * ca.exp(-zeta * omega * (2 * center - t))
+    return ca.sum1(weight * ca.cos(ws)), -ca.sum1(weight * ca.sin(ws))
 
 
 def _rigid(times, coeffs, tf):
-    vel = sum(c * (tf - t) for t, c in zip(times, coeffs))
-    pos = sum(c * (tf - t) ** 2 / 2 for t, c in zip(times, coeffs))
-    return vel, pos
+    lever = tf - ca.vertcat(*times)
+    c = ca.DM(coeffs)
+    return ca.sum1(c * lever), ca.sum1(c * lever**2 / 2)
 
 
 @dataclass(frozen=True)
@@ -318,7 +319,10 @@ class Structure(ProblemBase):
 
     @functools.cached_property
     def functions(self):
-        """CasADi (constraints g(x, p), KKT residual F(x, mu, p), dF/d(x, mu))."""
+        """CasADi (constraints g(x, p), KKT residual F(x, mu, p), dF/d(x, mu)); see _built."""
+        return _built(self)
+
+    def _build(self):
         x = ca.SX.sym("x", self.n_unknowns)
         mu = ca.SX.sym("mu", self.n_constraints)
         p = ca.SX.sym("p", self.n_params)
@@ -328,13 +332,37 @@ class Structure(ProblemBase):
         grad[self.n_unknowns - 1] = 1.0
         kkt = ca.vertcat(grad + ca.mtimes(jac.T, mu), g)
         z = ca.vertcat(x, mu)
+        # dF/dz = [[H, J^T], [J, 0]], H the Hessian of mu . g: written in blocks, as
+        # CasADi's Jacobian of J^T mu took ten times longer to build and its
+        # expression is half as large again.
+        hess = ca.hessian(ca.dot(mu, g), x)[0]
+        kkt_jac = ca.blockcat([[hess, jac.T], [jac, ca.SX.zeros(self.n_constraints, self.n_constraints)]])
         return (
             ca.Function("constraints", [x, p], [g]),
             ca.Function("constraints_jac", [x, p], [jac]),
             ca.Function("kkt", [z, p], [kkt]),
-            ca.Function("kkt_jac", [z, p], [ca.densify(ca.jacobian(kkt, z))]),
+            ca.Function("kkt_jac", [z, p], [ca.densify(kkt_jac)]),
         )
 
     def edges(self, x) -> tuple[np.ndarray, np.ndarray]:
         times = np.asarray(self.edge_times(np.asarray(x, dtype=float)), dtype=float)
         return times, np.asarray(self.levels, dtype=float)
+
+
+# Structure functions by plant object, then (orders, modes, levels). The
+# structure search refines the same structure again from other first guesses
+# (each grid, each grown certificate), and building its KKT system costs more
+# than refining it. Entries live as long as their plant object.
+_BUILT: dict[int, tuple[weakref.ref, dict]] = {}
+
+
+def _built(problem: Structure):
+    entry = _BUILT.get(id(problem.plant))
+    if entry is None or entry[0]() is not problem.plant:
+        entry = (weakref.ref(problem.plant), {})
+        _BUILT[id(problem.plant)] = entry
+        weakref.finalize(problem.plant, _BUILT.pop, id(problem.plant), None)
+    key = (problem.orders, problem.modes, problem.levels)
+    if key not in entry[1]:
+        entry[1][key] = problem._build()
+    return entry[1][key]
