@@ -41,6 +41,7 @@ the sign test of certify.py gives for the rest-to-rest problems only.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import casadi as ca
@@ -63,7 +64,9 @@ GAP_RTOL = 1e-6
 POLYGON = 24  # sides of the polygon inscribed in each sample's disc (LP bound)
 LP_PIECES = 800
 LP_RTOL = 1e-7  # t_f within this fraction above the LP bound is within it
-LP_TIME_RTOL = 1e-9  # the bisection on the grid's least time stops on a bracket this narrow
+LP_TIME_RTOL = 1e-9  # the search for the grid's least time stops on a bracket this narrow
+ITP_K1 = 0.2  # ITP's pull towards the midpoint, times the first bracket's width (Oliveira & Takahashi 2020)
+ITP_N0 = 1  # LP solves ITP may spend beyond bisection's
 
 
 @dataclass(frozen=True)
@@ -397,10 +400,12 @@ class LPBound:
 
 def least_time_bound(plant: Plant, actuator: str, samples, limit: float, guess: float,
                      pieces: int = LP_PIECES) -> LPBound:
-    """The least grid time with the band constraints at the samples (bisection on alpha >= 1).
+    """The least grid time with the band constraints at the samples, to a bracket LP_TIME_RTOL wide.
 
     Below the rigid bang-bang time no input makes the move, so the search
-    starts between it and a grid time found feasible above `guess`.
+    starts between it and a grid time found feasible above `guess` (none up
+    to 10 guess: no bound). It closes on alpha(t_f) = 1 by ITP steps (_itp_time): regula falsi where
+    alpha is smooth, never more LP solves than bisection plus one.
     """
     from .solve import bounds_of
 
@@ -408,21 +413,55 @@ def least_time_bound(plant: Plant, actuator: str, samples, limit: float, guess: 
     bounds = bounds_of(actuator)
     bb = shapers.rigid_bang_bang(sp, actuator)
     refs = response.residual_amplitude(sp, bb.times, bb.levels)
-    def feasible(tf):
-        grid = _lp_solve(sp, bounds, refs, limit, tf, pieces)
-        return grid if grid is not None and grid.alpha >= 1.0 else None
 
-    hi, solves = guess * (1 + 1e-3), 1
-    best = feasible(hi)
-    while best is None:
-        hi, solves = hi * 1.05, solves + 1
-        if hi > 10 * guess:
-            return LPBound(np.inf, hi, solves, tuple(samples), None)
-        best = feasible(hi)
-    lo = float(bb.tf)
-    while hi - lo > LP_TIME_RTOL * hi:
-        mid = 0.5 * (lo + hi)
-        grid = feasible(mid)
-        lo, hi, best = (lo, mid, grid) if grid is not None else (mid, hi, best)
+    def shortfall(tf):
+        """(grid, alpha - 1): feasible when >= 0; HiGHS solving nothing counts as alpha 0."""
+        grid = _lp_solve(sp, bounds, refs, limit, tf, pieces)
+        return grid, (-1.0 if grid is None else grid.alpha - 1.0)
+
+    tries = [guess * (1 + 1e-3)]  # upper ends tried, 5 % apart, up to 10 guess
+    while tries[-1] * 1.05 <= 10 * guess:
+        tries.append(tries[-1] * 1.05)
+    best, f_hi = shortfall(tries[0])
+    lo, f_lo, hi, solves = float(bb.tf), None, tries[0], 1  # the rigid time's alpha is not solved for
+    if f_hi < 0:
+        # alpha grows with t_f: infeasible at the last try, it is at every one; else bisect on the tries
+        f_lo, low, high = f_hi, 0, len(tries) - 1
+        best, f_hi = shortfall(tries[high])
         solves += 1
+        if f_hi < 0:
+            return LPBound(np.inf, tries[high], solves, tuple(samples), None)
+        while high - low > 1:
+            mid = (low + high) // 2
+            grid, f = shortfall(tries[mid])
+            low, f_lo, high, f_hi, best = (low, f_lo, mid, f, grid) if f >= 0 else (mid, f, high, f_hi, best)
+            solves += 1
+        lo, hi = tries[low], tries[high]
+    eps = 0.5 * LP_TIME_RTOL * lo
+    n_max = math.ceil(math.log2(max((hi - lo) / (2 * eps), 1.0))) + ITP_N0
+    k1, step = ITP_K1 / (hi - lo), 0
+    while hi - lo > LP_TIME_RTOL * hi:
+        radius = eps * 2.0 ** (n_max - step) - 0.5 * (hi - lo)
+        mid = _itp_time(lo, hi, f_lo, f_hi, radius, k1)
+        grid, f = shortfall(mid)
+        lo, f_lo, hi, f_hi, best = (lo, f_lo, mid, f, grid) if f >= 0 else (mid, f, hi, f_hi, best)
+        solves, step = solves + 1, step + 1
     return LPBound(hi, lo, solves, tuple(samples), best)
+
+
+def _itp_time(lo: float, hi: float, f_lo: float | None, f_hi: float, radius: float, k1: float) -> float:
+    """The next t_f of the ITP method (Oliveira & Takahashi 2020) on f_lo < 0 <= f_hi.
+
+    The regula falsi point, moved towards the midpoint by k1 (hi - lo)^2 so
+    the bracket closes from both sides, and kept within `radius` of the
+    midpoint so the bracket shrinks at least as fast as bisection's would
+    over the whole search. The midpoint while f_lo is unknown.
+    """
+    mid = 0.5 * (lo + hi)
+    if f_lo is None:
+        return mid
+    falsi = (hi * f_lo - lo * f_hi) / (f_lo - f_hi)
+    sign = math.copysign(1.0, mid - falsi)
+    delta = k1 * (hi - lo) ** 2
+    pulled = falsi + sign * delta if delta <= abs(mid - falsi) else mid
+    return pulled if abs(pulled - mid) <= radius else mid - sign * radius
