@@ -112,6 +112,24 @@ def test_kkt_test_rejects_a_feasible_non_optimal_table(si, paper_solutions):
     assert not cert.certified and "not a KKT point" in cert.reason
 
 
+def test_lp_bound_closes_its_bracket_in_fewer_lps_than_bisection():
+    """The grid least time of the band example's samples (100 pieces, to keep the LPs small), searched from
+    a guess below it and from one above: each search ends on a t_f the LP shows feasible and one
+    LP_TIME_RTOL below it that it does not, the two brackets overlap, and each took fewer LP solves than
+    a bisection of its first bracket (from the rigid time) would."""
+    s = spec_mod.parse(_doc([0.87, 1.12]))
+    samples = insensitive._initial_samples((0,), s.band)
+    rigid = shapers.rigid_bang_bang(s.plant, s.actuator).tf
+    found = []
+    for guess, first_hi in [(5.0, 10 * 5.0), (7.0, 7.0 * (1 + 1e-3))]:
+        lp = insensitive.least_time_bound(s.plant, s.actuator, samples, V, guess, pieces=100)
+        assert lp.grid is not None and lp.grid.tf == lp.tf and lp.grid.alpha >= 1.0
+        assert lp.infeasible_tf < lp.tf <= lp.infeasible_tf * (1 + insensitive.LP_TIME_RTOL)
+        assert lp.solves < math.ceil(math.log2((first_hi - rigid) / (insensitive.LP_TIME_RTOL * lp.tf)))
+        found.append(lp)
+    assert max(b.infeasible_tf for b in found) < min(b.tf for b in found)
+
+
 @pytest.mark.slow
 def test_damped_si_table(tmp_path):
     doc = _doc([0.85, 1.15])
