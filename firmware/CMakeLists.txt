@@ -30,8 +30,10 @@ set(JETSHAPE_RUNTIME_SOURCES
   jet_resolve.c # on-board re-solve: statuses, integer edge builder (docs/resolve.md)
   jet_lu.c      # its solver core in double (jet_real.h) ...
   jet_newton.c
+  jet_onboard.c # the re-solver's driver, fed by a spec's generated model (jet_onboard.h)
   jet_lu_f.c    # ... and in float
   jet_newton_f.c
+  jet_onboard_f.c
 )
 list(TRANSFORM JETSHAPE_RUNTIME_SOURCES PREPEND "${CMAKE_CURRENT_SOURCE_DIR}/")
 
@@ -45,6 +47,7 @@ set_target_properties(jetshape_runtime PROPERTIES
 target_link_libraries(jetshape_runtime PRIVATE jetshape_warnings)
 # The float build of the solver core promotes nothing to double.
 set_source_files_properties("${CMAKE_CURRENT_SOURCE_DIR}/jet_lu_f.c" "${CMAKE_CURRENT_SOURCE_DIR}/jet_newton_f.c"
+  "${CMAKE_CURRENT_SOURCE_DIR}/jet_onboard_f.c"
   TARGET_DIRECTORY jetshape_runtime
   PROPERTIES COMPILE_OPTIONS "$<$<COMPILE_LANG_AND_ID:C,GNU,Clang,AppleClang>:-Wdouble-promotion>")
 

@@ -1,5 +1,5 @@
 /*
- * jet_real.h - the real type of the on-board solver core (jet_lu, jet_newton).
+ * jet_real.h - the real type of the on-board solver core (jet_lu, jet_newton, jet_onboard).
  *
  * Compile-time switch, the only one:
  *
@@ -28,11 +28,13 @@ extern "C" {
 typedef float jet_real_t;
 #define JET_REAL_C(x) x##f
 #define JET_REAL_FABS fabsf
+#define JET_REAL_FLOOR floorf
 #define JET_REAL_NAME(name) jet_##name##_f
 #else
 typedef double jet_real_t;
 #define JET_REAL_C(x) x
 #define JET_REAL_FABS fabs
+#define JET_REAL_FLOOR floor
 #define JET_REAL_NAME(name) jet_##name##_d
 #endif
 

@@ -16,7 +16,7 @@
 extern "C" {
 #endif
 
-#define JETSHAPE_RUNTIME_VERSION 2
+#define JETSHAPE_RUNTIME_VERSION 3
 
 #ifdef __cplusplus
 }

@@ -175,6 +175,16 @@ jet_add_unity_test(NAME test_solver_core_float
 target_compile_definitions(test_solver_core_float PRIVATE JET_REAL_FLOAT=1)
 target_compile_options(test_solver_core_float PRIVATE -Wdouble-promotion)
 
+# The re-solver's driver (jet_onboard) on a hand-made model, in both precisions.
+jet_add_unity_test(NAME test_onboard_double
+  SOURCES test_onboard.c
+  LABELS resolve)
+jet_add_unity_test(NAME test_onboard_float
+  SOURCES test_onboard.c
+  LABELS resolve)
+target_compile_definitions(test_onboard_float PRIVATE JET_REAL_FLOAT=1)
+target_compile_options(test_onboard_float PRIVATE -Wdouble-promotion)
+
 # The encode -> stage -> activate helper and the image-size macros.
 jet_add_unity_test(NAME test_table_load
   SOURCES test_table_load.c

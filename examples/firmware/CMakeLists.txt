@@ -27,10 +27,10 @@ endif()
 
 if(CMAKE_CROSSCOMPILING)
   # The board support: startup code, linker script, semihosting, newlib hooks.
-  find_package(jetshape 0.1 CONFIG REQUIRED COMPONENTS mps2_an386)
+  find_package(jetshape 0.2 CONFIG REQUIRED COMPONENTS mps2_an386)
   set(board fw_board_mps2_an386.c)
 else()
-  find_package(jetshape 0.1 CONFIG REQUIRED)
+  find_package(jetshape 0.2 CONFIG REQUIRED)
   set(board fw_board_host.c)
 endif()
 

@@ -3,7 +3,7 @@
 # the generator.
 #
 #   # configure with -Djetshape_DIR="$(jetshape --cmake-dir)"
-#   find_package(jetshape 0.1 CONFIG REQUIRED [COMPONENTS mps2_an386])
+#   find_package(jetshape 0.2 CONFIG REQUIRED [COMPONENTS mps2_an386])
 #   add_executable(fw main.c)
 #   jetshape_add_table(fw SPEC slew.toml [PREFIX <p>] [OUTPUT_DIR <dir>] [ALLOW_UNCERTIFIED]
 #                      [REQUIRE_AUTHENTICATION])

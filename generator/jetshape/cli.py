@@ -191,16 +191,17 @@ class GenerateCommand:
     def run(args) -> int:
         from dataclasses import replace
 
-        from . import codegen
+        from . import codegen, onboard
 
         outputs.check_folder(args.output)
         spec, solution = solved_spec(args, generation=True)
         if args.require_authentication:
             spec = replace(spec, require_authentication=True)
-        files, verification = codegen.generate(spec, solution, shrink_envelope=args.shrink_envelope,
-                                               bound=False if args.no_bound else None)
-        if verification is not None:
-            report_envelope(verification)
+        spec.require_generation()
+        resolver = onboard.build(spec, solution, shrink=args.shrink_envelope, bound=False if args.no_bound else None)
+        if resolver is not None:
+            report_envelope(resolver.verification)
+        files = codegen.generate(spec, solution, resolver)
         removed, kept = codegen.write_outputs(args.output, files, [args.spec])
         print(f"jetshape: wrote {', '.join(files)} to {args.output}", file=sys.stderr)
         if removed:

@@ -19,8 +19,8 @@ from pathlib import Path
 import jinja2
 
 from . import quantize as quantize_mod
-from . import resolve_cells, resolve_codegen
-from . import envelope, inputs, outputs, resources, uplink, versions
+from . import resolve_codegen
+from . import inputs, outputs, resources, uplink, versions
 
 MANIFEST_SCHEMA = "jetshape.manifest/1"
 # More than any file generate writes; an earlier output larger than this is not one of its files.
@@ -259,18 +259,18 @@ def manifest(spec, solution, schedule, files: dict[str, bytes], verification=Non
 # ------------------------------------------------------------------ output
 
 
-def render(spec, solution, schedule, verification=None, optima=None) -> dict[str, bytes]:
+def render(spec, solution, schedule, resolver=None) -> dict[str, bytes]:
     """Every generated file, name -> bytes; manifest.json last.
 
-    `optima` (resolve_cells.GroundOptima) keeps the ground optima the
-    envelope check solved at the start-table cells' centres.
+    `resolver` (onboard.Resolver) is the verified re-solver of a spec with [onboard].
     """
     env = environment()
     ctx = context(spec, solution, schedule)
     files = {name: WRITERS[template](env, ctx) for template, name in file_names(spec.prefix).items()}
-    # [onboard]: the re-solver (resolve_codegen.py, docs/resolve.md).
-    files.update(resolve_codegen.render(env, spec, solution, ctx["banner"], optima))
-    files["manifest.json"] = manifest(spec, solution, schedule, files, verification)
+    if resolver is not None:
+        # [onboard]: the re-solver's data (resolve_codegen.py, docs/resolve.md).
+        files.update(resolve_codegen.render(env, spec, resolver.table, ctx["banner"]))
+    files["manifest.json"] = manifest(spec, solution, schedule, files, resolver and resolver.verification)
     return files
 
 
@@ -333,31 +333,14 @@ def _remove_earlier(out: Path, old: dict[str, str], files) -> tuple[list[str], l
     return removed, kept
 
 
-def verify_envelope(spec, solution, shrink: bool = False, bound=None, optima=None):
-    """(Verification, spec to generate for): the [onboard] envelope checked on the ground (envelope.py)."""
-    env = environment()
-    optima = optima or resolve_cells.GroundOptima(bound)
+def generate(spec, solution, resolver=None) -> dict[str, bytes]:
+    """Every generated file of a solved spec; with [onboard], `resolver` is onboard.build()'s.
 
-    def build(s):
-        table = resolve_cells.start_table(s, solution, s.onboard.cells, optima)
-        return resolve_codegen.render(env, s, solution, banner(s), table=table), table
-
-    return envelope.verify(spec, solution, build, shrink, bound)
-
-
-def generate(spec, solution, shrink_envelope: bool = False, bound=None, optima=None):
-    """(files, verification): every generated file, and the envelope check (None without [onboard]).
-
-    With [onboard] the envelope must verify (envelope.EnvelopeError if not);
-    with `shrink_envelope` the files are generated for the largest verified
-    box instead. `bound` is passed to the ground solves of the check;
-    `optima` (resolve_cells.GroundOptima) keeps them for the caller.
+    Renders only: the re-solver was verified by the onboard stage, whose
+    spec (cells chosen, perhaps a shrunk envelope) is the one generated for.
     """
+    if spec.onboard is not None and resolver is None:
+        raise ValueError("codegen.generate: a spec with [onboard] needs the onboard stage's re-solver (onboard.build)")
     spec.require_generation()
     schedule = quantize_mod.quantize(spec, solution)
-    verification = None
-    optima = optima or resolve_cells.GroundOptima(bound)
-    if spec.onboard is not None:
-        verification, spec = verify_envelope(spec, solution, shrink_envelope, bound, optima)
-    return render(spec, solution, schedule, verification, optima), verification
-
+    return render(resolver.spec if resolver is not None else spec, solution, schedule, resolver)

@@ -6,10 +6,11 @@ When a spec has an `[onboard]` section, `jetshape generate` also writes
                                 (resolve_cells.py) its residual, residual
                                 with dense Jacobian (one function) and
                                 structure check, by CasADi's CodeGenerator;
-  <prefix>_resolve.c/.h         the start table, the structures' transitions,
-                                the envelope check and the on-board nearest
-                                quantizer around the runtime's Newton and LU
-                                (templates/resolve.{c,h}.j2).
+  <prefix>_resolve.c/.h         data only: the start table, the structures'
+                                transitions, envelope, tick and valve numbers
+                                and the one model struct the runtime's
+                                re-solver reads (firmware/jet_onboard.c;
+                                templates/resolve.{c,h}.j2).
 
 The square systems are resolve_system.py's; this module mirrors the on-board
 quantizer in Python (for the host tests' expectations) and renders the C.
@@ -262,6 +263,7 @@ def context(spec, table: resolve_cells.StartTable, banner: str) -> dict:
         "PREFIX": spec.prefix.upper(),
         "real": prec,
         "is_float": prec == "float",
+        "sfx": "f" if prec == "float" else "d",  # the runtime re-solver's precision (jet_onboard.h)
         "structures": structures,
         "n_x": max(s.n_x for s in systems),
         "n_z": n_z,
@@ -303,17 +305,8 @@ def file_names(prefix: str) -> dict[str, str]:
     return {"resolve.c.j2": f"{prefix}_resolve.c", "resolve.h.j2": f"{prefix}_resolve.h"}
 
 
-def render(env, spec, solution, banner: str, optima: resolve_cells.GroundOptima | None = None,
-           table: resolve_cells.StartTable | None = None) -> dict[str, bytes]:
-    """Every re-solver file, name -> bytes (empty without [onboard]).
-
-    `table`, when given, is resolve_cells.start_table(spec, solution, cells, optima).
-    """
-    if spec.onboard is None:
-        return {}
-    if spec.onboard.cells < 1:
-        raise ValueError("onboard.cells: the start table is chosen by the envelope check (envelope.verify) first")
-    table = table or resolve_cells.start_table(spec, solution, spec.onboard.cells, optima)
+def render(env, spec, table: resolve_cells.StartTable, banner: str) -> dict[str, bytes]:
+    """Every re-solver file of `spec` with its start table (resolve_cells.start_table), name -> bytes."""
     files = casadi_sources(table.systems, spec.prefix, spec.onboard.precision, banner)
     ctx = context(spec, table, banner)
     for template, name in file_names(spec.prefix).items():

@@ -178,7 +178,7 @@ def test_solve_does_not_need_the_generation_sections(tmp_path):
 
 def test_a_failed_write_leaves_no_partial_output(tmp_path, monkeypatch, paper_solutions):
     s = spec.load(EXAMPLES / "paper_case1.toml")
-    files, _ = codegen.generate(s, paper_solutions["paper_case1"])
+    files = codegen.generate(s, paper_solutions["paper_case1"])
     calls = []
 
     def failing(path, data):

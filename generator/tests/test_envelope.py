@@ -124,12 +124,13 @@ def test_structures_per_cell_give_the_certified_optimum_on_the_hub_plant(tmp_pat
     generation verifies it with a structure per cell, and at the point where one structure's
     continuation gave 11.523 s the on-board answer is the least-time schedule, checked apart from
     the generator by an ODE of the plant and by the LP's least time on a grid."""
-    from jetshape import codegen, lpbound, resolve_cells, resolve_system, solve as solve_mod, spec as spec_mod
+    from jetshape import codegen, lpbound, onboard, resolve_cells, resolve_system, solve as solve_mod, spec as spec_mod
 
     s = spec_mod.load(HUB)
     sol = solve_mod.solve(s)
     optima = resolve_cells.GroundOptima()
-    files, verification = codegen.generate(s, sol, optima=optima)
+    resolver = onboard.build(s, sol, optima=optima)
+    files, verification = codegen.generate(s, sol, resolver), resolver.verification
     v = verification.as_dict()
     assert v["points_checked"] == 6 * 6 + 8 and v["declared_points_failed"] == 0 and not v["shrunk"]
     assert v["max_iterations"] <= 4 and v["max_time_error_s"] <= 1e-9

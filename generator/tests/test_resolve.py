@@ -143,6 +143,28 @@ def test_every_symbol_of_the_generated_c_carries_the_prefix(generated, tmp_path,
         assert symbols and all(sym.startswith("pc1r_") for sym in symbols), (name, symbols)
 
 
+@pytest.mark.skipif(shutil.which("cc") is None or shutil.which("nm") is None, reason="no C compiler or nm")
+@pytest.mark.parametrize("which", ["double", "float"])
+def test_generated_resolve_c_is_data_and_the_model_only(generated, tmp_path, which):
+    """The driver is the runtime's (firmware/jet_onboard.c): <prefix>_resolve.c has no statement,
+    defines no function, and the one name it exports is the model; the header's API is macros onto it."""
+    d = generated[0] if which == "double" else generated[2]
+    code = re.sub(r"/\*.*?\*/", "", (d / "pc1r_resolve.c").read_text(), flags=re.S)
+    code = "\n".join(ln for ln in code.splitlines() if not ln.lstrip().startswith("#"))
+    assert not re.search(r"\b(for|while|do|if|else|switch|return|goto)\b", code)
+    obj = tmp_path / "resolve.o"
+    subprocess.run(["cc", "-std=c99", "-O0", f"-I{ROOT / 'firmware'}", f"-I{d}", "-c", str(d / "pc1r_resolve.c"),
+                    "-o", str(obj)], check=True)
+    nm = subprocess.run(["nm", "--defined-only", str(obj)], check=True, capture_output=True, text=True).stdout
+    kinds = {line.split()[2]: line.split()[1] for line in nm.splitlines() if len(line.split()) == 3}
+    assert not [n for n, k in kinds.items() if k in "Tt"], kinds
+    assert [n for n, k in kinds.items() if k.isupper()] == ["pc1r_resolve_model"], kinds
+    sfx = "f" if which == "float" else "d"
+    header = (d / "pc1r_resolve.h").read_text()
+    for call in ("solve", "ticks", "quantize", "image", "stage"):
+        assert re.search(rf"#define pc1r_resolve_{call}\(.*\\\n\s+jet_onboard_{call}_{sfx}\(&pc1r_resolve_model,", header), call
+
+
 def test_casadi_float_literal_rewrite():
     code = "  a0=2.;\n  a1=5.0000000000000000e-01;\n  a2=(a0*1.4142135623730951);\n/* CasADi 3.8.2 */\n  *major = 3;\n"
     out = resolve_codegen._c_float_body(code)

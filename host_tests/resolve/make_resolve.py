@@ -23,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-from jetshape import codegen, envelope, resolve_codegen, resolve_system, solve as solve_mod, spec as spec_mod
+from jetshape import codegen, envelope, onboard, resolve_codegen, resolve_system, solve as solve_mod, spec as spec_mod
 from jetshape.problem import Structure
 
 GRID = {1: (41, 11), 2: (21, 7)}  # (frequency scales, displacements) per case
@@ -179,7 +179,7 @@ def main(spec_path: str, out_dir: str) -> int:
             d["onboard"]["tolerance"] = spec_mod.DEFAULT_TOLERANCE["float"]
         spec = spec_mod.parse(d, spec_path)
         sol = solve_mod.Solution(**{**solution.__dict__, "spec_sha256": spec.sha256})
-        files, _ = codegen.generate(spec, sol)
+        files = codegen.generate(spec, sol, onboard.build(spec, sol))
         out = Path(out_dir) / real
         codegen.write_outputs(out, files)
         system = resolve_system.square_system(spec, sol)

@@ -108,6 +108,7 @@ endfunction()
 # Tests: the host test sources, unchanged.
 #   test_scheduler.c  - runtime only
 #   test_solver_core.c - the re-solver's LU and Newton, in float
+#   test_onboard.c    - the re-solver's driver on a hand-made model, float and double
 #   test_table_load.c - runtime only: the encode -> stage -> activate helper
 #   test_table.c      - runtime + the table-image vectors, which Python writes
 #                       at build time as a C header and the test compiles in:
@@ -132,6 +133,14 @@ jet_add_target_test(NAME target_test_solver_core_float
   SOURCES "${_jet_host_tests}/test_solver_core.c"
   LABELS resolve)
 target_compile_definitions(target_test_solver_core_float PRIVATE JET_REAL_FLOAT=1)
+# The re-solver's driver on a hand-made model, in float and in double (soft double on the M4F).
+jet_add_target_test(NAME target_test_onboard_float
+  SOURCES "${_jet_host_tests}/test_onboard.c"
+  LABELS resolve)
+target_compile_definitions(target_test_onboard_float PRIVATE JET_REAL_FLOAT=1)
+jet_add_target_test(NAME target_test_onboard_double
+  SOURCES "${_jet_host_tests}/test_onboard.c"
+  LABELS resolve)
 
 if(JETSHAPE_PYTHON)
   set(_jet_vec_python "${JETSHAPE_PYTHON}")

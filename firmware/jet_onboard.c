@@ -1,0 +1,466 @@
+/*
+ * jet_onboard.c - the on-board re-solver's driver (jet_onboard.h), in the
+ * precision jet_real.h selects: this file is the double build,
+ * jet_onboard_f.c includes it for the float one.
+ *
+ * The model is the generated data of one spec; nothing here depends on a
+ * spec but through it. Every loop is bounded by a model size, and the
+ * sizes are bounded at generation (n_z <= JET_RESOLVE_MAX_N, transitions
+ * <= JET_RESOLVE_MAX_TRANSITIONS).
+ */
+#include "jet_onboard.h"
+
+#include <math.h>
+#include "jet_newton.h"
+#include "jet_scheduler.h"
+
+typedef JET_REAL_NAME(onboard_model_t) model_t;
+typedef JET_REAL_NAME(onboard_structure_t) structure_t;
+typedef JET_REAL_NAME(onboard_result_t) result_t;
+
+/* The caller's workspace, seen through the model's layout. */
+typedef struct {
+    jet_real_t *z;
+    jet_real_t *root;
+    jet_real_t *newton;
+    jet_real_t *p;
+    jet_real_t *p_target;
+    jet_real_t *h;
+    uint32_t *pivot;
+    int64_t *tick;
+    jet_resolve_transition_t *tr;
+    jet_edge_t *edge;
+} work_view_t;
+
+/* What jet_newton_solve passes back to the residual: the structure and the parameters. */
+typedef struct {
+    const structure_t *structure;
+    const jet_real_t *p;
+} eval_ctx_t;
+
+static work_view_t jet_onboard_work_view(const model_t *m, void *work)
+{
+    unsigned char *base = (unsigned char *)work;
+    const jet_onboard_layout_t *l = &m->layout;
+    work_view_t w;
+    w.z = (jet_real_t *)(void *)(base + l->z);
+    w.root = (jet_real_t *)(void *)(base + l->root);
+    w.newton = (jet_real_t *)(void *)(base + l->newton);
+    w.p = (jet_real_t *)(void *)(base + l->p);
+    w.p_target = (jet_real_t *)(void *)(base + l->p_target);
+    w.h = (jet_real_t *)(void *)(base + l->h);
+    w.pivot = (uint32_t *)(void *)(base + l->pivot);
+    w.tick = (int64_t *)(void *)(base + l->tick);
+    w.tr = (jet_resolve_transition_t *)(void *)(base + l->tr);
+    w.edge = (jet_edge_t *)(void *)(base + l->edge);
+    return w;
+}
+
+static int jet_onboard_finite(jet_real_t v)
+{
+    return isfinite(v) ? 1 : 0;
+}
+
+/*
+ * F(z, p) and, when jac is not NULL, dF/dz, for jet_newton_solve: with the
+ * Jacobian one CasADi function computes both, sharing the sines and cosines.
+ */
+static void jet_onboard_evaluate(void *ctx, const jet_real_t *z, jet_real_t *r, jet_real_t *jac)
+{
+    const eval_ctx_t *e = (const eval_ctx_t *)ctx;
+    const jet_real_t *arg[2];
+    jet_real_t *res[2];
+    arg[0] = z;
+    arg[1] = e->p;
+    res[0] = r;
+    res[1] = jac;
+    (void)(jac == NULL ? e->structure->residual : e->structure->residual_jacobian)(arg, res, NULL, NULL, 0);
+}
+
+/* Does z keep structure s (every entry of its check > 0)? */
+static int jet_onboard_keeps_structure(const structure_t *s, const jet_real_t *z, jet_real_t *h)
+{
+    const jet_real_t *arg[1];
+    jet_real_t *res[1];
+    uint32_t i;
+    arg[0] = z;
+    res[0] = h;
+    (void)s->check(arg, res, NULL, NULL, 0);
+    for (i = 0u; i < s->n_check; ++i) {
+        if (!(h[i] > JET_REAL_C(0.0))) {
+            return 0;
+        }
+    }
+    return 1;
+}
+
+/* The cell of the start table the scales fall in; the upper bound of an axis belongs to its last cell. */
+static uint32_t jet_onboard_start_cell(const model_t *m, const jet_real_t *freq_scale, jet_real_t disp_scale)
+{
+    const jet_real_t cells = (jet_real_t)m->cells;
+    uint32_t a;
+    uint32_t cell = 0u;
+    for (a = 0u; a <= m->n_flex; ++a) {
+        const int move = a == m->n_flex;
+        const jet_real_t lo = move ? m->disp_lo : m->freq_lo[a];
+        const jet_real_t width = ((move ? m->disp_hi : m->freq_hi[a]) - lo) / cells;
+        uint32_t i = 0u;
+        if (width > JET_REAL_C(0.0)) {
+            const jet_real_t t = ((move ? disp_scale : freq_scale[a]) - lo) / width;
+            i = t < cells ? (uint32_t)t : m->cells - 1u;
+        }
+        cell = cell * m->cells + i;
+    }
+    return cell;
+}
+
+/* p for frequency scales freq_scale[mode] and the move's disp_scale. */
+static void jet_onboard_params(const model_t *m, const jet_real_t *freq_scale, jet_real_t disp_scale, jet_real_t *p)
+{
+    uint32_t i;
+    for (i = 0u; i + 1u < m->n_p; ++i) {
+        p[i] = m->omega_nominal[i] * freq_scale[m->mode_of[i]];
+    }
+    p[m->n_p - 1u] = m->target_nominal * disp_scale;
+}
+
+/* The envelope check of the inputs: E_NOT_FINITE, E_ENVELOPE or OK. */
+static jet_resolve_status_t jet_onboard_check_inputs(const model_t *m, const jet_real_t *freq_scale,
+                                                     jet_real_t disp_scale)
+{
+    uint32_t i;
+    for (i = 0u; i < m->n_flex; ++i) {
+        if (!jet_onboard_finite(freq_scale[i])) {
+            return JET_RESOLVE_E_NOT_FINITE;
+        }
+    }
+    if (!jet_onboard_finite(disp_scale)) {
+        return JET_RESOLVE_E_NOT_FINITE;
+    }
+    for (i = 0u; i < m->n_flex; ++i) {
+        if (!(freq_scale[i] >= m->freq_lo[i] && freq_scale[i] <= m->freq_hi[i])) {
+            return JET_RESOLVE_E_ENVELOPE;
+        }
+    }
+    if (!(disp_scale >= m->disp_lo && disp_scale <= m->disp_hi)) {
+        return JET_RESOLVE_E_ENVELOPE;
+    }
+    return JET_RESOLVE_OK;
+}
+
+/*
+ * From start k to the parameters in w->p_target: the start's root moved
+ * along its slope, then Newton (substeps = 1, the default); more sub-steps
+ * walk there from the start's anchor, each predicted by the slope.
+ * OK when the root keeps the start's structure.
+ */
+static jet_resolve_status_t jet_onboard_solve_from(const model_t *m, uint32_t k, const work_view_t *w,
+                                                   uint32_t *iterations, jet_real_t *residual)
+{
+    const uint32_t np = m->n_p;
+    const structure_t *s = &m->structure[m->start_structure[k]];
+    const jet_real_t *anchor = &m->start[(size_t)k * (np + m->n_z * (1u + np))];
+    const jet_real_t *root = anchor + np;
+    const jet_real_t *dz_dp = root + m->n_z;
+    eval_ctx_t ctx;
+    jet_newton_problem_t problem;
+    uint32_t i, j, step;
+    ctx.structure = s;
+    ctx.p = w->p;
+    problem.n = s->n_z;
+    problem.max_iterations = m->max_iterations;
+    problem.tolerance = m->tolerance;
+    problem.evaluate = jet_onboard_evaluate;
+    problem.ctx = &ctx;
+    for (i = 0u; i < s->n_z; ++i) {
+        w->z[i] = root[i];
+    }
+    for (j = 0u; j < np; ++j) {
+        w->p[j] = anchor[j];
+    }
+    for (step = 1u; step <= m->substeps; ++step) {
+        jet_newton_result_t res;
+        jet_resolve_status_t st;
+        const jet_real_t f = (jet_real_t)step / (jet_real_t)m->substeps;
+        for (j = 0u; j < np; ++j) {
+            const jet_real_t next = step == m->substeps ? w->p_target[j] : anchor[j] + (w->p_target[j] - anchor[j]) * f;
+            const jet_real_t dp = next - w->p[j];
+            w->p[j] = next;
+            for (i = 0u; i < s->n_z; ++i) {
+                w->z[i] += dz_dp[i * np + j] * dp;
+            }
+        }
+        st = jet_newton_solve(&problem, w->z, w->newton, w->pivot, &res);
+        *iterations += res.iterations;
+        *residual = res.residual;
+        if (st != JET_RESOLVE_OK) {
+            return st;
+        }
+        if (jet_onboard_keeps_structure(s, w->z, w->h) == 0) {
+            return JET_RESOLVE_E_ORDERING;
+        }
+    }
+    return JET_RESOLVE_OK;
+}
+
+static jet_real_t jet_onboard_edge_time(const model_t *m, const jet_onboard_transition_t *t, const jet_real_t *x,
+                                        uint32_t n_x)
+{
+    jet_real_t v;
+    if (t->i1 < 0) {
+        return JET_REAL_C(0.0);
+    }
+    v = x[t->i1];
+    if (t->c1 == 2) {
+        v = v + v;
+    }
+    if (t->c2 > 0) {
+        v = v + x[t->i2];
+    } else if (t->c2 < 0) {
+        v = v - x[t->i2];
+    }
+    if (t->snap != 0u) {
+        const jet_real_t tf = x[n_x - 1u];
+        if (JET_REAL_FABS(v - tf) <= m->snap_rtol * tf) {
+            v = tf;
+        }
+    }
+    return v;
+}
+
+/* The maneuver's length under structure s: its last transition, the final closing, is the latest. */
+static jet_real_t jet_onboard_final_time(const model_t *m, const structure_t *s, const jet_real_t *x)
+{
+    jet_real_t tf = JET_REAL_C(0.0);
+    uint32_t i;
+    for (i = 0u; i < s->n_transitions; ++i) {
+        const jet_real_t e = jet_onboard_edge_time(m, &m->transition[s->first_transition + i], x, s->n_x);
+        tf = e > tf ? e : tf;
+    }
+    return tf;
+}
+
+static void jet_onboard_clear_result(result_t *out, const jet_real_t *x)
+{
+    out->x = x;
+    out->residual = JET_REAL_C(0.0);
+    out->iterations = 0u;
+    out->iterations_total = 0u;
+    out->solves = 0u;
+    out->cell = 0u;
+    out->structure = 0u;
+    out->n_x = 0u;
+    out->table_status = JET_TABLE_OK;
+}
+
+jet_resolve_status_t JET_REAL_NAME(onboard_solve)(const model_t *model, const jet_real_t *freq_scale,
+                                                  jet_real_t disp_scale, void *work, result_t *out)
+{
+    work_view_t w;
+    jet_real_t best = JET_REAL_C(0.0);
+    jet_resolve_status_t first; /* the cell's own start's, reported when every start fails */
+    uint32_t i, k, cell;
+
+    if (model == NULL || freq_scale == NULL || work == NULL || out == NULL) {
+        return JET_RESOLVE_E_NULL;
+    }
+    w = jet_onboard_work_view(model, work);
+    jet_onboard_clear_result(out, w.root);
+    for (i = 0u; i < model->n_z; ++i) {
+        w.root[i] = JET_REAL_C(0.0);
+    }
+    first = jet_onboard_check_inputs(model, freq_scale, disp_scale);
+    if (first != JET_RESOLVE_OK) {
+        return first;
+    }
+    jet_onboard_params(model, freq_scale, disp_scale, w.p_target);
+    cell = jet_onboard_start_cell(model, freq_scale, disp_scale);
+    out->cell = cell;
+    /*
+     * Every start of the cell; each root that keeps its structure is a
+     * feasible schedule, and the least t_f among them is the answer (the
+     * optimum's structure is among the cell's; docs/resolve.md).
+     */
+    for (k = model->cell_first[cell]; k < model->cell_first[cell + 1u]; ++k) {
+        const uint32_t sk = model->start_structure[k];
+        const structure_t *s = &model->structure[sk];
+        uint32_t iterations = 0u;
+        jet_real_t residual = JET_REAL_C(0.0);
+        jet_real_t tf;
+        const jet_resolve_status_t st = jet_onboard_solve_from(model, k, &w, &iterations, &residual);
+        out->iterations_total += iterations;
+        out->solves += 1u;
+        if (st != JET_RESOLVE_OK) {
+            first = k == model->cell_first[cell] ? st : first;
+            continue;
+        }
+        tf = jet_onboard_final_time(model, s, w.z);
+        if (out->n_x == 0u || tf < best) {
+            best = tf;
+            out->structure = sk;
+            out->n_x = s->n_x;
+            out->iterations = iterations;
+            out->residual = residual;
+            for (i = 0u; i < s->n_z; ++i) {
+                w.root[i] = w.z[i];
+            }
+        }
+    }
+    return out->n_x == 0u ? first : JET_RESOLVE_OK;
+}
+
+jet_resolve_status_t JET_REAL_NAME(onboard_ticks)(const model_t *model, uint32_t structure,
+                                                  const jet_real_t *x, int64_t *tick, uint32_t *count)
+{
+    const structure_t *s;
+    const jet_onboard_transition_t *tr;
+    uint32_t i, j;
+    if (model == NULL || x == NULL || tick == NULL || count == NULL) {
+        return JET_RESOLVE_E_NULL;
+    }
+    *count = 0u;
+    if (structure >= model->n_structures) {
+        return JET_RESOLVE_E_SIZE;
+    }
+    s = &model->structure[structure];
+    tr = &model->transition[s->first_transition];
+    for (i = 0u; i < s->n_transitions; ++i) {
+        const jet_real_t e = jet_onboard_edge_time(model, &tr[i], x, s->n_x);
+        /* x = (t + shift) * rate; shift = 0 for an opening (docs/quantization.md) */
+        const jet_real_t xi = tr[i].opens != 0u ? e * model->tick_rate : (e + model->closing_shift) * model->tick_rate;
+        jet_real_t k;
+        /* No tick outside -1 .. JET_SCHED_MAX_TICK + 1 can be valid; inside, the cast is exact. */
+        if (!jet_onboard_finite(xi) ||
+            !(xi > JET_REAL_C(-1.0) && xi < (jet_real_t)JET_SCHED_MAX_TICK + JET_REAL_C(1.0))) {
+            tick[i] = -1;
+            return JET_RESOLVE_E_QUANTIZE;
+        }
+        /* nearest: floor, then up when the exact fraction is >= 0.5 (never floor(x + 0.5)) */
+        k = JET_REAL_FLOOR(xi);
+        tick[i] = (int64_t)k + ((xi - k) >= JET_REAL_C(0.5) ? 1 : 0);
+    }
+    if (model->two_sided != 0u) {
+        for (i = 0u; i < s->n_transitions; ++i) {
+            if (tr[i].opens == 0u) {
+                continue;
+            }
+            for (j = 0u; j < s->n_transitions; ++j) {
+                if (tr[j].opens == 0u && tr[j].edge == tr[i].edge && tick[j] > tick[i]) {
+                    tick[i] = tick[j];
+                }
+            }
+        }
+    }
+    *count = s->n_transitions;
+    return JET_RESOLVE_OK;
+}
+
+jet_resolve_status_t JET_REAL_NAME(onboard_quantize)(const model_t *model, uint32_t structure,
+                                                     const jet_real_t *x, void *work, jet_edge_t *edge,
+                                                     uint32_t *count)
+{
+    const jet_onboard_transition_t *tr;
+    work_view_t w;
+    jet_resolve_status_t st;
+    uint32_t i, n = 0u;
+    if (model == NULL || x == NULL || work == NULL || edge == NULL || count == NULL) {
+        return JET_RESOLVE_E_NULL;
+    }
+    *count = 0u;
+    w = jet_onboard_work_view(model, work);
+    st = JET_REAL_NAME(onboard_ticks)(model, structure, x, w.tick, &n);
+    if (st != JET_RESOLVE_OK) {
+        return st;
+    }
+    tr = &model->transition[model->structure[structure].first_transition];
+    for (i = 0u; i < n; ++i) {
+        w.tr[i].tick = w.tick[i];
+        w.tr[i].side = tr[i].side;
+        w.tr[i].opens = tr[i].opens;
+    }
+    return jet_resolve_build_edges(w.tr, n, model->valves.positive_mask, model->valves.negative_mask,
+                                   model->valves.min_on_ticks, model->valves.min_off_ticks, edge, n + 1u, count);
+}
+
+/* E_TABLE (the table status kept in out, no image) unless ts is OK. */
+static jet_resolve_status_t jet_onboard_table_failure(jet_table_status_t ts, size_t *image_len, result_t *out)
+{
+    if (ts == JET_TABLE_OK) {
+        return JET_RESOLVE_OK;
+    }
+    out->table_status = ts;
+    *image_len = 0u;
+    return JET_RESOLVE_E_TABLE;
+}
+
+/* Solve, quantize and encode (format v1); nothing validated yet. */
+static jet_resolve_status_t jet_onboard_build_image(const model_t *m, const jet_real_t *freq_scale,
+                                                    jet_real_t disp_scale, const jet_table_info_t *info, void *work,
+                                                    uint8_t *image, size_t cap, size_t *image_len, result_t *out)
+{
+    work_view_t w;
+    jet_resolve_status_t st;
+    jet_table_info_t inf;
+    jet_edges_t view;
+    uint32_t count = 0u;
+
+    if (m == NULL || info == NULL || work == NULL || image == NULL || image_len == NULL || out == NULL) {
+        return JET_RESOLVE_E_NULL;
+    }
+    *image_len = 0u;
+    st = JET_REAL_NAME(onboard_solve)(m, freq_scale, disp_scale, work, out);
+    if (st != JET_RESOLVE_OK) {
+        return st;
+    }
+    w = jet_onboard_work_view(m, work);
+    st = JET_REAL_NAME(onboard_quantize)(m, out->structure, out->x, work, w.edge, &count);
+    if (st != JET_RESOLVE_OK) {
+        return st;
+    }
+    inf = *info;
+    inf.tick_rate_hz = m->valves.tick_rate_hz;
+    inf.duration_ticks = w.edge[count - 1u].tick;
+    view.edge = w.edge;
+    view.count = count;
+    return jet_onboard_table_failure(jet_table_encode(&inf, view, image, cap, image_len), image_len, out);
+}
+
+jet_resolve_status_t JET_REAL_NAME(onboard_image)(const model_t *model, const jet_real_t *freq_scale,
+                                                  jet_real_t disp_scale, const jet_table_info_t *info,
+                                                  const jet_table_limits_t *limits, uint32_t version_floor,
+                                                  void *work, uint8_t *image, size_t cap, size_t *image_len,
+                                                  result_t *out)
+{
+    jet_resolve_status_t st;
+    if (limits == NULL) {
+        return JET_RESOLVE_E_NULL;
+    }
+    st = jet_onboard_build_image(model, freq_scale, disp_scale, info, work, image, cap, image_len, out);
+    if (st != JET_RESOLVE_OK) {
+        return st;
+    }
+    return jet_onboard_table_failure(jet_table_validate(image, *image_len, limits, version_floor), image_len, out);
+}
+
+jet_resolve_status_t JET_REAL_NAME(onboard_stage)(const model_t *model, jet_table_store_t *store,
+                                                  const jet_real_t *freq_scale, jet_real_t disp_scale,
+                                                  const jet_table_info_t *info, void *work, uint8_t *image,
+                                                  size_t cap, size_t *image_len, result_t *out)
+{
+    jet_resolve_status_t st;
+    if (store == NULL) {
+        return JET_RESOLVE_E_NULL;
+    }
+    st = jet_onboard_build_image(model, freq_scale, disp_scale, info, work, image, cap, image_len, out);
+    if (st == JET_RESOLVE_OK && store->limits.require_authentication != 0u) {
+        /* a store that accepts only authenticated tables: sign with the on-board key */
+        const jet_auth_t *auth = &store->hooks.auth;
+        st = jet_onboard_table_failure(jet_table_sign(auth, auth->sign_key_id, image, *image_len, cap, image_len),
+                                       image_len, out);
+    }
+    if (st != JET_RESOLVE_OK) {
+        return st;
+    }
+    /* staging applies every rule, with the store's limits, floor and key */
+    return jet_onboard_table_failure(jet_table_stage(store, image, *image_len), image_len, out);
+}
