@@ -165,25 +165,18 @@ jet_add_unity_test(NAME test_scheduler
   SOURCES test_scheduler.c
   LABELS scheduler)
 
-# The re-solver's solver core (jet_lu, jet_newton) in both precisions.
-jet_add_unity_test(NAME test_solver_core_double
-  SOURCES test_solver_core.c
-  LABELS resolve)
-jet_add_unity_test(NAME test_solver_core_float
-  SOURCES test_solver_core.c
-  LABELS resolve)
-target_compile_definitions(test_solver_core_float PRIVATE JET_REAL_FLOAT=1)
-target_compile_options(test_solver_core_float PRIVATE -Wdouble-promotion)
-
-# The re-solver's driver (jet_onboard) on a hand-made model, in both precisions.
-jet_add_unity_test(NAME test_onboard_double
-  SOURCES test_onboard.c
-  LABELS resolve)
-jet_add_unity_test(NAME test_onboard_float
-  SOURCES test_onboard.c
-  LABELS resolve)
-target_compile_definitions(test_onboard_float PRIVATE JET_REAL_FLOAT=1)
-target_compile_options(test_onboard_float PRIVATE -Wdouble-promotion)
+# The re-solver's solver core (jet_lu, jet_newton) and its driver (jet_onboard,
+# on a hand-made model), each in both precisions.
+foreach(_test solver_core onboard)
+  jet_add_unity_test(NAME test_${_test}_double
+    SOURCES test_${_test}.c
+    LABELS resolve)
+  jet_add_unity_test(NAME test_${_test}_float
+    SOURCES test_${_test}.c
+    LABELS resolve)
+  target_compile_definitions(test_${_test}_float PRIVATE JET_REAL_FLOAT=1)
+  target_compile_options(test_${_test}_float PRIVATE -Wdouble-promotion)
+endforeach()
 
 # The encode -> stage -> activate helper and the image-size macros.
 jet_add_unity_test(NAME test_table_load
