@@ -94,26 +94,6 @@ static int jet_onboard_keeps_structure(const structure_t *s, const jet_real_t *z
     return 1;
 }
 
-/* The cell of the start table the scales fall in; the upper bound of an axis belongs to its last cell. */
-static uint32_t jet_onboard_start_cell(const model_t *m, const jet_real_t *freq_scale, jet_real_t disp_scale)
-{
-    const jet_real_t cells = (jet_real_t)m->cells;
-    uint32_t a;
-    uint32_t cell = 0u;
-    for (a = 0u; a <= m->n_flex; ++a) {
-        const int move = a == m->n_flex;
-        const jet_real_t lo = move ? m->disp_lo : m->freq_lo[a];
-        const jet_real_t width = ((move ? m->disp_hi : m->freq_hi[a]) - lo) / cells;
-        uint32_t i = 0u;
-        if (width > JET_REAL_C(0.0)) {
-            const jet_real_t t = ((move ? disp_scale : freq_scale[a]) - lo) / width;
-            i = t < cells ? (uint32_t)t : m->cells - 1u;
-        }
-        cell = cell * m->cells + i;
-    }
-    return cell;
-}
-
 /* p for frequency scales freq_scale[mode] and the move's disp_scale. */
 static void jet_onboard_params(const model_t *m, const jet_real_t *freq_scale, jet_real_t disp_scale, jet_real_t *p)
 {
@@ -124,27 +104,40 @@ static void jet_onboard_params(const model_t *m, const jet_real_t *freq_scale, j
     p[m->n_p - 1u] = m->target_nominal * disp_scale;
 }
 
-/* The envelope check of the inputs: E_NOT_FINITE, E_ENVELOPE or OK. */
-static jet_resolve_status_t jet_onboard_check_inputs(const model_t *m, const jet_real_t *freq_scale,
-                                                     jet_real_t disp_scale)
+/*
+ * The envelope check of the inputs (E_NOT_FINITE before E_ENVELOPE, OK)
+ * and *cell, the start-table cell they fall in: per axis, the upper bound
+ * belongs to its last cell.
+ */
+static jet_resolve_status_t jet_onboard_locate(const model_t *m, const jet_real_t *freq_scale, jet_real_t disp_scale,
+                                               uint32_t *cell)
 {
-    uint32_t i;
-    for (i = 0u; i < m->n_flex; ++i) {
-        if (!jet_onboard_finite(freq_scale[i])) {
+    const jet_real_t cells = (jet_real_t)m->cells;
+    uint32_t a;
+    uint32_t c = 0u;
+    int outside = 0;
+    for (a = 0u; a <= m->n_flex; ++a) {
+        const int move = a == m->n_flex;
+        const jet_real_t lo = move ? m->disp_lo : m->freq_lo[a];
+        const jet_real_t hi = move ? m->disp_hi : m->freq_hi[a];
+        const jet_real_t v = move ? disp_scale : freq_scale[a];
+        const jet_real_t width = (hi - lo) / cells;
+        uint32_t i = 0u;
+        if (!jet_onboard_finite(v)) {
             return JET_RESOLVE_E_NOT_FINITE;
         }
-    }
-    if (!jet_onboard_finite(disp_scale)) {
-        return JET_RESOLVE_E_NOT_FINITE;
-    }
-    for (i = 0u; i < m->n_flex; ++i) {
-        if (!(freq_scale[i] >= m->freq_lo[i] && freq_scale[i] <= m->freq_hi[i])) {
-            return JET_RESOLVE_E_ENVELOPE;
+        const int inside = v >= lo && v <= hi;
+        outside |= !inside;
+        if (inside && width > JET_REAL_C(0.0)) {
+            const jet_real_t t = (v - lo) / width;
+            i = t < cells ? (uint32_t)t : m->cells - 1u;
         }
+        c = c * m->cells + i;
     }
-    if (!(disp_scale >= m->disp_lo && disp_scale <= m->disp_hi)) {
+    if (outside) {
         return JET_RESOLVE_E_ENVELOPE;
     }
+    *cell = c;
     return JET_RESOLVE_OK;
 }
 
@@ -162,48 +155,55 @@ static jet_resolve_status_t jet_onboard_solve_from(const model_t *m, uint32_t k,
     const jet_real_t *anchor = &m->start[(size_t)k * (np + m->n_z * (1u + np))];
     const jet_real_t *root = anchor + np;
     const jet_real_t *dz_dp = root + m->n_z;
+    const uint32_t n_z = s->n_z;
+    const uint32_t substeps = m->substeps;
+    jet_real_t *const z = w->z;
+    jet_real_t *const p = w->p;
     eval_ctx_t ctx;
     jet_newton_problem_t problem;
     uint32_t i, j, step;
     ctx.structure = s;
-    ctx.p = w->p;
-    problem.n = s->n_z;
+    ctx.p = p;
+    problem.n = n_z;
     problem.max_iterations = m->max_iterations;
     problem.tolerance = m->tolerance;
     problem.evaluate = jet_onboard_evaluate;
     problem.ctx = &ctx;
-    for (i = 0u; i < s->n_z; ++i) {
-        w->z[i] = root[i];
+    for (i = 0u; i < n_z; ++i) {
+        z[i] = root[i];
     }
     for (j = 0u; j < np; ++j) {
-        w->p[j] = anchor[j];
+        p[j] = anchor[j];
     }
-    for (step = 1u; step <= m->substeps; ++step) {
+    for (step = 1u; step <= substeps; ++step) {
         jet_newton_result_t res;
         jet_resolve_status_t st;
-        const jet_real_t f = (jet_real_t)step / (jet_real_t)m->substeps;
         for (j = 0u; j < np; ++j) {
-            const jet_real_t next = step == m->substeps ? w->p_target[j] : anchor[j] + (w->p_target[j] - anchor[j]) * f;
-            const jet_real_t dp = next - w->p[j];
-            w->p[j] = next;
-            for (i = 0u; i < s->n_z; ++i) {
-                w->z[i] += dz_dp[i * np + j] * dp;
+            const jet_real_t next = step == substeps ? w->p_target[j]
+                                    : anchor[j] + (w->p_target[j] - anchor[j]) *
+                                                      ((jet_real_t)step / (jet_real_t)substeps);
+            const jet_real_t dp = next - p[j];
+            const jet_real_t *slope = dz_dp + j; /* dz_dp[i][j], row by row */
+            p[j] = next;
+            for (i = 0u; i < n_z; ++i) {
+                z[i] += *slope * dp;
+                slope += np;
             }
         }
-        st = jet_newton_solve(&problem, w->z, w->newton, w->pivot, &res);
+        st = jet_newton_solve(&problem, z, w->newton, w->pivot, &res);
         *iterations += res.iterations;
         *residual = res.residual;
         if (st != JET_RESOLVE_OK) {
             return st;
         }
-        if (jet_onboard_keeps_structure(s, w->z, w->h) == 0) {
+        if (jet_onboard_keeps_structure(s, z, w->h) == 0) {
             return JET_RESOLVE_E_ORDERING;
         }
     }
     return JET_RESOLVE_OK;
 }
 
-static jet_real_t jet_onboard_edge_time(const model_t *m, const jet_onboard_transition_t *t, const jet_real_t *x,
+static inline jet_real_t jet_onboard_edge_time(const model_t *m, const jet_onboard_transition_t *t, const jet_real_t *x,
                                         uint32_t n_x)
 {
     jet_real_t v;
@@ -253,6 +253,16 @@ static void jet_onboard_clear_result(result_t *out, const jet_real_t *x)
     out->table_status = JET_TABLE_OK;
 }
 
+/* A failed solve's x: zeros. */
+static jet_resolve_status_t jet_onboard_no_answer(const model_t *m, jet_real_t *root, jet_resolve_status_t st)
+{
+    uint32_t i;
+    for (i = 0u; i < m->n_z; ++i) {
+        root[i] = JET_REAL_C(0.0);
+    }
+    return st;
+}
+
 jet_resolve_status_t JET_REAL_NAME(onboard_solve)(const model_t *model, const jet_real_t *freq_scale,
                                                   jet_real_t disp_scale, void *work, result_t *out)
 {
@@ -266,15 +276,11 @@ jet_resolve_status_t JET_REAL_NAME(onboard_solve)(const model_t *model, const je
     }
     w = jet_onboard_work_view(model, work);
     jet_onboard_clear_result(out, w.root);
-    for (i = 0u; i < model->n_z; ++i) {
-        w.root[i] = JET_REAL_C(0.0);
-    }
-    first = jet_onboard_check_inputs(model, freq_scale, disp_scale);
+    first = jet_onboard_locate(model, freq_scale, disp_scale, &cell);
     if (first != JET_RESOLVE_OK) {
-        return first;
+        return jet_onboard_no_answer(model, w.root, first);
     }
     jet_onboard_params(model, freq_scale, disp_scale, w.p_target);
-    cell = jet_onboard_start_cell(model, freq_scale, disp_scale);
     out->cell = cell;
     /*
      * Every start of the cell; each root that keeps its structure is a
@@ -306,7 +312,7 @@ jet_resolve_status_t JET_REAL_NAME(onboard_solve)(const model_t *model, const je
             }
         }
     }
-    return out->n_x == 0u ? first : JET_RESOLVE_OK;
+    return out->n_x == 0u ? jet_onboard_no_answer(model, w.root, first) : JET_RESOLVE_OK;
 }
 
 jet_resolve_status_t JET_REAL_NAME(onboard_ticks)(const model_t *model, uint32_t structure,
