@@ -211,7 +211,7 @@ class GenerateCommand:
     def run(args) -> int:
         from dataclasses import replace
 
-        from . import codegen
+        from . import codegen, onboard
 
         outputs.check_folder(args.output)
         cache = _verification_cache(args)
@@ -220,12 +220,14 @@ class GenerateCommand:
             spec, solution = solved_spec(args, generation=True)
             if args.require_authentication:
                 spec = replace(spec, require_authentication=True)
-            files, verification = codegen.generate(spec, solution, shrink_envelope=args.shrink_envelope,
-                                                   bound=False if args.no_bound else None, cache=cache)
-        if verification is not None:
-            report_envelope(verification)
+            spec.require_generation()
+            resolver = onboard.build(spec, solution, shrink=args.shrink_envelope,
+                                     bound=False if args.no_bound else None, cache=cache)
+        if resolver is not None:
+            report_envelope(resolver.verification)
             if cache is not None:
                 print(f"jetshape: verification: {cache.outcome} (cache {cache.folder})", file=sys.stderr)
+        files = codegen.generate(spec, solution, resolver)
         removed, kept = codegen.write_outputs(args.output, files, [args.spec])
         print(f"jetshape: wrote {', '.join(files)} to {args.output}", file=sys.stderr)
         if removed:
