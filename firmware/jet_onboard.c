@@ -334,16 +334,20 @@ jet_resolve_status_t JET_REAL_NAME(onboard_ticks)(const model_t *model, uint32_t
         const jet_real_t e = jet_onboard_edge_time(model, &tr[i], x, s->n_x);
         /* x = (t + shift) * rate; shift = 0 for an opening (docs/quantization.md) */
         const jet_real_t xi = tr[i].opens != 0u ? e * model->tick_rate : (e + model->closing_shift) * model->tick_rate;
-        jet_real_t k;
+        int64_t k;
         /* No tick outside -1 .. JET_SCHED_MAX_TICK + 1 can be valid; inside, the cast is exact. */
         if (!jet_onboard_finite(xi) ||
             !(xi > JET_REAL_C(-1.0) && xi < (jet_real_t)JET_SCHED_MAX_TICK + JET_REAL_C(1.0))) {
             tick[i] = -1;
             return JET_RESOLVE_E_QUANTIZE;
         }
-        /* nearest: floor, then up when the exact fraction is >= 0.5 (never floor(x + 0.5)) */
-        k = JET_REAL_FLOOR(xi);
-        tick[i] = (int64_t)k + ((xi - k) >= JET_REAL_C(0.5) ? 1 : 0);
+        /* nearest: the floor, then up when the exact fraction is >= 0.5 (never floor(x + 0.5)).
+         * The floor is the cast, one less below zero: no libm, so the runtime links without -lm. */
+        k = (int64_t)xi;
+        if ((jet_real_t)k > xi) {
+            k -= 1;
+        }
+        tick[i] = k + ((xi - (jet_real_t)k) >= JET_REAL_C(0.5) ? 1 : 0);
     }
     if (model->two_sided != 0u) {
         for (i = 0u; i < s->n_transitions; ++i) {

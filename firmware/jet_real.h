@@ -28,13 +28,11 @@ extern "C" {
 typedef float jet_real_t;
 #define JET_REAL_C(x) x##f
 #define JET_REAL_FABS fabsf
-#define JET_REAL_FLOOR floorf
 #define JET_REAL_NAME(name) jet_##name##_f
 #else
 typedef double jet_real_t;
 #define JET_REAL_C(x) x
 #define JET_REAL_FABS fabs
-#define JET_REAL_FLOOR floor
 #define JET_REAL_NAME(name) jet_##name##_d
 #endif
 

@@ -52,7 +52,8 @@ def test_declared_envelope_verified_and_recorded(tmp_path, capsys, precision, to
     c = (out / "pc1r_resolve.c").read_text()
     cells = v["start_cells_per_axis"]
     assert f"#define PC1R_RESOLVE_CELLS {cells}u" in (out / "pc1r_resolve.h").read_text()
-    assert c.count("\n    { ", c.index("start[PC1R_RESOLVE_N_STARTS]")) >= cells ** 2
+    rows = c[c.index("_resolve_start[PC1R_RESOLVE_N_STARTS"):].split("};", 1)[0]
+    assert len(re.findall(r"^    /\* \d+ \*/", rows, re.M)) >= cells ** 2  # a start per cell at least
 
 
 def test_times_off_by_more_than_the_tolerance_fail(tmp_path, capsys, monkeypatch):
