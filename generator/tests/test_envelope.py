@@ -186,7 +186,9 @@ def test_shrink_envelope_writes_the_largest_verified_box(tmp_path, capsys):
     assert v["max_iterations"] <= v["iterations_allowed"] == 4
     # the re-solver refuses what lies outside the box it was generated for
     c = (out / "pc1r_resolve.c").read_text()
-    assert f"disp_lo = {dlo!r};" in c and f"disp_hi = {dhi!r};" in c
+    model = {m.group(2): float(m.group(1)) for m in
+             re.finditer(r"([-+0-9.eE]+)f?,\s*/\* (displacement scale, lowest|and highest) \*/", c)}
+    assert model == {"displacement scale, lowest": dlo, "and highest": dhi}
 
 
 def _outcome(coords, index, agrees):

@@ -60,7 +60,9 @@ def test_a_signalled_run_exits_128_plus_the_signal_in_one_line_writing_nothing(t
         p.kill()
         pytest.fail(f"{command} did not stop within 120 s of {NAMES[signum]}")
     lines = [line for line in rest.decode().replace("\r", "\n").splitlines() if line.startswith("jetshape")]
-    assert p.returncode == EXITS[signum], rest
+    # 128 + N, or killed by N itself after its line: a shell sees 128 + N either way. About one in-process sweep
+    # in sixteen ends the second way (IPOPT, inside CasADi, has a SIGINT handler of its own during each solve).
+    assert p.returncode in (EXITS[signum], -signum), rest
     assert "Traceback" not in rest.decode() and lines == [f"jetshape: stopped by {NAMES[signum]}; nothing half written"]
     assert list(tmp_path.iterdir()) == []
 
