@@ -29,7 +29,8 @@ static_assert(sizeof(pc1r_real_t) == sizeof(double), "paper_case1_robust.toml re
 
 struct fw_cxx_linkage_t {
     const jet_edges_t *edges;
-    decltype(&pc1r_resolve_solve) solve;
+    const jet_onboard_model_t_d *resolve_model; /* pc1r_resolve_solve() and the others are macros onto these two */
+    decltype(&jet_onboard_solve_d) solve;
     decltype(&pc1r_rs0_residual) residual;
     decltype(&jet_table_validate) validate;
     decltype(&jet_scheduler_tick) tick;
@@ -45,7 +46,7 @@ struct fw_cxx_linkage_t {
 /* extern: a const object of namespace scope would otherwise have internal linkage and be dropped */
 extern const fw_cxx_linkage_t fw_cxx_linkage;
 const fw_cxx_linkage_t fw_cxx_linkage = {
-    &pc1r_edges,      &pc1r_resolve_solve, &pc1r_rs0_residual, &jet_table_validate,
+    &pc1r_edges,      &pc1r_resolve_model, &jet_onboard_solve_d, &pc1r_rs0_residual, &jet_table_validate,
     &jet_scheduler_tick, &jet_crc32,       &jet_pulse_step,    &jet_auth_equal,
     &jet_newton_solve, &jet_lu_factor,     &jet_resolve_status_name, &fw_tick,
 };
