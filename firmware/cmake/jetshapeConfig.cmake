@@ -43,6 +43,11 @@
 #               only authenticated (v2) images (generate
 #               --require-authentication), as [output] require_authentication
 #               = true in the spec does.
+#   SHRINK_ENVELOPE  for a spec with [onboard]: where the envelope check fails
+#               or its start table would exceed onboard.max_table_bytes,
+#               generate for the largest verified box that fits (generate
+#               --shrink-envelope; the manifest and the build log say so)
+#               instead of failing the build.
 #
 # Which Python runs the generator (cache variable JETSHAPE_PYTHON), first hit:
 #   1. -DJETSHAPE_PYTHON=...
@@ -141,7 +146,7 @@ endforeach()
 
 # ------------------------------------------------------ the build step
 function(jetshape_add_table target)
-  cmake_parse_arguments(PARSE_ARGV 1 J "ALLOW_UNCERTIFIED;REQUIRE_AUTHENTICATION" "SPEC;PREFIX;OUTPUT_DIR" "")
+  cmake_parse_arguments(PARSE_ARGV 1 J "ALLOW_UNCERTIFIED;REQUIRE_AUTHENTICATION;SHRINK_ENVELOPE" "SPEC;PREFIX;OUTPUT_DIR" "")
   if(J_UNPARSED_ARGUMENTS)
     message(FATAL_ERROR "jetshape_add_table: unknown arguments ${J_UNPARSED_ARGUMENTS}")
   endif()
@@ -201,6 +206,9 @@ function(jetshape_add_table target)
   endif()
   if(J_REQUIRE_AUTHENTICATION)
     list(APPEND allow --require-authentication)
+  endif()
+  if(J_SHRINK_ENVELOPE)
+    list(APPEND allow --shrink-envelope)
   endif()
   add_custom_command(
     OUTPUT ${outputs}

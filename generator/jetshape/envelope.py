@@ -14,8 +14,11 @@ answer must be the certified optimum at that point:
      the schedule time-optimal over every switch structure);
   2. the time of every on-board transition (each jet opening or closing)
      must be within TIME_TOL of the certified root's;
-  3. the on-board solve must have reached its answer in at most
-     MAX_NEWTON_ITERATIONS Newton iterations.
+  3. the on-board quantizer must turn it into edges (E_QUANTIZE where the
+     optimum switches twice within one tick fails the point: it would be a
+     flight-time refusal inside the verified envelope);
+  4. the on-board solve must have reached its answer in at most
+     onboard.verify_iterations Newton iterations.
 
 The answer is the root of one of the switch structures of the start table
 (resolve_cells.py): the one the on-board code reports, whose square system
@@ -42,13 +45,12 @@ from pathlib import Path
 
 import numpy as np
 
-from . import resolve_cells, resolve_codegen, resources
+from . import flash, resolve_cells, resolve_codegen, resources
 from .errors import EnvelopeError, NoSolution
 
 TIME_TOL = {"double": 1e-9, "float": 1e-4}  # s: an on-board edge time this close to the ground's agrees
 FAILURES_LISTED = 8  # failing points an error message names one by one
 CELL_CHOICES = (1, 2, 4, 8, 16)  # start-table cells per axis that onboard.cells = 0 tries, fewest first
-MAX_NEWTON_ITERATIONS = 4  # on-board Newton iterations a verified point may take (all sub-steps together)
 SHRINK_ROUNDS = 3  # --shrink-envelope: boxes tried, each checked again with its own start table
 
 
@@ -116,6 +118,9 @@ class Verification:
     structures: int  # switch structures of the start table
     outcomes: tuple[Outcome, ...]  # the check of the verified envelope
     declared_failures: int  # points of the declared envelope's check that failed
+    iterations_allowed: int  # onboard.verify_iterations
+    footprint: flash.Footprint  # the shipped re-solver's data, measured
+    max_table_bytes: int  # onboard.max_table_bytes; 0: no budget
 
     @property
     def shrunk(self) -> bool:
@@ -137,11 +142,13 @@ class Verification:
             "start_cells_per_axis": self.cells,
             "max_time_error_s": float(max(errors)),
             "max_iterations": int(max(iterations)),
-            "iterations_allowed": MAX_NEWTON_ITERATIONS,
+            "iterations_allowed": self.iterations_allowed,
             "mean_iterations": float(np.mean(iterations)),
             "max_solves": int(max(o.solves for o in self.outcomes)),
             "switch_structures": self.structures,
             "structures_answering": len({o.structure for o in self.outcomes}),
+            "max_table_bytes": self.max_table_bytes or None,
+            "flash": self.footprint.as_dict(),
         }
 
 
@@ -181,13 +188,13 @@ SHIM = r"""
 static PREFIX_resolve_work_t jetshape_envelope_work;
 
 /* The generated re-solver, seen from Python: scales in; status, the answer's square-system unknowns,
- * its structure, iterations to it and starts solved out. */
+ * its structure, iterations to it, starts solved and the status of quantizing it out. */
 int32_t jetshape_envelope_solve(const double *freq, double disp, double *z, uint32_t *counts)
 {
     PREFIX_real_t f[UPPER_RESOLVE_N_FLEX];
     PREFIX_resolve_result_t out;
     jet_resolve_status_t st;
-    uint32_t i;
+    uint32_t i, n = 0u;
     for (i = 0u; i < UPPER_RESOLVE_N_FLEX; ++i) {
         f[i] = (PREFIX_real_t)freq[i];
     }
@@ -198,6 +205,8 @@ int32_t jetshape_envelope_solve(const double *freq, double disp, double *z, uint
     counts[0] = out.structure;
     counts[1] = out.iterations;
     counts[2] = out.solves;
+    counts[3] = st != JET_RESOLVE_OK ? (uint32_t)st :
+        (uint32_t)PREFIX_resolve_quantize(out.structure, out.x, &jetshape_envelope_work, jetshape_envelope_work.edge, &n);
     return (int32_t)st;
 }
 
@@ -250,11 +259,17 @@ class OnboardBuild:
 
     def solve(self, point: Point) -> tuple[str, np.ndarray, tuple[int, int, int]]:
         """(status name, z, (structure, iterations, solves)) of the on-board re-solve at the point."""
+        status, z, counts, _ = self.solve_and_quantize(point)
+        return status, z, counts
+
+    def solve_and_quantize(self, point: Point) -> tuple[str, np.ndarray, tuple[int, int, int], str]:
+        """solve()'s answer, and the status of quantizing it into edges as the image builder does."""
         freq = (ctypes.c_double * len(point.freq))(*point.freq)
         z = (ctypes.c_double * self.n_z)()
-        counts = (ctypes.c_uint32 * 3)()
+        counts = (ctypes.c_uint32 * 4)()
         st = self._lib.jetshape_envelope_solve(freq, point.disp, z, counts)
-        return self._lib.jetshape_envelope_status(st).decode(), np.array(z[:]), tuple(int(c) for c in counts)
+        name = self._lib.jetshape_envelope_status
+        return name(st).decode(), np.array(z[:]), tuple(int(c) for c in counts[:3]), name(counts[3]).decode()
 
     def close(self) -> None:
         self._dir.cleanup()
@@ -285,8 +300,10 @@ def ground_text(spec, point: Point, bound) -> str:
     return f"the certified optimum is {sol.tf:.6f} s with {sol.times.size} edges ({sol.structure.source} structure)"
 
 
-def judge(spec, solution, table, point: Point, status: str, z, counts, bound, explain=True) -> Outcome:
-    """One point's outcome: is the on-board answer (status, z, counts) the certified optimum there?
+def judge(spec, solution, table, point: Point, status: str, z, counts, bound, explain=True,
+          quantized="OK") -> Outcome:
+    """One point's outcome: is the on-board answer (status, z, counts) the certified optimum there,
+    and does it quantize (`quantized`: the on-board quantizer's status for it)?
 
     `counts` is (structure, iterations, solves) as the on-board code reports
     them; `table` the start table (resolve_cells.StartTable) it was built with.
@@ -319,9 +336,15 @@ def judge(spec, solution, table, point: Point, status: str, z, counts, bound, ex
     error = float(np.max(np.abs(transition_times(system, x) - transition_times(system, ref.x))))
     if not error <= tol:
         return outcome(error, f"on-board edge times {error:.3g} s from the certified optimum's ({ref.tf:.9f} s)")
-    if iterations > MAX_NEWTON_ITERATIONS:
+    if quantized != "OK":
+        # the optimum itself cannot fly at this tick rate here (two switches in one tick, a valve rule)
+        return outcome(error, f"the certified optimum ({ref.tf:.9f} s, structure {structure}) does not quantize "
+                              f"on board: {quantized} (two switches within one tick or a valve rule broken)")
+    cap = spec.onboard.verify_iterations
+    if iterations > cap:
         return outcome(error, f"on board the certified optimum, but after {iterations} Newton iterations "
-                              f"(at most {MAX_NEWTON_ITERATIONS} verify; a finer start table, onboard.cells, needs fewer)")
+                              f"(at most {cap} verify, onboard.verify_iterations; a finer start table, "
+                              f"onboard.cells, needs fewer)")
     return outcome(error, "")
 
 
@@ -330,17 +353,19 @@ def check(spec, solution, built, bound=None, max_iterations=None) -> list[Outcom
 
     With `max_iterations` (a finer start table is to follow), stops at the
     first point that takes more or fails, unexplained, and returns the
-    outcomes so far.
+    outcomes so far; without, the first FAILURES_LISTED failures are explained.
     """
     files, table = built
     build = OnboardBuild(files, spec.prefix, max(s.n_z for s in table.systems))
     try:
         out = []
         for point in points(spec.onboard, int(spec.sha256[:16], 16)):
-            status, z, counts = build.solve(point)
+            status, z, counts, quantized = build.solve_and_quantize(point)
             if max_iterations is not None and counts[1] > max_iterations:
                 return out
-            out.append(judge(spec, solution, table, point, status, z, counts, bound, max_iterations is None))
+            # a ground solve explains a failure the message lists, not the ones past FAILURES_LISTED
+            explain = max_iterations is None and len(failures(out)) < FAILURES_LISTED
+            out.append(judge(spec, solution, table, point, status, z, counts, bound, explain, quantized))
             if max_iterations is not None and not out[-1].agrees:
                 return out
         return out
@@ -393,23 +418,49 @@ def with_cells(spec, cells: int):
     return dataclasses.replace(spec, onboard=dataclasses.replace(spec.onboard, cells=cells))
 
 
+def cells_text(cells: int) -> str:
+    return f"{cells} cell{'s' if cells != 1 else ''} per axis"
+
+
+def over_budget_text(spec, size, region: str) -> str:
+    o = spec.onboard
+    return (f"onboard.max_table_bytes = {o.max_table_bytes}: the re-solver would need {size.total} bytes "
+            f"(start table {size.start_table} bytes for {cells_text(o.cells)}, "
+            f"{size.starts} starts; {len(size.structures)} switch structures {sum(size.structures)} bytes; "
+            f"shared {size.shared + size.descriptors} bytes; {size.measured_by}) {region}")
+
+
 def checked(spec, solution, render, bound):
-    """(spec with its start-table cells chosen, the check's outcomes).
+    """(spec with its start-table cells chosen, the check's outcomes, its start table, its Footprint,
+    why no finer table was tried: "" or the flash budget).
 
     The spec's onboard.cells, or for 0 the fewest of CELL_CHOICES with which
-    every point agrees within MAX_NEWTON_ITERATIONS Newton iterations (else
-    the most, whose slow points are failures). `render(spec)` gives the re-solver's
-    (files, start table) for a spec.
+    every point agrees within onboard.verify_iterations Newton iterations (else
+    the most, whose slow points are failures). With onboard.max_table_bytes
+    only tables that fit count: where the next finer one would not, the finest
+    that fits is checked at every point, and its failures are the region
+    that drives the size. `render(spec)` gives the re-solver's (files, start
+    table) for a spec.
     """
+    budget = spec.onboard.max_table_bytes
     choices = (spec.onboard.cells,) if spec.onboard.cells else CELL_CHOICES
+    fitted = None  # (spec, built, footprint) of the finest table within the budget so far
     for cells in choices:
         chosen = with_cells(spec, cells)
-        more = MAX_NEWTON_ITERATIONS if cells != choices[-1] else None  # a finer table follows: stop at the first slow point
         built = render(chosen)
+        size = flash.measure(built[0], spec.prefix, len(built[1].systems), built[1].n_starts)
+        if budget and size.total > budget:
+            if fitted is None:
+                raise EnvelopeError(over_budget_text(chosen, size, f"for the envelope {declared(spec.onboard).text()}"))
+            note = over_budget_text(chosen, size, "to try a finer start table")
+            chosen, built, size = fitted
+            return chosen, check(chosen, solution, built, bound), built[1], size, note
+        fitted = chosen, built, size
+        more = spec.onboard.verify_iterations if cells != choices[-1] else None  # a finer table follows: stop at the first slow point
         outcomes = check(chosen, solution, built, bound, more)
         if len(outcomes) == len(points(spec.onboard, 0)) and not failures(outcomes):
             break
-    return chosen, outcomes, len(built[1].systems)
+    return chosen, outcomes, built[1], size, ""
 
 
 def verify(spec, solution, render, shrink: bool, bound=None):
@@ -417,26 +468,29 @@ def verify(spec, solution, render, shrink: bool, bound=None):
 
     EnvelopeError unless the declared envelope verifies or, with `shrink`, a
     verified box holding the nominal design is found (each box tried is
-    checked again with its own start table).
+    checked again with its own start table, within the flash budget).
     """
     o = spec.onboard
     box = declared(o)
-    chosen, outcomes, structures = checked(spec, solution, render, bound)
+    chosen, outcomes, table, size, note = checked(spec, solution, render, bound)
     first = len(failures(outcomes))
     for _ in range(SHRINK_ROUNDS if shrink else 0):
         best = largest_box(declared(chosen.onboard), o.verify_grid, outcomes) if failures(outcomes) else None
         if best is None:
             break
-        chosen, outcomes, structures = checked(with_envelope(spec, best), solution, render, bound)
+        chosen, outcomes, table, size, note = checked(with_envelope(spec, best), solution, render, bound)
     bad = failures(outcomes)
     if bad:
         best = largest_box(declared(chosen.onboard), o.verify_grid, outcomes)
         hint = ("\nno verified box holds the nominal design" if best is None else
                 f"\nthe largest verified box holding the nominal design is {best.text()}"
                 + (" (--shrink-envelope writes it)" if not shrink else ""))
-        raise EnvelopeError(region_text(declared(chosen.onboard), bad, len(outcomes)) + hint)
+        budget = (f"\nthe start table of {cells_text(chosen.onboard.cells)} is the finest within the budget: {note}"
+                  if note else "")
+        raise EnvelopeError(region_text(declared(chosen.onboard), bad, len(outcomes)) + budget + hint)
     return Verification(box, declared(chosen.onboard), o.precision, o.verify_grid, chosen.onboard.cells,
-                        structures, tuple(outcomes), first), chosen
+                        len(table.systems), tuple(outcomes), first, o.verify_iterations, size,
+                        o.max_table_bytes), chosen
 
 
 def with_envelope(spec, box: Box):

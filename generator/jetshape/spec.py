@@ -52,6 +52,9 @@ OPTIONAL_SECTIONS = GENERATION_SECTIONS + ("onboard", "dispersion")
 # Smallest [onboard].tolerance each precision can reach on these residuals (O(1) sums of cosines).
 MIN_TOLERANCE = {"double": 1e-15, "float": 1e-6}
 DEFAULT_TOLERANCE = {"double": 1e-12, "float": 2e-5}
+# onboard.verify_grid = 0: points per axis of the dense envelope check by the envelope's dimension (flexible
+# modes + the move), about 1,700 to 2,400 points in all; key 0 for any higher dimension (docs/resolve.md).
+DENSE_GRID = {2: 41, 3: 13, 0: 7}
 # [maneuver].unit: what final_position is in; degrees are converted to radians.
 UNITS = ("rad", "deg", "m")
 ROTATIONS = ("rad", "deg")
@@ -155,8 +158,10 @@ SCHEMA: dict[str, dict[str, Field]] = {
         "max_iterations": Field("int", "Newton iteration cap per sub-step", default=20, ge=1, le=200),
         "tolerance": Field("float", "max-norm of the dimensionless residual that counts as converged; default 1e-12 (double), 2e-5 (float)", "1", gt=0, le=1e-2),
         "substeps": Field("int", "continuation sub-steps from the start cell's centre to the new parameters, each predicted by the cell's slope (1: Newton at the new parameters from the cell's root moved along its slope)", default=1, ge=1, le=64),
-        "cells": Field("int", "start-table cells per axis of the envelope; 0: the fewest of 1, 2, 4, 8, 16 with which every checked point converges in at most 4 Newton iterations", default=0, ge=0, le=16),
-        "verify_grid": Field("int", "points per axis of the grid on which `generate` verifies the envelope (one axis per flexible mode, one for the move; the default 6 puts no interior point on a corner of the start-table cells, where starts are anchored)", default=6, ge=2, le=65),
+        "cells": Field("int", "start-table cells per axis of the envelope; 0: the fewest of 1, 2, 4, 8, 16 with which every checked point converges in at most onboard.verify_iterations Newton iterations (and the start table fits onboard.max_table_bytes)", default=0, ge=0, le=16),
+        "verify_iterations": Field("int", "Newton iterations (all sub-steps together) a verified point may take on board; at most onboard.max_iterations", default=4, ge=1, le=200),
+        "max_table_bytes": Field("int", "flash budget of the re-solver's data: the start table and every switch structure's compiled CasADi functions, as arm-none-eabi-size measures them (0: no budget)", "bytes", default=0, ge=0, le=100_000_000),
+        "verify_grid": Field("int", "points per axis of the grid on which `generate` verifies the envelope (one axis per flexible mode, one for the move); 0: 41 for one flexible mode, 13 for two, 7 for more (docs/resolve.md)", default=0, ge=0, le=65),
         "verify_random": Field("int", "random points inside the envelope, off the grid, that `generate` verifies as well", default=8, ge=0, le=10000),
     },
     "output": {
@@ -198,6 +203,8 @@ class Onboard:
     cells: int  # start-table cells per axis; 0 until generate chooses them (envelope.py)
     verify_grid: int  # points per axis of the ground check (envelope.py)
     verify_random: int  # random off-grid points of the ground check
+    verify_iterations: int  # Newton iterations a verified point may take on board (envelope.py)
+    max_table_bytes: int  # flash budget of the re-solver's data; 0: none (flash.py)
 
 
 @dataclass(frozen=True)
@@ -608,8 +615,14 @@ def _onboard(o: dict, plant: Plant) -> Onboard:
     tol = float(o.get("tolerance", DEFAULT_TOLERANCE[precision]))
     if tol < MIN_TOLERANCE[precision]:
         raise SpecError("onboard.tolerance", f"must be >= {MIN_TOLERANCE[precision]:g} for precision = {precision!r} (got {tol!r})")
-    return Onboard(freq, disp, precision, o["max_iterations"], tol, o["substeps"], o["cells"], o["verify_grid"],
-                   o["verify_random"])
+    if o["verify_iterations"] > o["max_iterations"]:
+        raise SpecError("onboard.verify_iterations", f"must be <= onboard.max_iterations = {o['max_iterations']} "
+                                                     f"(got {o['verify_iterations']})")
+    grid = o["verify_grid"] or DENSE_GRID.get(plant.n_flex + 1, DENSE_GRID[0])
+    if grid == 1:
+        raise SpecError("onboard.verify_grid", "must be 0 (the dense default) or 2 .. 65 (got 1)")
+    return Onboard(freq, disp, precision, o["max_iterations"], tol, o["substeps"], o["cells"], grid,
+                   o["verify_random"], o["verify_iterations"], o["max_table_bytes"])
 
 
 def _insensitivity(r: dict, plant: Plant):

@@ -29,6 +29,8 @@ def test_onboard_section_parsed_with_defaults():
     assert o.frequency_scale == ((0.8, 1.25),)
     assert o.displacement_scale == (0.5, 2.0)
     assert (o.precision, o.max_iterations, o.tolerance, o.substeps, o.cells) == ("double", 20, 1e-12, 1, 0)
+    # one flexible mode: the dense check's 41 x 41 grid; verified points take at most 4 iterations; no flash budget
+    assert (o.verify_grid, o.verify_iterations, o.max_table_bytes) == (41, 4, 0)
     doc = {**_doc(), "onboard": {"frequency_scale": [0.9, 1.1], "displacement_scale": [1.0, 1.0], "precision": "float"}}
     o = spec.parse(doc).onboard
     assert o.tolerance == spec.DEFAULT_TOLERANCE["float"] and o.substeps == 1 and o.max_iterations == 20
@@ -65,6 +67,13 @@ BAD = [
     ("frequency_scale = [0.8, 1.2]\ndisplacement_scale = [0.5, 2.0]\nprecision = \"float\"\ntolerance = 1e-12", "onboard.tolerance", ">= 1e-06"),
     ("frequency_scale = [0.8, 1.2]\ndisplacement_scale = [0.5, 2.0]\nsubsteps = 100", "onboard.substeps", "<= 64"),
     ("frequency_scale = [0.8, 1.2]\ndisplacement_scale = [0.5, 2.0]\nnewton = 3", "onboard.newton", "unknown key"),
+    ("frequency_scale = [0.8, 1.2]\ndisplacement_scale = [0.5, 2.0]\nmax_iterations = 3\nverify_iterations = 4",
+     "onboard.verify_iterations", "<= onboard.max_iterations = 3"),
+    ("frequency_scale = [0.8, 1.2]\ndisplacement_scale = [0.5, 2.0]\nverify_iterations = 0", "onboard.verify_iterations", ">= 1"),
+    ("frequency_scale = [0.8, 1.2]\ndisplacement_scale = [0.5, 2.0]\nmax_table_bytes = -1", "onboard.max_table_bytes", ">= 0"),
+    ("frequency_scale = [0.8, 1.2]\ndisplacement_scale = [0.5, 2.0]\nmax_table_bytes = 2e4", "onboard.max_table_bytes", "integer"),
+    ("frequency_scale = [0.8, 1.2]\ndisplacement_scale = [0.5, 2.0]\nmax_table_bytes = 200000000", "onboard.max_table_bytes", "<= 1e+08"),
+    ("frequency_scale = [0.8, 1.2]\ndisplacement_scale = [0.5, 2.0]\nverify_grid = 1", "onboard.verify_grid", "2 .. 65"),
 ]
 
 

@@ -23,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-from jetshape import codegen, envelope, resolve_codegen, resolve_system, solve as solve_mod, spec as spec_mod
+from jetshape import codegen, resolve_codegen, resolve_system, solve as solve_mod, spec as spec_mod
 from jetshape.problem import Structure
 
 GRID = {1: (41, 11), 2: (21, 7)}  # (frequency scales, displacements) per case
@@ -135,7 +135,7 @@ def header(spec, system, points, xs, outside, real, prefix) -> str:
         f"#define RS_IMAGE_MAX {P}_RESOLVE_IMAGE_MAX", f"#define RS_TABLE {prefix}_edges",
         f"#define RS_IS_FLOAT {1 if real == 'float' else 0}",
         f"#define RS_TOL {'1e-4' if real == 'float' else '1e-9'}",
-        f"#define RS_MAX_ITERATIONS_VERIFIED {envelope.MAX_NEWTON_ITERATIONS}u",
+        f"#define RS_MAX_ITERATIONS_VERIFIED {spec.onboard.verify_iterations}u",
         f"#define RS_TICK_RATE {spec.timing.tick_rate}u", f"#define RS_TABLE_LIMITS {P}_TABLE_LIMITS",
         f"#define EXP_POINTS {len(points)}u",
         "typedef struct { double freq[RS_N_FLEX]; double disp; double x[RS_N_X];",
