@@ -205,3 +205,44 @@ def test_largest_box_by_hand():
     assert envelope.largest_box(box, 5, off) == envelope.Box(((0.75, 1.25),), (0.5, 1.5))
     none = [_outcome((a[i], a[j]), (i, j), (i, j) != (2, 2)) for i in range(5) for j in range(5)]
     assert envelope.largest_box(box, 5, none) is None
+
+
+COARSE_TICKS = """[timing]
+tick_rate = 2
+min_on_time = 0.0
+min_off_time = 0.0
+open_delay = 0.004
+close_delay = 0.006
+quantization = "nearest"
+max_residual_vibration = 1000
+max_position_error = 1000
+max_velocity_error = 1000
+"""
+
+
+def test_optimum_switching_twice_in_a_tick_is_refused_naming_the_point(tmp_path, capsys):
+    """Paper case 1 at 2 Hz ticks, moves down to 0.1 x: the nominal schedule's pulses (>= 0.71 s) quantize,
+    but small moves shrink a pulse below one tick, where the on-board quantizer refuses (E_QUANTIZE).
+    That is a generation failure naming the point; the ground optimum there, rounded here by the
+    nearest rule, indeed opens and closes one jet in the same tick."""
+    from jetshape import resolve_cells, solve as solve_mod, spec as spec_mod
+
+    text = (EXAMPLES / "paper_case1_robust.toml").read_text()
+    head, rest = text.split("[timing]")
+    text = head + COARSE_TICKS + rest[rest.index("[jets]"):]
+    extra = "displacement_scale = [0.1, 1.0]\ncells = 2\nverify_grid = 9\nverify_random = 0\nverify_iterations = 20\n"
+    spec = tmp_path / "coarse.toml"
+    spec.write_text(_onboard(text, extra))
+    out = tmp_path / "out"
+    assert cli.main(["generate", str(spec), "-o", str(out), "--no-bound"]) == 3
+    err = capsys.readouterr().err
+    m = re.search(r"frequency scale ([\d.]+), displacement scale ([\d.]+): the certified optimum \([\d.]+ s, "
+                  r"structure \d+\) does not quantize on board: E_QUANTIZE", err)
+    assert m, err
+    assert not out.exists()
+    freq, disp = float(m.group(1)), float(m.group(2))
+    sol = solve_mod.solve(resolve_cells.scaled_spec(spec_mod.load(spec), (freq,), disp), bound=False)
+    t = np.asarray(sol.times, dtype=float)
+    u = np.asarray(sol.levels, dtype=float)[:, 0]
+    pulses = [(a, b) for a, b, level in zip(t[:-1], t[1:], u[:-1]) if level != 0]
+    assert any(round(a * 2) == round((b + 0.004 - 0.006) * 2) for a, b in pulses), (t, u)
