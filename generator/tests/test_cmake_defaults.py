@@ -56,3 +56,24 @@ def test_the_mbedtls_adapter_is_not_built_by_all(tmp_path):
                          text=True)
     assert run.returncode == 0, run.stdout + run.stderr
     assert (build / "libjetshape_auth_mbedtls.a").is_file()
+
+
+@pytest.mark.parametrize("option, flag", [("SHRINK_ENVELOPE", True), ("", False)])
+def test_shrink_envelope_reaches_the_generate_command(tmp_path, option, flag):
+    """jetshape_add_table(... SHRINK_ENVELOPE) runs `generate --shrink-envelope`; without it, not."""
+    import sys
+
+    from conftest import EXAMPLES
+
+    if not shutil.which("cmake"):
+        pytest.skip("needs cmake")
+    (tmp_path / "t.c").write_text("int t_unused;\n")
+    (tmp_path / "CMakeLists.txt").write_text(
+        "cmake_minimum_required(VERSION 3.16)\nproject(p C)\nfind_package(jetshape CONFIG REQUIRED)\n"
+        f"add_library(t STATIC t.c)\njetshape_add_table(t SPEC {EXAMPLES / 'paper_case1_robust.toml'} {option})\n")
+    build = tmp_path / "build"
+    _configure(tmp_path, build, "-G", "Unix Makefiles", f"-Djetshape_DIR={FIRMWARE / 'cmake'}",
+               f"-DJETSHAPE_PYTHON={sys.executable}")
+    rules = (build / "CMakeFiles" / "t.dir" / "build.make").read_text()
+    assert "-m jetshape generate" in rules
+    assert ("--shrink-envelope" in rules) == flag

@@ -126,7 +126,10 @@ def test_structures_per_cell_give_the_certified_optimum_on_the_hub_plant(tmp_pat
     the generator by an ODE of the plant and by the LP's least time on a grid."""
     from jetshape import codegen, lpbound, resolve_cells, resolve_system, solve as solve_mod, spec as spec_mod
 
+    import dataclasses
+
     s = spec_mod.load(HUB)
+    s = dataclasses.replace(s, onboard=dataclasses.replace(s.onboard, verify_grid=6))  # not the dense check: the cells
     sol = solve_mod.solve(s)
     optima = resolve_cells.GroundOptima()
     files, verification = codegen.generate(s, sol, optima=optima)
