@@ -24,7 +24,7 @@ def _macro(header: str, name: str) -> int:
 
 
 @needs_arm
-def test_manifest_sizes_are_what_arm_size_reports(tmp_path):
+def test_manifest_sizes_are_what_arm_size_reports(tmp_path, capsys):
     """Two start cells per axis: the start table's bytes are the C's arrays as its header sizes them
     (per start: anchor, root and dz/dp in double, its structure in one byte; per cell a uint16), and
     the structures plus their shared constants are every byte arm-none-eabi-size counts in the CasADi object."""
@@ -33,6 +33,7 @@ def test_manifest_sizes_are_what_arm_size_reports(tmp_path):
     assert cli.main(["generate", str(spec), "-o", str(out), "--no-bound"]) == 0
     v = json.loads((out / "manifest.json").read_text())["onboard_verification"]
     f = v["flash"]
+    assert f"; re-solver data {f['total_bytes']} bytes\n" in capsys.readouterr().err
     h = (out / "pc1r_resolve.h").read_text()
     n_starts, n_p, n_z = (_macro(h, f"PC1R_RESOLVE_{m}") for m in ("N_STARTS", "N_P", "N_Z"))
     cells = _macro(h, "PC1R_RESOLVE_CELLS_TOTAL")
