@@ -249,3 +249,32 @@ def test_optimum_switching_twice_in_a_tick_is_refused_naming_the_point(tmp_path,
     u = np.asarray(sol.levels, dtype=float)[:, 0]
     pulses = [(a, b) for a, b, level in zip(t[:-1], t[1:], u[:-1]) if level != 0]
     assert any(round(a * 2) == round((b + 0.004 - 0.006) * 2) for a, b in pulses), (t, u)
+
+
+@pytest.mark.slow
+def test_hub_dense_grid_refuses_the_optima_that_cannot_fly(tmp_path, capsys):
+    """The hub plant's declared envelope on the dense 41 x 41 grid, with the finest start table (16 cells):
+    it does not verify, and the message names points where the certified optimum breaks a valve rule
+    on board (E_QUANTIZE) and the largest verified box. At the first such point the ground optimum,
+    rounded here to 1 ms ticks by the nearest rule, has a pulse shorter than the 20 ms minimum on-time,
+    or a jet switching twice in a tick: no start table could make it fly."""
+    from jetshape import resolve_cells, solve as solve_mod, spec as spec_mod
+
+    spec = _spec(tmp_path, HUB, "cells = 16\nverify_random = 0\n")
+    out = tmp_path / "out"
+    assert cli.main(["generate", str(spec), "-o", str(out)]) == 3
+    err = capsys.readouterr().err
+    assert "checked points of the envelope" in err and "of 1681 checked points" in err
+    assert "the largest verified box holding the nominal design is" in err
+    assert not out.exists()
+    m = re.search(r"frequency scale ([\d.]+), displacement scale ([\d.]+): the certified optimum \([\d.]+ s, "
+                  r"structure \d+\) does not quantize on board: E_QUANTIZE", err)
+    assert m, err
+    sol = solve_mod.solve(resolve_cells.scaled_spec(spec_mod.load(spec), (float(m.group(1)),), float(m.group(2))))
+    t = np.asarray(sol.times, dtype=float)
+    u = np.asarray(sol.levels, dtype=float)[:, 0]
+    pulses = {side: [(round(a * 1000), round((b + 0.004 - 0.006) * 1000))
+                     for a, b, level in zip(t[:-1], t[1:], u[:-1]) if level == side] for side in (1.0, -1.0)}
+    short_on = any(c - o < 20 for p in pulses.values() for o, c in p)
+    short_off = any(p[i + 1][0] - p[i][1] < 20 for p in pulses.values() for i in range(len(p) - 1))
+    assert short_on or short_off, pulses
