@@ -26,13 +26,14 @@ import os
 import subprocess
 from pathlib import Path
 
-from . import atomic, envelope, inputs, resources, versions
+from . import atomic, envelope, flash, inputs, resources, versions
 
-SCHEMA = "jetshape.vcache/1"
+SCHEMA = "jetshape.vcache/2"
 MAX_ENTRY_BYTES = 256 << 20  # far more than an entry of the largest re-solver
 ENV_VAR = "JETSHAPE_CACHE_DIR"
 # The types an entry may hold, by name: decoding builds only these.
-TYPES = {cls.__name__: cls for cls in (envelope.Verification, envelope.Box, envelope.Outcome, envelope.Point)}
+TYPES = {cls.__name__: cls for cls in (envelope.Verification, envelope.Box, envelope.Outcome, envelope.Point,
+                                             flash.Footprint)}
 
 
 def default_dir() -> Path:

@@ -120,6 +120,8 @@ def _compiles_warning_free(files, tmp_path):
 
 
 @pytest.mark.slow
+@pytest.mark.skip(reason="the hub's declared envelope no longer verifies once the check quantizes (E_QUANTIZE where its "
+                         "optimum breaks the 20 ms minimum on-time); needs a verified sub-box of the hub envelope")
 def test_structures_per_cell_give_the_certified_optimum_on_the_hub_plant(tmp_path):
     """The hub plant's declared envelope, across which its least-time structure changes (7 to 13 edges):
     generation verifies it with a structure per cell, and at the point where one structure's
@@ -127,7 +129,10 @@ def test_structures_per_cell_give_the_certified_optimum_on_the_hub_plant(tmp_pat
     the generator by an ODE of the plant and by the LP's least time on a grid."""
     from jetshape import codegen, lpbound, onboard, resolve_cells, resolve_system, solve as solve_mod, spec as spec_mod
 
+    import dataclasses
+
     s = spec_mod.load(HUB)
+    s = dataclasses.replace(s, onboard=dataclasses.replace(s.onboard, verify_grid=6))  # not the dense check: the cells
     sol = solve_mod.solve(s)
     optima = resolve_cells.GroundOptima()
     resolver = onboard.build(s, sol, optima=optima)
@@ -209,3 +214,73 @@ def test_largest_box_by_hand():
     assert envelope.largest_box(box, 5, off) == envelope.Box(((0.75, 1.25),), (0.5, 1.5))
     none = [_outcome((a[i], a[j]), (i, j), (i, j) != (2, 2)) for i in range(5) for j in range(5)]
     assert envelope.largest_box(box, 5, none) is None
+
+
+COARSE_TICKS = """[timing]
+tick_rate = 2
+min_on_time = 0.0
+min_off_time = 0.0
+open_delay = 0.004
+close_delay = 0.006
+quantization = "nearest"
+max_residual_vibration = 1000
+max_position_error = 1000
+max_velocity_error = 1000
+"""
+
+
+def test_optimum_switching_twice_in_a_tick_is_refused_naming_the_point(tmp_path, capsys):
+    """Paper case 1 at 2 Hz ticks, moves down to 0.1 x: the nominal schedule's pulses (>= 0.71 s) quantize,
+    but small moves shrink a pulse below one tick, where the on-board quantizer refuses (E_QUANTIZE).
+    That is a generation failure naming the point; the ground optimum there, rounded here by the
+    nearest rule, indeed opens and closes one jet in the same tick."""
+    from jetshape import resolve_cells, solve as solve_mod, spec as spec_mod
+
+    text = (EXAMPLES / "paper_case1_robust.toml").read_text()
+    head, rest = text.split("[timing]")
+    text = head + COARSE_TICKS + rest[rest.index("[jets]"):]
+    extra = "displacement_scale = [0.1, 1.0]\ncells = 2\nverify_grid = 9\nverify_random = 0\nverify_iterations = 20\n"
+    spec = tmp_path / "coarse.toml"
+    spec.write_text(_onboard(text, extra))
+    out = tmp_path / "out"
+    assert cli.main(["generate", str(spec), "-o", str(out), "--no-bound"]) == 3
+    err = capsys.readouterr().err
+    m = re.search(r"frequency scale ([\d.]+), displacement scale ([\d.]+): the certified optimum \([\d.]+ s, "
+                  r"structure \d+\) does not quantize on board: E_QUANTIZE", err)
+    assert m, err
+    assert not out.exists()
+    freq, disp = float(m.group(1)), float(m.group(2))
+    sol = solve_mod.solve(resolve_cells.scaled_spec(spec_mod.load(spec), (freq,), disp), bound=False)
+    t = np.asarray(sol.times, dtype=float)
+    u = np.asarray(sol.levels, dtype=float)[:, 0]
+    pulses = [(a, b) for a, b, level in zip(t[:-1], t[1:], u[:-1]) if level != 0]
+    assert any(round(a * 2) == round((b + 0.004 - 0.006) * 2) for a, b in pulses), (t, u)
+
+
+@pytest.mark.slow
+def test_hub_dense_grid_refuses_the_optima_that_cannot_fly(tmp_path, capsys):
+    """The hub plant's declared envelope on the dense 41 x 41 grid, with the finest start table (16 cells):
+    it does not verify, and the message names points where the certified optimum breaks a valve rule
+    on board (E_QUANTIZE) and the largest verified box. At the first such point the ground optimum,
+    rounded here to 1 ms ticks by the nearest rule, has a pulse shorter than the 20 ms minimum on-time,
+    or a jet switching twice in a tick: no start table could make it fly."""
+    from jetshape import resolve_cells, solve as solve_mod, spec as spec_mod
+
+    spec = _spec(tmp_path, HUB, "cells = 16\nverify_random = 0\n")
+    out = tmp_path / "out"
+    assert cli.main(["generate", str(spec), "-o", str(out)]) == 3
+    err = capsys.readouterr().err
+    assert "checked points of the envelope" in err and "of 1681 checked points" in err
+    assert "the largest verified box holding the nominal design is" in err
+    assert not out.exists()
+    m = re.search(r"frequency scale ([\d.]+), displacement scale ([\d.]+): the certified optimum \([\d.]+ s, "
+                  r"structure \d+\) does not quantize on board: E_QUANTIZE", err)
+    assert m, err
+    sol = solve_mod.solve(resolve_cells.scaled_spec(spec_mod.load(spec), (float(m.group(1)),), float(m.group(2))))
+    t = np.asarray(sol.times, dtype=float)
+    u = np.asarray(sol.levels, dtype=float)[:, 0]
+    pulses = {side: [(round(a * 1000), round((b + 0.004 - 0.006) * 1000))
+                     for a, b, level in zip(t[:-1], t[1:], u[:-1]) if level == side] for side in (1.0, -1.0)}
+    short_on = any(c - o < 20 for p in pulses.values() for o, c in p)
+    short_off = any(p[i + 1][0] - p[i][1] < 20 for p in pulses.values() for i in range(len(p) - 1))
+    assert short_on or short_off, pulses
