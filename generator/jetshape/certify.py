@@ -140,8 +140,7 @@ def final_state(a, b, times, levels) -> np.ndarray:
     block = np.zeros((n + m, n + m))
     block[:n, :n] = a
     block[:n, n:] = b
-    for h, u in zip(np.diff(times), levels[:-1]):
-        e = scipy.linalg.expm(block * h)
+    for e, u in zip(_expm_stack(block, np.diff(times)), levels[:-1]):
         z = e[:n, :n] @ z + e[:n, n:] @ u
     return z
 
@@ -169,9 +168,10 @@ def state_scale(plant: Plant, modes, orders, tf: float) -> np.ndarray:
     return scale / abs(plant.rigid_target)
 
 
-def _rows(a, b, t):
-    """sigma(t) = R(t) lambda_0 with R(t) = (exp(-A t) B)^T, shape (n_inputs, n)."""
-    return (scipy.linalg.expm(-a * t) @ b).T
+def _expm_stack(a, factors) -> np.ndarray:
+    """exp(a f) for each f, shape (len(factors), n, n): one scipy call over the stack (scipy computes
+    each slice exactly as alone, without the per-call overhead that dominates for small plants)."""
+    return scipy.linalg.expm(a[None] * np.asarray(factors, dtype=float)[:, None, None])
 
 
 def switching_rows(a, b, start: float, step: float, count: int) -> np.ndarray:
@@ -185,11 +185,11 @@ def switching_rows(a, b, start: float, step: float, count: int) -> np.ndarray:
     """
     n, m = b.shape
     g = max(1, int(np.ceil(np.sqrt(count))))
-    inner = np.array([scipy.linalg.expm(-a * (k * step)) @ b for k in range(g)])  # (g, n, m)
+    inner = _expm_stack(-a, [k * step for k in range(g)]) @ b  # (g, n, m)
     blocks = -(-count // g)
     out = np.empty((blocks, g, m, n))
-    for i in range(blocks):
-        out[i] = (scipy.linalg.expm(-a * (start + i * g * step)) @ inner).transpose(0, 2, 1)
+    for i, e in enumerate(_expm_stack(-a, [start + i * g * step for i in range(blocks)])):
+        out[i] = (e @ inner).transpose(0, 2, 1)
     return out.reshape(-1, m, n)[:count]
 
 
@@ -215,7 +215,10 @@ def certify(plant: Plant, modes, orders, times, levels, bounds) -> Certificate:
     for e in range(1, times.size - 1):
         for k in np.flatnonzero(levels[e] != levels[e - 1]):
             switches.append((times[e], int(k)))
-    zero_rows = np.array([_rows(a, b, t)[k] for t, k in switches]).reshape(-1, n)
+    # R(t_s) = (exp(-A t_s) B)^T at each switch: its row k vanishes on the costate
+    at_switch = _expm_stack(-a, [t for t, _ in switches])
+    switch_rows = [(e @ b).T[k] for e, (_, k) in zip(at_switch, switches)]
+    zero_rows = np.array(switch_rows).reshape(-1, n)
     basis = _null_space(zero_rows, n)
     if basis.shape[1] == 0:
         return _fail(n, 0, "no costate vanishes at every switch")
@@ -238,8 +241,8 @@ def certify(plant: Plant, modes, orders, times, levels, bounds) -> Certificate:
     signed = want * sigma / scale
     resolved = RESOLVED * ROUNDING_EPS * np.finfo(float).eps * (np.abs(rows) @ np.abs(lam0))  # (grid, inputs)
     margin = float(np.min(signed[interior]))
-    switch_res = max((_vanishing(_rows(a, b, t)[k], lam0) for t, k in switches), default=0.0)
-    slopes = [abs(float((-(scipy.linalg.expm(-a * t) @ a @ b).T)[k] @ lam0)) * tf for t, k in switches]
+    switch_res = max((_vanishing(row, lam0) for row in switch_rows), default=0.0)
+    slopes = [abs(float((-(e @ a @ b).T)[k] @ lam0)) * tf for e, (_, k) in zip(at_switch, switches)]
     min_slope = min(slopes, default=np.inf)
     # Within `near` of a switch sigma = slope (t - t_s) is within its resolved rounding of zero:
     # there the slope proves the sign, so that zone must lie inside the interval's switching ends.

@@ -253,7 +253,9 @@ def _manifest_files(out: Path) -> set:
 
 def test_generate_removes_what_an_earlier_run_wrote_and_this_one_does_not(tmp_path, capsys):
     out = tmp_path / "gen"
-    with_onboard = EXAMPLES / "paper_case1_robust.toml"
+    with_onboard = tmp_path / "onboard.toml"  # paper_case1_robust, its envelope checked on a 6 x 6 grid
+    with_onboard.write_text((EXAMPLES / "paper_case1_robust.toml").read_text().replace(
+        "[onboard]\n", "[onboard]\nverify_grid = 6\n"))
     assert run(capsys, "generate", with_onboard, "-o", out)[0] == 0
     first = {p.name for p in out.iterdir()}
     resolve = {n for n in first if "_resolve" in n}

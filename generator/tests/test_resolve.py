@@ -91,19 +91,23 @@ def test_bad_onboard_exits_2_naming_the_key(tmp_path, capsys, onboard, path, all
 
 @pytest.fixture(scope="module")
 def generated(tmp_path_factory):
-    """paper_case1_robust generated twice (double), and once in float."""
+    """paper_case1_robust generated twice (double), and once in float, each checked on a 6 x 6 grid:
+    what these tests read is the C, which the grid's density does not change. Also the double spec."""
     dirs = [tmp_path_factory.mktemp(n) for n in ("a", "b", "f")]
+    envelope = "frequency_scale = [0.8, 1.25]\ndisplacement_scale = [0.5, 2.0]\nverify_grid = 6"
+    double = dirs[0].parent / "double.toml"
+    double.write_text(_with_onboard(SPEC1.read_text(), envelope))
     for d in dirs[:2]:
-        assert cli.main(["generate", str(SPEC1), "-o", str(d)]) == 0
+        assert cli.main(["generate", str(double), "-o", str(d), "--no-cache"]) == 0
     src = dirs[2] / "float.toml"
-    src.write_text(_with_onboard(SPEC1.read_text(), "frequency_scale = [0.8, 1.25]\ndisplacement_scale = [0.5, 2.0]\nprecision = \"float\""))
+    src.write_text(_with_onboard(SPEC1.read_text(), envelope + "\nprecision = \"float\""))
     assert cli.main(["generate", str(src), "-o", str(dirs[2] / "out")]) == 0
-    return dirs[0], dirs[1], dirs[2] / "out"
+    return dirs[0], dirs[1], dirs[2] / "out", double
 
 
 def test_generation_deterministic_and_bannered(generated):
-    a, b, _ = generated
-    s = spec.load(SPEC1)
+    a, b, _, double = generated
+    s = spec.load(double)
     v = versions.banner_fields()
     for name in RESOLVE_FILES:
         assert (a / name).read_bytes() == (b / name).read_bytes(), name
@@ -115,7 +119,7 @@ def test_generation_deterministic_and_bannered(generated):
 
 
 def test_float_code_has_no_double(generated):
-    _, _, f = generated
+    f = generated[2]
     for name in ("pc1r_resolve_casadi.c", "pc1r_resolve.c"):
         text = f.joinpath(name).read_text()
         body = [ln for ln in text.splitlines() if not ln.lstrip().startswith(("/*", "*", "#"))]

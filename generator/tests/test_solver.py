@@ -4,6 +4,7 @@ import json
 
 import numpy as np
 import pytest
+import scipy.linalg
 
 from jetshape import certify, cli, response
 from jetshape import plant as plant_mod
@@ -280,7 +281,7 @@ def test_sampled_switching_function_is_within_its_rounding_bound():
     modes, _ = constrained_modes(spec.plant, spec.orders)
     a, b = certify.augmented_plant(spec.plant, modes, spec.orders)
     tf, count = 49.5, 20000
-    lam = np.random.default_rng(0).standard_normal(a.shape[0]) / np.linalg.norm(certify._rows(a, b, tf), axis=0)
+    lam = np.random.default_rng(0).standard_normal(a.shape[0]) / np.linalg.norm((scipy.linalg.expm(-a * tf) @ b).T, axis=0)
     rows = certify.switching_rows(a, b, 0.0, tf / count, count + 1)
     for j in range(0, count + 1, 1250):
         exact = (_expm_80bit(-a * (j * tf / count)) @ b.astype(np.longdouble)).T @ lam.astype(np.longdouble)

@@ -5,7 +5,7 @@ import shutil
 
 import pytest
 
-from jetshape import cli, envelope, resources, spec as spec_mod, vcache
+from jetshape import cli, envelope, flash, resources, spec as spec_mod, vcache
 
 from conftest import EXAMPLES
 
@@ -27,7 +27,9 @@ def _verification(cells=2, shrunk=False):
     verified = envelope.Box(((0.9, 1.1),), (0.5, 1.0)) if shrunk else declared
     points = (envelope.Point((0.8, 0.5), (0, 0)), envelope.Point((1.0123456789012345, 1.7), None))
     outcomes = tuple(envelope.Outcome(p, "OK", 3, 1, 0, 1.25e-13 * (k + 1), "") for k, p in enumerate(points))
-    return envelope.Verification(declared, verified, "double", 3, cells, 1, outcomes, 4 if shrunk else 0)
+    footprint = flash.Footprint(640, (1200, 96), 300, 200, 4, "arm-none-eabi-gcc -mcpu=cortex-m4 -Os")
+    return envelope.Verification(declared, verified, "double", 3, cells, 1, outcomes, 4 if shrunk else 0, 4,
+                                 footprint, 0 if shrunk else 4096)
 
 
 RESOLVER = {"pc1r_resolve.c": b"/* c */\n", "pc1r_resolve.h": bytes(range(256))}
