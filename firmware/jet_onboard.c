@@ -282,6 +282,10 @@ jet_resolve_status_t JET_REAL_NAME(onboard_solve)(const model_t *model, const je
     }
     jet_onboard_params(model, freq_scale, disp_scale, w.p_target);
     out->cell = cell;
+    if (model->cell_first[cell + 1u] <= model->cell_first[cell]) {
+        /* a cell without starts is malformed model data: no answer, not an empty OK */
+        return jet_onboard_no_answer(model, w.root, JET_RESOLVE_E_SIZE);
+    }
     /*
      * Every start of the cell; each root that keeps its structure is a
      * feasible schedule, and the least t_f among them is the answer (the

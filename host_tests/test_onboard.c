@@ -255,6 +255,23 @@ static void test_bad_inputs_refused_before_any_solve(void)
     TEST_ASSERT_EQUAL_INT(JET_RESOLVE_E_NULL, onboard_solve(&model, &freq, JET_REAL_C(1.5), &work, NULL));
 }
 
+static void test_a_cell_without_starts_is_no_answer(void)
+{
+    /* cell 1 emptied: its points get E_SIZE and a zeroed root, never OK with no unknowns */
+    static const uint16_t empty_cell_1[5] = {0u, 1u, 1u, 4u, 6u};
+    const jet_real_t freq = JET_REAL_C(0.9);
+    model_t bad = model;
+    result_t out;
+    bad.cell_first = empty_cell_1;
+    work.root[0] = JET_REAL_C(7.0);
+    TEST_ASSERT_EQUAL_INT(JET_RESOLVE_E_SIZE, onboard_solve(&bad, &freq, JET_REAL_C(1.9), &work, &out));
+    TEST_ASSERT_EQUAL_UINT32(0u, out.n_x);
+    TEST_ASSERT_EQUAL_UINT32(0u, out.solves);
+    TEST_ASSERT_TRUE(work.root[0] == JET_REAL_C(0.0));
+    /* the other cells are as before */
+    TEST_ASSERT_EQUAL_INT(JET_RESOLVE_OK, onboard_solve(&bad, &freq, JET_REAL_C(1.2), &work, &out));
+}
+
 static void test_nearest_ticks(void)
 {
     int64_t tick[N_TRANSITIONS];
@@ -311,6 +328,7 @@ int main(void)
     RUN_TEST(test_least_time_root_of_the_cell);
     RUN_TEST(test_upper_bounds_belong_to_the_last_cells);
     RUN_TEST(test_bad_inputs_refused_before_any_solve);
+    RUN_TEST(test_a_cell_without_starts_is_no_answer);
     RUN_TEST(test_nearest_ticks);
     RUN_TEST(test_quantized_edges);
     RUN_TEST(test_image_needs_its_arguments);
