@@ -41,7 +41,21 @@ typedef struct {
     uint32_t sign_key_id; /* the key the spacecraft signs its own tables with (re-solve) */
 } jet_auth_t;
 
-/* 1 when a[0 .. len-1] equals b[0 .. len-1], else 0; reads every byte whatever they hold. */
+/**
+ * @brief Compare two MACs in time independent of their content.
+ *
+ * Reads every byte whatever they hold and branches on none, so its running
+ * time says nothing about where (or whether) a forged MAC differs.
+ *
+ * @param[in] a    len bytes; not NULL when len > 0 (not checked).
+ * @param[in] b    len bytes; not NULL when len > 0 (not checked).
+ * @param[in] len  Bytes to compare (JET_AUTH_MAC_LEN for a MAC).
+ * @return 1 when a[0 .. len-1] equals b[0 .. len-1], else 0.
+ * @par Assumptions
+ *     None.
+ * @par ISR and reentrancy
+ *     O(len), no state; reentrant and ISR-safe.
+ */
 int jet_auth_equal(const uint8_t *a, const uint8_t *b, size_t len);
 
 #ifdef __cplusplus

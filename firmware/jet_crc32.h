@@ -24,11 +24,54 @@ extern "C" {
 
 #define JET_CRC32_CHECK 0xCBF43926u /* CRC of the ASCII bytes "123456789" */
 
+/**
+ * @brief The state to start an incremental CRC from.
+ *
+ * @return 0xFFFFFFFF, the initial value.
+ * @par Assumptions
+ *     None.
+ * @par ISR and reentrancy
+ *     O(1), no state; reentrant and ISR-safe.
+ */
 uint32_t jet_crc32_init(void);
-/* Feed `len` bytes at `data` (NULL is allowed only with len 0). */
+
+/**
+ * @brief Feed `len` bytes at `data` into a CRC state.
+ *
+ * @param[in] state  From jet_crc32_init() or a previous update.
+ * @param[in] data   len bytes; NULL allowed only with len 0 (a NULL data feeds nothing).
+ * @param[in] len    Bytes at data.
+ * @return The new state (not yet the CRC: finish with jet_crc32_final()).
+ * @par Assumptions
+ *     None.
+ * @par ISR and reentrancy
+ *     O(len) bit-serial (no table), no state; reentrant. Not for the tick ISR on long buffers.
+ */
 uint32_t jet_crc32_update(uint32_t state, const uint8_t *data, size_t len);
+
+/**
+ * @brief The CRC of everything fed into `state`.
+ *
+ * @param[in] state  From jet_crc32_update() (or jet_crc32_init() for no bytes).
+ * @return The CRC-32/ISO-HDLC value (the final XOR applied).
+ * @par Assumptions
+ *     None.
+ * @par ISR and reentrancy
+ *     O(1), no state; reentrant and ISR-safe.
+ */
 uint32_t jet_crc32_final(uint32_t state);
-/* One-shot CRC of `len` bytes at `data`. */
+
+/**
+ * @brief One-shot CRC of `len` bytes at `data`.
+ *
+ * @param[in] data  len bytes; NULL allowed only with len 0.
+ * @param[in] len   Bytes at data.
+ * @return The CRC-32/ISO-HDLC of the bytes (jet_crc32("123456789", 9) == JET_CRC32_CHECK).
+ * @par Assumptions
+ *     None.
+ * @par ISR and reentrancy
+ *     O(len), no state; reentrant. Not for the tick ISR on long buffers.
+ */
 uint32_t jet_crc32(const uint8_t *data, size_t len);
 
 #ifdef __cplusplus

@@ -38,14 +38,37 @@ typedef struct {
     uint32_t min_off;
 } jet_pulse_t;
 
-/* All jets closed, nothing seen yet. jet_count above 32 is taken as 32. */
+/**
+ * @brief Start a pass over a schedule: all jets closed, nothing seen yet.
+ *
+ * @param[out] p          The pass's state (caller-allocated); not NULL (not checked).
+ * @param[in]  jet_count  Jets 0 .. jet_count-1 are checked; above 32 is taken as 32.
+ * @param[in]  min_on     Shortest pulse of one jet, ticks.
+ * @param[in]  min_off    Shortest gap between two pulses of one jet, ticks.
+ * @par Assumptions
+ *     None.
+ * @par ISR and reentrancy
+ *     O(32), no shared state; reentrant for distinct p.
+ */
 void jet_pulse_init(jet_pulse_t *p, uint32_t jet_count, uint32_t min_on, uint32_t min_off);
 
-/*
- * The edge (tick, mask), ticks strictly increasing from call to call: the
- * first rule it breaks for the lowest such jet (every closing is checked
- * before any opening), else JET_PULSE_OK, and then it is in force.
- * `*jet` (may be NULL) receives the jet at fault.
+/**
+ * @brief Check the next edge (tick, mask) against the minimum on/off rule; in force when it passes.
+ *
+ * Gives the first rule it breaks for the lowest such jet (every closing is
+ * checked before any opening); a refused edge is not taken into the state.
+ *
+ * @param[in,out] p     From jet_pulse_init(); not NULL (not checked).
+ * @param[in]     tick  The edge's tick; strictly increasing from call to call.
+ * @param[in]     mask  Jets open from this tick on.
+ * @param[out]    jet   Receives the jet at fault on an error; NULL allowed.
+ * @retval JET_PULSE_OK         the edge keeps the rule and is in force.
+ * @retval JET_PULSE_E_MIN_ON   it closes a jet opened fewer than min_on ticks before.
+ * @retval JET_PULSE_E_MIN_OFF  it reopens a jet closed fewer than min_off ticks before.
+ * @par Assumptions
+ *     jet_pulse_init(p, ...) was called; ticks increase (not checked).
+ * @par ISR and reentrancy
+ *     O(jet_count) <= 32 per edge, no shared state; reentrant for distinct p.
  */
 jet_pulse_status_t jet_pulse_step(jet_pulse_t *p, uint32_t tick, uint32_t mask, uint32_t *jet);
 

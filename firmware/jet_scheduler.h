@@ -105,32 +105,207 @@ typedef struct {
     jet_sched_state_t state;
 } jet_scheduler_t;
 
-/* IDLE, nothing loaded, mask 0. */
+/**
+ * @brief Set a scheduler up: IDLE, nothing loaded, mask 0.
+ *
+ * @param[out] s  The scheduler (caller-allocated); NULL gives JET_SCHED_E_NULL.
+ * @retval JET_SCHED_OK      s is IDLE with nothing loaded.
+ * @retval JET_SCHED_E_NULL  s is NULL.
+ * @par Assumptions
+ *     None: this is the first call on a scheduler. It forgets a loaded schedule and any grant.
+ * @par ISR and reentrancy
+ *     O(1), no loop. Writes *s: not while another context (e.g. the tick ISR) uses s.
+ */
 jet_sched_status_t jet_scheduler_init(jet_scheduler_t *s);
-/* Only when not RUNNING; validates structure (see JET_SCHED_E_BAD_EDGES).
- * State becomes IDLE, mask 0, missed 0; on failure nothing stays loaded. */
+
+/**
+ * @brief Load a schedule the caller owns (no grant).
+ *
+ * Only when not RUNNING; validates structure (see JET_SCHED_E_BAD_EDGES).
+ * State becomes IDLE, mask 0, missed 0; on failure nothing stays loaded.
+ * Do not load a table store's edges this way: jet_table_activate does.
+ *
+ * @param[in,out] s      The scheduler; NULL gives JET_SCHED_E_NULL.
+ * @param[in]     edges  The schedule (ticks since the start); edges.edge NULL only with count 0
+ *                       (which is refused as empty). Not copied: kept alive and unchanged while loaded.
+ * @retval JET_SCHED_OK           loaded, IDLE.
+ * @retval JET_SCHED_E_NULL       s is NULL, or edges.edge is NULL with a count above 0.
+ * @retval JET_SCHED_E_BAD_EDGES  empty, ticks not strictly increasing, last tick above
+ *                                JET_SCHED_MAX_TICK or last mask not 0; nothing loaded.
+ * @retval JET_SCHED_E_BUSY       s is RUNNING: refused, and the maneuver is aborted (jets closed).
+ * @par Assumptions
+ *     jet_scheduler_init(s) was called.
+ * @par ISR and reentrancy
+ *     O(edges.count) validation: call from a task, not the tick ISR. Writes *s: not while another
+ *     context uses s.
+ */
 jet_sched_status_t jet_scheduler_load(jet_scheduler_t *s, jet_edges_t edges);
-/* As jet_scheduler_load, and the schedule is granted by the word at `grant`
- * (its current value): for the table store. */
+
+/**
+ * @brief Load a schedule granted by a store's grant word (for the table store).
+ *
+ * As jet_scheduler_load, and the schedule is granted by the word at `grant`
+ * (its current value is remembered): only jet_scheduler_start_granted() with
+ * that word starts it, and a change of the word revokes it.
+ *
+ * @param[in,out] s      The scheduler; NULL gives JET_SCHED_E_NULL.
+ * @param[in]     edges  As for jet_scheduler_load.
+ * @param[in]     grant  The grant word; must outlive the load. NULL: no grant (as jet_scheduler_load).
+ * @retval JET_SCHED_OK           loaded, IDLE, granted.
+ * @retval JET_SCHED_E_NULL       s is NULL, or edges.edge is NULL with a count above 0.
+ * @retval JET_SCHED_E_BAD_EDGES  the schedule fails validation (as jet_scheduler_load); nothing loaded.
+ * @retval JET_SCHED_E_BUSY       s is RUNNING: refused, and the maneuver is aborted (jets closed).
+ * @par Assumptions
+ *     jet_scheduler_init(s) was called. Firmware calls the table store, which calls this.
+ * @par ISR and reentrancy
+ *     As jet_scheduler_load: O(edges.count), not from the tick ISR, not concurrently on one s.
+ */
 jet_sched_status_t jet_scheduler_load_granted(jet_scheduler_t *s, jet_edges_t edges,
                                               const uint32_t *grant);
-/* Start the loaded schedule at absolute tick `now` (from IDLE, DONE or
- * ABORTED); a granted schedule gives JET_SCHED_E_NOT_GRANTED. */
+
+/**
+ * @brief Start the loaded (ungranted) schedule at absolute tick `now`.
+ *
+ * From IDLE, DONE or ABORTED (from DONE or ABORTED it replays from the first
+ * edge); resets the missed count. Fires nothing itself: the first edge takes
+ * effect at the first jet_scheduler_tick() at or after `now`.
+ *
+ * @param[in,out] s    The scheduler; NULL gives JET_SCHED_E_NULL.
+ * @param[in]     now  Absolute tick (free-running 32-bit counter, wraps) the maneuver starts at.
+ * @retval JET_SCHED_OK            RUNNING from `now`.
+ * @retval JET_SCHED_E_NULL        s is NULL.
+ * @retval JET_SCHED_E_BUSY        s is RUNNING: refused, and the maneuver is aborted (jets closed).
+ * @retval JET_SCHED_E_NOT_LOADED  no valid schedule is loaded (mask 0).
+ * @retval JET_SCHED_E_NOT_GRANTED the schedule is a store's (granted): start it with
+ *                                 jet_table_start (mask 0).
+ * @par Assumptions
+ *     A schedule was loaded with jet_scheduler_load().
+ * @par ISR and reentrancy
+ *     O(1), no loop; may be called from an ISR, but not concurrently with another call on s.
+ */
 jet_sched_status_t jet_scheduler_start(jet_scheduler_t *s, uint32_t now);
-/* Start a schedule granted by `grant` and not revoked since: for the table store. */
+
+/**
+ * @brief Start a schedule granted by `grant` and not revoked since (for the table store).
+ *
+ * @param[in,out] s      The scheduler; NULL gives JET_SCHED_E_NULL.
+ * @param[in]     now    Absolute tick the maneuver starts at.
+ * @param[in]     grant  The grant word the schedule was loaded with; NULL gives JET_SCHED_E_NULL.
+ * @retval JET_SCHED_OK            RUNNING from `now`.
+ * @retval JET_SCHED_E_NULL        s or grant is NULL.
+ * @retval JET_SCHED_E_BUSY        s is RUNNING: refused, and the maneuver is aborted (jets closed).
+ * @retval JET_SCHED_E_NOT_LOADED  no valid schedule is loaded (mask 0).
+ * @retval JET_SCHED_E_NOT_GRANTED the schedule was not loaded with this word, or the word has
+ *                                 changed since (revoked; mask 0).
+ * @par Assumptions
+ *     Loaded with jet_scheduler_load_granted(s, edges, grant). Firmware calls jet_table_start.
+ * @par ISR and reentrancy
+ *     O(1), no loop; not concurrently with another call on s.
+ */
 jet_sched_status_t jet_scheduler_start_granted(jet_scheduler_t *s, uint32_t now,
                                                const uint32_t *grant);
-/* Close all jets and forget the schedule: RUNNING becomes ABORTED, other
- * states stay; nothing can be started until a new load. */
+
+/**
+ * @brief Close all jets and forget the schedule.
+ *
+ * RUNNING becomes ABORTED, other states stay; nothing can be started until a
+ * new load. Does nothing with a NULL s.
+ *
+ * @param[in,out] s  The scheduler; NULL allowed (no effect).
+ * @par Assumptions
+ *     None.
+ * @par ISR and reentrancy
+ *     O(1), no loop; ISR-safe, but not concurrently with another call on s.
+ */
 void jet_scheduler_unload(jet_scheduler_t *s);
-/* Advance to `now`; returns the jet mask in force (0 unless RUNNING). */
+
+/**
+ * @brief Advance to `now` and say which jets must be open.
+ *
+ * Applies every edge due at `now` (the elapsed time is (now - start) mod
+ * 2^32; a `now` from before the start or before the edge in force changes
+ * nothing); edges passed over without being in force are counted in
+ * jet_scheduler_missed(). Reaching the last edge ends the maneuver (DONE).
+ * A revoked granted schedule is aborted here (jets closed).
+ *
+ * @param[in,out] s    The scheduler; NULL allowed (returns 0).
+ * @param[in]     now  Absolute tick of the free-running counter (or the timer-compare value).
+ * @return The jet mask in force at `now` (bit j set: jet j open); 0 unless RUNNING.
+ * @par Assumptions
+ *     While RUNNING, called at least once every 2^30 ticks (JET_SCHED_LATE_SLACK).
+ * @par ISR and reentrancy
+ *     ISR-safe: yes, integers only, no blocking; amortized O(1) (each edge is passed once per
+ *     maneuver), one call at most O(edges left). Not reentrant for one s: call it from one
+ *     context (the tick or compare ISR) and keep other calls on s out of that ISR's way.
+ */
 uint32_t jet_scheduler_tick(jet_scheduler_t *s, uint32_t now);
-/* Absolute tick (start + edge tick, mod 2^32) of the next edge to fire; only while RUNNING. */
+
+/**
+ * @brief Absolute tick of the next edge to fire (for timer-compare driving).
+ *
+ * @param[in]  s   The scheduler; NULL gives JET_SCHED_E_NULL.
+ * @param[out] at  start + the next edge's tick, mod 2^32; written only on JET_SCHED_OK.
+ * @retval JET_SCHED_OK            *at holds the next edge's tick.
+ * @retval JET_SCHED_E_NULL        s or at is NULL.
+ * @retval JET_SCHED_E_NOT_RUNNING s is not RUNNING.
+ * @retval JET_SCHED_E_NOT_GRANTED the running schedule's grant was revoked (the next tick aborts it).
+ * @par Assumptions
+ *     s was started. If `at` is not in the future, call jet_scheduler_tick(s, at) at once.
+ * @par ISR and reentrancy
+ *     O(1), read-only; ISR-safe.
+ */
 jet_sched_status_t jet_scheduler_next_edge(const jet_scheduler_t *s, uint32_t *at);
-/* Close all jets at once; state becomes ABORTED (no-op when not RUNNING except mask 0). */
+
+/**
+ * @brief Close all jets at once.
+ *
+ * RUNNING becomes ABORTED; in any other state only the mask is set to 0.
+ *
+ * @param[in,out] s  The scheduler; NULL allowed (no effect).
+ * @par Assumptions
+ *     None.
+ * @par ISR and reentrancy
+ *     O(1), no loop; ISR-safe (e.g. from a fault handler), but not concurrently with another
+ *     call on s.
+ */
 void jet_scheduler_abort(jet_scheduler_t *s);
+
+/**
+ * @brief The scheduler's state.
+ *
+ * @param[in] s  The scheduler; NULL allowed (JET_SCHED_IDLE).
+ * @return IDLE, RUNNING, DONE or ABORTED.
+ * @par Assumptions
+ *     jet_scheduler_init(s) was called.
+ * @par ISR and reentrancy
+ *     O(1), read-only; ISR-safe.
+ */
 jet_sched_state_t jet_scheduler_state(const jet_scheduler_t *s);
+
+/**
+ * @brief The jet mask in force after the last call.
+ *
+ * @param[in] s  The scheduler; NULL allowed (0).
+ * @return Bit j set: jet j open; 0 unless RUNNING.
+ * @par Assumptions
+ *     jet_scheduler_init(s) was called.
+ * @par ISR and reentrancy
+ *     O(1), read-only; ISR-safe.
+ */
 uint32_t jet_scheduler_mask(const jet_scheduler_t *s);
+
+/**
+ * @brief Edges passed over without ever being in force, this maneuver.
+ *
+ * Reset by jet_scheduler_start() and by a load.
+ *
+ * @param[in] s  The scheduler; NULL allowed (0).
+ * @return The count of missed edges.
+ * @par Assumptions
+ *     jet_scheduler_init(s) was called.
+ * @par ISR and reentrancy
+ *     O(1), read-only; ISR-safe.
+ */
 uint32_t jet_scheduler_missed(const jet_scheduler_t *s);
 
 #ifdef __cplusplus
