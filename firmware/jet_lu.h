@@ -31,16 +31,40 @@ extern "C" {
 #define JET_LU_PIVOT_EPS 1e-13
 #endif
 
-/*
- * Factor a = P L U in place (L unit lower, below the diagonal; U on and
- * above it); pivot[k] is the row swapped with row k at step k. Returns OK,
- * E_SINGULAR (a pivot <= JET_LU_PIVOT_EPS times the largest entry, or an
- * entry that is not finite), E_NULL or E_SIZE (n outside 1 ..
- * JET_RESOLVE_MAX_N). On failure a is scratch.
+/**
+ * @brief Factor a = P L U in place, with partial pivoting.
+ *
+ * L is unit lower, below the diagonal; U on and above it; pivot[k] is the
+ * row swapped with row k at step k. On failure a is scratch.
+ *
+ * @param[in,out] a      n x n, column-major a[i + n * j]; replaced by the factors. NULL gives
+ *                       JET_RESOLVE_E_NULL.
+ * @param[out]    pivot  n row indices; NULL gives JET_RESOLVE_E_NULL.
+ * @param[in]     n      Order, 1 .. JET_RESOLVE_MAX_N.
+ * @retval JET_RESOLVE_OK          a and pivot hold the factors.
+ * @retval JET_RESOLVE_E_NULL      a or pivot is NULL.
+ * @retval JET_RESOLVE_E_SIZE      n is 0 or above JET_RESOLVE_MAX_N.
+ * @retval JET_RESOLVE_E_SINGULAR  a pivot <= JET_LU_PIVOT_EPS times the largest entry, or an entry
+ *                                 that is not finite.
+ * @par Assumptions
+ *     The precision is the including file's (jet_real.h).
+ * @par ISR and reentrancy
+ *     O(n^3) floating point, no shared state: reentrant for distinct arrays; never in an ISR.
  */
 jet_resolve_status_t jet_lu_factor(jet_real_t *a, uint32_t *pivot, uint32_t n);
 
-/* Solve A x = b with the factors of jet_lu_factor; b is overwritten by x. */
+/**
+ * @brief Solve A x = b with the factors of jet_lu_factor; b is overwritten by x.
+ *
+ * @param[in]     a      The factors from jet_lu_factor; not NULL (not checked).
+ * @param[in]     pivot  Its pivots; not NULL (not checked).
+ * @param[in]     n      The order given to jet_lu_factor.
+ * @param[in,out] b      n values: the right-hand side in, x out; not NULL (not checked).
+ * @par Assumptions
+ *     jet_lu_factor(a, pivot, n) returned JET_RESOLVE_OK; nothing is checked here.
+ * @par ISR and reentrancy
+ *     O(n^2) floating point, no shared state: reentrant for distinct arrays; never in an ISR.
+ */
 void jet_lu_solve(const jet_real_t *a, const uint32_t *pivot, uint32_t n, jet_real_t *b);
 
 #ifdef __cplusplus

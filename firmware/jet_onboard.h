@@ -79,7 +79,7 @@ typedef struct {
  */
 #define JET_ONBOARD_DECLARE(R, S) \
 /* CasADi's generated function: (arg, res, iw, w, mem); the re-solver passes no work arrays. */                        \
-typedef int (*jet_onboard_function_t_##S)(const R **arg, R **res, int32_t *iw, R *w, int mem);                        \
+typedef int (*jet_onboard_function_t_##S)(const R **arg, R **res, int32_t *iw, R *w, int mem);                         \
 /* One switch structure: its square system's CasADi functions, sizes, and its transitions. */                          \
 typedef struct {                                                                                                       \
     jet_onboard_function_t_##S residual;          /* F(z, p) */                                                        \
@@ -138,45 +138,155 @@ typedef struct {                                                                
     uint32_t cell;             /* the start-table cell the scales fall in */                                           \
     jet_table_status_t table_status; /* when E_TABLE: why the image was refused */                                     \
 } jet_onboard_result_t_##S;                                                                                            \
-/*                                                                                                                     \
- * New switch times for frequency scales freq_scale[i] (omega_i = scale *                                              \
- * nominal omega_i, every flexible mode) and displacement scale disp_scale                                             \
- * (rigid target = scale * nominal target). Refuses inputs that are not                                                \
- * finite (E_NOT_FINITE) or outside the envelope (E_ENVELOPE) before any                                               \
- * work. Every start of the cell is solved; the least t_f among the roots                                              \
- * that keep their structure is the answer; when none does, the status of                                              \
- * the cell's first start.                                                                                             \
+/**                                                                                                                    \
+ * @brief New switch times for new flexible frequencies and a new rigid move (family: _d double, _f float).            \
+ *                                                                                                                     \
+ * omega_i = freq_scale[i] * nominal omega_i (every flexible mode), rigid                                              \
+ * target = disp_scale * nominal target. Every start of the inputs' cell is                                            \
+ * solved; the least t_f among the roots that keep their structure is the                                              \
+ * answer. On failure the workspace's root (out->x) is zeros.                                                          \
+ *                                                                                                                     \
+ * @param[in]  model       The spec's generated model (<prefix>_resolve_model); NULL gives E_NULL.                     \
+ * @param[in]  freq_scale  model->n_flex frequency scales (dimensionless); NULL gives E_NULL.                          \
+ * @param[in]  disp_scale  Displacement scale (dimensionless).                                                         \
+ * @param[out] work        The caller's workspace (<prefix>_resolve_work_t), scratch; NULL gives                       \
+ *                         JET_RESOLVE_E_NULL.                                                                         \
+ * @param[out] out         The answer: x (into work), structure, n_x, iteration counts, residual,                      \
+ *                         cell; NULL gives JET_RESOLVE_E_NULL.                                                        \
+ * @retval JET_RESOLVE_OK            out->x holds out->n_x switch times (s) of out->structure.                         \
+ * @retval JET_RESOLVE_E_NULL        model, freq_scale, work or out is NULL.                                           \
+ * @retval JET_RESOLVE_E_NOT_FINITE  a scale is NaN or infinite (before any work).                                     \
+ * @retval JET_RESOLVE_E_ENVELOPE    a scale is outside the spec's [onboard] envelope (before any work).               \
+ * @retval JET_RESOLVE_E_ITERATIONS, JET_RESOLVE_E_NO_DESCENT, JET_RESOLVE_E_SINGULAR,                                 \
+ *         JET_RESOLVE_E_DIVERGED, JET_RESOLVE_E_ORDERING, JET_RESOLVE_E_SIZE                                          \
+ *         no start's root keeps its structure: the status of the cell's first start (Newton's,                        \
+ *         E_ORDERING when its root leaves its structure, E_SIZE for a model sized out of bounds).                     \
+ * @par Assumptions                                                                                                    \
+ *     model is the generated one and work its <prefix>_resolve_work_t; every cell has a start (a                      \
+ *     cell without one would give OK with out->n_x = 0). out->x is valid until work is used again.                    \
+ * @par ISR and reentrancy                                                                                             \
+ *     Floating point, bounded (max_starts x substeps x max_iterations Newton steps; a case-2                          \
+ *     re-solve is ~0.5 M instructions in double): never in an ISR. Reentrant for distinct work                        \
+ *     and out (model is const).                                                                                       \
  */                                                                                                                    \
 jet_resolve_status_t jet_onboard_solve_##S(const jet_onboard_model_t_##S *model,                                       \
                                                      const R *freq_scale, R disp_scale,                                \
                                                      void *work, jet_onboard_result_t_##S *out);                       \
-/* Commanded tick of each of the *count transitions of x under `structure` (nearest rule,                              \
- * docs/quantization.md): tick holds the model's most transitions; E_SIZE for a structure                              \
- * index of n_structures or more, E_QUANTIZE for a time out of the scheduler's range. */                               \
+/**                                                                                                                    \
+ * @brief Commanded tick of each transition of x under `structure` (nearest rule, docs/quantization.md).               \
+ *                                                                                                                     \
+ * @param[in]  model      The spec's generated model; NULL gives JET_RESOLVE_E_NULL.                                   \
+ * @param[in]  structure  Switch structure index, below model->n_structures.                                           \
+ * @param[in]  x          The structure's n_x switch times, s (e.g. out->x of the solve); NULL gives                   \
+ *                        JET_RESOLVE_E_NULL.                                                                          \
+ * @param[out] tick       Room for the model's most transitions (int64_t ticks); NULL gives E_NULL.                    \
+ * @param[out] count      Ticks written (the structure's transitions); 0 on failure. NULL gives                        \
+ *                        JET_RESOLVE_E_NULL.                                                                          \
+ * @retval JET_RESOLVE_OK          *count ticks at tick.                                                               \
+ * @retval JET_RESOLVE_E_NULL      model, x, tick or count is NULL.                                                    \
+ * @retval JET_RESOLVE_E_SIZE      structure is n_structures or more.                                                  \
+ * @retval JET_RESOLVE_E_QUANTIZE  a time is not finite or out of the scheduler's range.                               \
+ * @par Assumptions                                                                                                    \
+ *     None beyond a generated model.                                                                                  \
+ * @par ISR and reentrancy                                                                                             \
+ *     Floating point, O(transitions^2): not in an ISR. No shared state: reentrant.                                    \
+ */                                                                                                                    \
 jet_resolve_status_t jet_onboard_ticks_##S(const jet_onboard_model_t_##S *model, uint32_t structure,                   \
                                                      const R *x, int64_t *tick, uint32_t *count);                      \
-/* Edges of x under `structure`: ticks, then the valve rules (jet_resolve_build_edges); edge                           \
- * holds the model's most transitions + 1. */                                                                          \
+/**                                                                                                                    \
+ * @brief Scheduler edges of x under `structure`: ticks, then the valve rules (jet_resolve_build_edges).               \
+ *                                                                                                                     \
+ * @param[in]     model      The spec's generated model; NULL gives JET_RESOLVE_E_NULL.                                \
+ * @param[in]     structure  Switch structure index, below model->n_structures.                                        \
+ * @param[in]     x          The structure's n_x switch times, s; NULL gives JET_RESOLVE_E_NULL.                       \
+ * @param[in,out] work       The workspace (its tick and tr arrays are scratch); NULL gives E_NULL.                    \
+ * @param[out]    edge       Room for the model's most transitions + 1 edges; NULL gives E_NULL.                       \
+ * @param[out]    count      Edges written; 0 on failure. NULL gives JET_RESOLVE_E_NULL.                               \
+ * @retval JET_RESOLVE_OK          *count edges at edge form a valid schedule.                                         \
+ * @retval JET_RESOLVE_E_NULL      model, x, work, edge or count is NULL.                                              \
+ * @retval JET_RESOLVE_E_SIZE      structure is n_structures or more.                                                  \
+ * @retval JET_RESOLVE_E_QUANTIZE  a time out of range, or the ticks break a valve rule.                               \
+ * @par Assumptions                                                                                                    \
+ *     x may point into work (out->x of the solve): only work's tick and tr arrays are written.                        \
+ * @par ISR and reentrancy                                                                                             \
+ *     Floating point: not in an ISR. Reentrant for distinct work and edge.                                            \
+ */                                                                                                                    \
 jet_resolve_status_t jet_onboard_quantize_##S(const jet_onboard_model_t_##S *model, uint32_t structure,                \
                                                         const R *x, void *work, jet_edge_t *edge,                      \
                                                         uint32_t *count);                                              \
-/*                                                                                                                     \
- * Solve, quantize, encode (info's tick_rate_hz and duration_ticks are set                                             \
- * here) and validate against `limits` above `version_floor`: *image_len bytes                                         \
- * of a valid image (format v1, unauthenticated) on OK. E_TABLE (with                                                  \
- * out->table_status) if it fails.                                                                                     \
+/**                                                                                                                    \
+ * @brief Solve, quantize, encode and validate: a valid v1 image for the new inputs.                                   \
+ *                                                                                                                     \
+ * info's tick_rate_hz and duration_ticks are set here; the image is                                                   \
+ * validated against `limits` above `version_floor` (format v1,                                                        \
+ * unauthenticated: limits that require authentication refuse it).                                                     \
+ *                                                                                                                     \
+ * @param[in]  model          The spec's generated model; NULL gives JET_RESOLVE_E_NULL.                               \
+ * @param[in]  freq_scale     As for the solve.                                                                        \
+ * @param[in]  disp_scale     As for the solve.                                                                        \
+ * @param[in]  info           Ids and version of the table; NULL gives JET_RESOLVE_E_NULL.                             \
+ * @param[in]  limits         The on-board limits to validate against; NULL gives E_NULL.                              \
+ * @param[in]  version_floor  The image's version must exceed it.                                                      \
+ * @param[out] work           The workspace, scratch; NULL gives JET_RESOLVE_E_NULL.                                   \
+ * @param[out] image          cap bytes for the image; NULL gives JET_RESOLVE_E_NULL.                                  \
+ * @param[in]  cap            Bytes at image.                                                                          \
+ * @param[out] image_len      Image bytes on OK; 0 on a failure after the NULL checks. NULL gives                      \
+ *                            JET_RESOLVE_E_NULL.                                                                      \
+ * @param[out] out            As for the solve, and table_status on E_TABLE; NULL gives E_NULL.                        \
+ * @retval JET_RESOLVE_OK        *image_len bytes of a valid image at image.                                           \
+ * @retval JET_RESOLVE_E_NULL    a pointer argument is NULL.                                                           \
+ * @retval JET_RESOLVE_E_NOT_FINITE  a scale is NaN or infinite (before any work).                                     \
+ * @retval JET_RESOLVE_E_ENVELOPE    a scale is outside the spec's [onboard] envelope (before any work).               \
+ * @retval JET_RESOLVE_E_ITERATIONS, JET_RESOLVE_E_NO_DESCENT, JET_RESOLVE_E_SINGULAR,                                 \
+ *         JET_RESOLVE_E_DIVERGED, JET_RESOLVE_E_ORDERING, JET_RESOLVE_E_SIZE                                          \
+ *         no start's root keeps its structure: the status of the cell's first start (Newton's,                        \
+ *         E_ORDERING when its root leaves its structure, E_SIZE for a model sized out of bounds).                     \
+ * @retval JET_RESOLVE_E_QUANTIZE  the ticks break a valve rule.                                                       \
+ * @retval JET_RESOLVE_E_TABLE   encoding (E_BUFFER) or validation refused the image:                                  \
+ *                               out->table_status says why.                                                           \
+ * @par Assumptions                                                                                                    \
+ *     As the solve. Nothing is staged: pass the image to jet_table_stage, or use the stage call.                      \
+ * @par ISR and reentrancy                                                                                             \
+ *     As the solve: never in an ISR; reentrant for distinct work, image and out.                                      \
  */                                                                                                                    \
 jet_resolve_status_t jet_onboard_image_##S(const jet_onboard_model_t_##S *model,                                       \
                                                      const R *freq_scale, R disp_scale,                                \
                                                      const jet_table_info_t *info, const jet_table_limits_t *limits,   \
                                                      uint32_t version_floor, void *work, uint8_t *image, size_t cap,   \
                                                      size_t *image_len, jet_onboard_result_t_##S *out);                \
-/*                                                                                                                     \
- * Solve, quantize, encode, then jet_table_stage() (every rule, with the                                               \
- * store's limits, floor and key); into a store whose limits require                                                   \
- * authentication the image is first signed with the store's auth hook and                                             \
- * its sign_key_id. E_TABLE (with out->table_status) if encoding, signing or                                           \
- * staging fails; the active table is unchanged.                                                                       \
+/**                                                                                                                    \
+ * @brief Solve, quantize, encode, (sign), then jet_table_stage(): the new table staged in a store.                    \
+ *                                                                                                                     \
+ * Staging applies every rule, with the store's limits, floor and key; into a                                          \
+ * store whose limits require authentication the image is first signed with                                            \
+ * the store's auth hook and its sign_key_id. The active table is unchanged                                            \
+ * in every case: activate the staged one with jet_table_activate.                                                     \
+ *                                                                                                                     \
+ * @param[in]     model       The spec's generated model; NULL gives JET_RESOLVE_E_NULL.                               \
+ * @param[in,out] store       The table store; NULL gives JET_RESOLVE_E_NULL.                                          \
+ * @param[in]     freq_scale  As for the solve.                                                                        \
+ * @param[in]     disp_scale  As for the solve.                                                                        \
+ * @param[in]     info        Ids and version of the table; NULL gives JET_RESOLVE_E_NULL.                             \
+ * @param[out]    work        The workspace, scratch; NULL gives JET_RESOLVE_E_NULL.                                   \
+ * @param[out]    image       cap bytes for the image (signed: 32 more); NULL gives E_NULL.                            \
+ * @param[in]     cap         Bytes at image.                                                                          \
+ * @param[out]    image_len   Image bytes on OK; 0 on a failure after the NULL checks. NULL gives                      \
+ *                            JET_RESOLVE_E_NULL.                                                                      \
+ * @param[out]    out         As for the solve, and table_status on E_TABLE; NULL gives E_NULL.                        \
+ * @retval JET_RESOLVE_OK        staged.                                                                               \
+ * @retval JET_RESOLVE_E_NULL    a pointer argument is NULL.                                                           \
+ * @retval JET_RESOLVE_E_NOT_FINITE  a scale is NaN or infinite (before any work).                                     \
+ * @retval JET_RESOLVE_E_ENVELOPE    a scale is outside the spec's [onboard] envelope (before any work).               \
+ * @retval JET_RESOLVE_E_ITERATIONS, JET_RESOLVE_E_NO_DESCENT, JET_RESOLVE_E_SINGULAR,                                 \
+ *         JET_RESOLVE_E_DIVERGED, JET_RESOLVE_E_ORDERING, JET_RESOLVE_E_SIZE                                          \
+ *         no start's root keeps its structure: the status of the cell's first start (Newton's,                        \
+ *         E_ORDERING when its root leaves its structure, E_SIZE for a model sized out of bounds).                     \
+ * @retval JET_RESOLVE_E_QUANTIZE  the ticks break a valve rule.                                                       \
+ * @retval JET_RESOLVE_E_TABLE   encoding, signing or staging failed: out->table_status says why.                      \
+ * @par Assumptions                                                                                                    \
+ *     As the solve; store set up (jet_table_store_init* or _recover).                                                 \
+ * @par ISR and reentrancy                                                                                             \
+ *     As the solve, and not reentrant for one store: never in an ISR.                                                 \
  */                                                                                                                    \
 jet_resolve_status_t jet_onboard_stage_##S(const jet_onboard_model_t_##S *model,                                       \
                                                      jet_table_store_t *store, const R *freq_scale,                    \

@@ -56,16 +56,46 @@ typedef struct {
     uint8_t opens;
 } jet_resolve_transition_t;
 
-/* "OK", "E_ENVELOPE", ...; "E_UNKNOWN" outside the enum. */
+/**
+ * @brief The name of a re-solver status without its "JET_RESOLVE_" prefix.
+ *
+ * @param[in] status  Any value; one outside the enum is allowed.
+ * @return "OK", "E_ENVELOPE", ...; "E_UNKNOWN" outside the enum. A static string.
+ * @par Assumptions
+ *     None.
+ * @par ISR and reentrancy
+ *     O(1), no state; reentrant and ISR-safe.
+ */
 const char *jet_resolve_status_name(jet_resolve_status_t status);
 
-/*
- * Edges from `n` transitions (n <= JET_RESOLVE_MAX_TRANSITIONS): every tick
- * in 0 .. JET_SCHED_MAX_TICK (2^30 - 1), each side's transitions strictly
- * increasing in tick and alternating open, close, pulses at least min_on ticks, gaps at least
- * min_off ticks, the first edge at tick 0, the last closing every jet.
- * Sorts `tr` in place (by tick, stable). Returns E_QUANTIZE when a rule
- * fails, E_NULL for NULL pointers; writes *count edges (<= cap) on success.
+/**
+ * @brief Scheduler edges from commanded transitions, with the valve rules checked.
+ *
+ * Rules: 1 <= n <= JET_RESOLVE_MAX_TRANSITIONS; every tick in 0 ..
+ * JET_SCHED_MAX_TICK (2^30 - 1); each side's transitions strictly
+ * increasing in tick and alternating open, close, ending closed; pulses at
+ * least min_on ticks, gaps at least min_off ticks; the first edge at tick
+ * 0, the last closing every jet. Transitions of one tick make one edge.
+ * Sorts `tr` in place (by tick, stable). Integers only.
+ *
+ * @param[in,out] tr             n transitions (tick, side 0 positive / 1 negative, opens); sorted
+ *                               in place. NULL gives JET_RESOLVE_E_NULL.
+ * @param[in]     n              Transitions at tr.
+ * @param[in]     positive_mask  Jets opened by side 0.
+ * @param[in]     negative_mask  Jets opened by side 1.
+ * @param[in]     min_on         Shortest pulse of one jet, ticks.
+ * @param[in]     min_off        Shortest gap between two pulses of one jet, ticks.
+ * @param[out]    edge           cap edges of room; NULL gives JET_RESOLVE_E_NULL.
+ * @param[in]     cap            Edges of room at edge (n + 1 always suffices).
+ * @param[out]    count          Edges written; 0 on failure. NULL gives JET_RESOLVE_E_NULL.
+ * @retval JET_RESOLVE_OK          *count edges at edge form a valid schedule.
+ * @retval JET_RESOLVE_E_NULL      tr, edge or count is NULL.
+ * @retval JET_RESOLVE_E_QUANTIZE  a rule above fails, or more edges than cap.
+ * @par Assumptions
+ *     None.
+ * @par ISR and reentrancy
+ *     O(n^2) sort plus O(32 n), n <= 64, no shared state: reentrant for distinct buffers. Not for
+ *     the tick ISR.
  */
 jet_resolve_status_t jet_resolve_build_edges(jet_resolve_transition_t *tr, uint32_t n,
                                              uint32_t positive_mask, uint32_t negative_mask,
