@@ -144,7 +144,8 @@ typedef struct {                                                                
  * omega_i = freq_scale[i] * nominal omega_i (every flexible mode), rigid                                              \
  * target = disp_scale * nominal target. Every start of the inputs' cell is                                            \
  * solved; the least t_f among the roots that keep their structure is the                                              \
- * answer. On failure the workspace's root (out->x) is zeros.                                                          \
+ * answer. On a failure other than E_NULL the workspace's root (out->x) is                                             \
+ * zeros.                                                                                                              \
  *                                                                                                                     \
  * @param[in]  model       The spec's generated model (<prefix>_resolve_model); NULL gives E_NULL.                     \
  * @param[in]  freq_scale  model->n_flex frequency scales (dimensionless); NULL gives E_NULL.                          \
