@@ -161,10 +161,11 @@ typedef struct {                                                                
  * @retval JET_RESOLVE_E_ITERATIONS, JET_RESOLVE_E_NO_DESCENT, JET_RESOLVE_E_SINGULAR,                                 \
  *         JET_RESOLVE_E_DIVERGED, JET_RESOLVE_E_ORDERING, JET_RESOLVE_E_SIZE                                          \
  *         no start's root keeps its structure: the status of the cell's first start (Newton's,                        \
- *         E_ORDERING when its root leaves its structure, E_SIZE for a model sized out of bounds).                     \
+ *         E_ORDERING when its root leaves its structure, E_SIZE for a model sized out of bounds                       \
+ *         or a cell without starts).                                                                                  \
  * @par Assumptions                                                                                                    \
- *     model is the generated one and work its <prefix>_resolve_work_t; every cell has a start (a                      \
- *     cell without one would give OK with out->n_x = 0). out->x is valid until work is used again.                    \
+ *     model is the generated one and work its <prefix>_resolve_work_t. out->x is valid until work                     \
+ *     is used again.                                                                                                  \
  * @par ISR and reentrancy                                                                                             \
  *     Floating point, bounded (max_starts x substeps x max_iterations Newton steps; a case-2                          \
  *     re-solve is ~0.5 M instructions in double): never in an ISR. Reentrant for distinct work                        \
@@ -241,7 +242,8 @@ jet_resolve_status_t jet_onboard_quantize_##S(const jet_onboard_model_t_##S *mod
  * @retval JET_RESOLVE_E_ITERATIONS, JET_RESOLVE_E_NO_DESCENT, JET_RESOLVE_E_SINGULAR,                                 \
  *         JET_RESOLVE_E_DIVERGED, JET_RESOLVE_E_ORDERING, JET_RESOLVE_E_SIZE                                          \
  *         no start's root keeps its structure: the status of the cell's first start (Newton's,                        \
- *         E_ORDERING when its root leaves its structure, E_SIZE for a model sized out of bounds).                     \
+ *         E_ORDERING when its root leaves its structure, E_SIZE for a model sized out of bounds                       \
+ *         or a cell without starts).                                                                                  \
  * @retval JET_RESOLVE_E_QUANTIZE  the ticks break a valve rule.                                                       \
  * @retval JET_RESOLVE_E_TABLE   encoding (E_BUFFER) or validation refused the image:                                  \
  *                               out->table_status says why.                                                           \
@@ -281,7 +283,8 @@ jet_resolve_status_t jet_onboard_image_##S(const jet_onboard_model_t_##S *model,
  * @retval JET_RESOLVE_E_ITERATIONS, JET_RESOLVE_E_NO_DESCENT, JET_RESOLVE_E_SINGULAR,                                 \
  *         JET_RESOLVE_E_DIVERGED, JET_RESOLVE_E_ORDERING, JET_RESOLVE_E_SIZE                                          \
  *         no start's root keeps its structure: the status of the cell's first start (Newton's,                        \
- *         E_ORDERING when its root leaves its structure, E_SIZE for a model sized out of bounds).                     \
+ *         E_ORDERING when its root leaves its structure, E_SIZE for a model sized out of bounds                       \
+ *         or a cell without starts).                                                                                  \
  * @retval JET_RESOLVE_E_QUANTIZE  the ticks break a valve rule.                                                       \
  * @retval JET_RESOLVE_E_TABLE   encoding, signing or staging failed: out->table_status says why.                      \
  * @par Assumptions                                                                                                    \
