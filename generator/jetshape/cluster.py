@@ -82,6 +82,12 @@ class Engine:
             # noise on the user's terminal, such as the heartbeat tracebacks of a cluster stopped by a signal.
             self._cluster = LocalCluster(n_workers=self.workers or os.cpu_count() or 1, threads_per_worker=1,
                                          processes=True, dashboard_address=":0", silence_logs=logging.CRITICAL)
+            # The scheduler, in this process, hooks a diagnosis into every garbage collection; a SIGINT
+            # landing in that hook is printed as an ignored exception with its traceback (the signal
+            # itself is not lost: signals.py raises it again). It only times collections: off.
+            from distributed.gc import disable_gc_diagnosis
+
+            disable_gc_diagnosis(force=True)
             self._client = Client(self._cluster)
         else:
             _probe(self.scheduler)

@@ -184,3 +184,16 @@ def test_a_refused_or_impossible_port_is_a_fast_clear_error_not_a_spec_error(tmp
     assert "spec error" not in err and err.count("\n") == 1
     assert seconds < 15  # the spec is read and checked, no 20 s wait for a port that refused at once
     assert list(tmp_path.iterdir()) == []
+
+
+def test_the_local_cluster_leaves_no_hook_on_garbage_collection():
+    """The scheduler of a LocalCluster runs in this process and hooks a diagnosis into every garbage
+    collection; a SIGINT landing in that hook printed an ignored exception's traceback (seen once, in
+    the signalled local-cluster montecarlo of test_interrupts). The engine takes the hook off."""
+    import gc
+
+    def hooks():
+        return [cb for cb in gc.callbacks if "distributed" in getattr(cb, "__module__", "")]
+
+    with Engine(None, workers=1):
+        assert not hooks()
