@@ -45,7 +45,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import flash, progress, resolve_cells, resolve_codegen, resources
+from . import codegen, flash, progress, resolve_cells, resolve_codegen, resources
 from .errors import EnvelopeError, NoSolution
 
 TIME_TOL = {"double": 1e-9, "float": 1e-4}  # s: an on-board edge time this close to the ground's agrees
@@ -181,42 +181,6 @@ def scaled_spec(spec, point: Point):
 # ------------------------------------------------------- the on-board code
 
 
-SHIM = r"""
-#include <stdint.h>
-#include "PREFIX_resolve.h"
-
-static PREFIX_resolve_work_t jetshape_envelope_work;
-
-/* The generated re-solver, seen from Python: scales in; status, the answer's square-system unknowns,
- * its structure, iterations to it, starts solved and the status of quantizing it out. */
-int32_t jetshape_envelope_solve(const double *freq, double disp, double *z, uint32_t *counts)
-{
-    PREFIX_real_t f[UPPER_RESOLVE_N_FLEX];
-    PREFIX_resolve_result_t out;
-    jet_resolve_status_t st;
-    uint32_t i, n = 0u;
-    for (i = 0u; i < UPPER_RESOLVE_N_FLEX; ++i) {
-        f[i] = (PREFIX_real_t)freq[i];
-    }
-    st = PREFIX_resolve_solve(f, (PREFIX_real_t)disp, &jetshape_envelope_work, &out);
-    for (i = 0u; i < UPPER_RESOLVE_N_Z; ++i) {
-        z[i] = (double)jetshape_envelope_work.root[i];
-    }
-    counts[0] = out.structure;
-    counts[1] = out.iterations;
-    counts[2] = out.solves;
-    counts[3] = st != JET_RESOLVE_OK ? (uint32_t)st :
-        (uint32_t)PREFIX_resolve_quantize(out.structure, out.x, &jetshape_envelope_work, jetshape_envelope_work.edge, &n);
-    return (int32_t)st;
-}
-
-const char *jetshape_envelope_status(int32_t st)
-{
-    return jet_resolve_status_name((jet_resolve_status_t)st);
-}
-"""
-
-
 def compiler() -> str:
     cc = os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc") or shutil.which("clang")
     if not cc:
@@ -240,7 +204,7 @@ class OnboardBuild:
             if name.endswith((".c", ".h")):
                 (d / name).write_bytes(data)
         shim = d / "envelope_shim.c"
-        shim.write_text(SHIM.replace("PREFIX", prefix).replace("UPPER", prefix.upper()))
+        shim.write_text(codegen.environment().get_template("envelope_shim.c.j2").render(prefix=prefix, PREFIX=prefix.upper()))
         runtime = resources.runtime_dir()
         sources = [d / f"{prefix}_resolve.c", d / f"{prefix}_resolve_casadi.c", shim,
                    *sorted(runtime.glob("jet_*.c"))]
