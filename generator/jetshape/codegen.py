@@ -13,6 +13,7 @@ removed.
 from __future__ import annotations
 
 import hashlib
+import html
 import json
 from pathlib import Path
 
@@ -56,14 +57,32 @@ def file_names(prefix: str) -> dict[str, str]:
     return {"table.c.j2": f"{prefix}_table.c", "table.h.j2": f"{prefix}_table.h", "config.h.j2": f"{prefix}_config.h"}
 
 
+class _Escaped(str):
+    """Text already escaped for HTML: Jinja's autoescape passes what has __html__ through."""
+
+    def __html__(self) -> str:
+        return self
+
+
+@jinja2.pass_eval_context
+def _html_escape(eval_ctx, value):
+    # HTML pages escape as html.escape does (&#x27; for a quote, where markupsafe writes &#39;).
+    if eval_ctx.autoescape and not hasattr(value, "__html__"):
+        return _Escaped(html.escape(str(value)))
+    return value
+
+
 def environment() -> jinja2.Environment:
+    """The one environment every generated text comes from: C sources and headers, the envelope
+    check's shim and the report's page (templates/*.html.j2, autoescaped)."""
     env = jinja2.Environment(
         loader=jinja2.FileSystemLoader(str(resources.templates_dir())),
         undefined=jinja2.StrictUndefined,
         keep_trailing_newline=True,
         trim_blocks=True,
         lstrip_blocks=True,
-        autoescape=False,
+        autoescape=lambda name: name is not None and name.endswith(".html.j2"),
+        finalize=_html_escape,
     )
     # Every generated header that uses the runtime checks its version (_runtime_check.h.j2).
     env.globals["runtime_version"] = resources.runtime_version()

@@ -33,7 +33,6 @@ the marker) and must not hold the spec (outputs.check_folder).
 from __future__ import annotations
 
 import dataclasses
-import html
 import math
 import sys
 from dataclasses import dataclass
@@ -41,7 +40,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import outputs, response, shapers, units
+from . import codegen, outputs, response, shapers, units
 from . import spec as spec_mod
 from .quantize import Figures, Schedule, quantize
 from .response import physical_state, state_at
@@ -375,16 +374,15 @@ def _cert_text(c: Candidate) -> str:
     return "certified time-optimal" if c.certified else "NOT certified"
 
 
-def _figures_row(label: str, f: Figures) -> str:
-    cells = [label, f"{math.sqrt(sum(v * v for v in f.vibration)):.3e}", f"{f.band_rms:.3e}", f"{f.band_max:.3e}",
-             f"{f.position_error:+.3e}", f"{f.velocity_error:+.3e}"]
-    return "<tr>" + "".join(f"<td>{html.escape(x)}</td>" for x in cells) + "</tr>"
+def _figures_row(label: str, f: Figures) -> list[str]:
+    return [label, f"{math.sqrt(sum(v * v for v in f.vibration)):.3e}", f"{f.band_rms:.3e}", f"{f.band_max:.3e}",
+            f"{f.position_error:+.3e}", f"{f.velocity_error:+.3e}"]
 
 
-def quantized_html(q: Quantized) -> str:
-    e = html.escape
+def quantized_context(q: Quantized) -> dict:
+    """The quantized-schedule section's text (templates/report_sections.html.j2, `quantized`)."""
     if q.schedule is None:
-        return f"<h2>Quantized schedule</h2>\n<p>No continuous-against-quantized figure: {e(q.reason)}.</p>"
+        return {"reason": q.reason}
     s = q.schedule
     lo, hi = s.timing.band
     head = ["input", "residual at ω0 √ΣA²/|D|", f"band RMS over [{lo:g}, {hi:g}]", "band max",
@@ -393,22 +391,16 @@ def quantized_html(q: Quantized) -> str:
     if s.policy != "nearest":
         rows.append(_figures_row("nearest rounding", s.nearest))
     rows.append(_figures_row(f"quantized, {s.policy} (after)", s.after))
-    return f"""<h2>Quantized schedule</h2>
-<p>The spec's solution at {s.tick_rate} Hz, valve delays {1e3 * s.timing.open_delay:g} ms (open) and
-{1e3 * s.timing.close_delay:g} ms (close), {e(s.policy)} rounding: {len(s.ticks)} edges over
-{s.duration_ticks} ticks ({s.duration_ticks / s.tick_rate:.3f} s of commands). Figures as in
-<code>quantize.Figures</code>, every one relative to the move |D| (docs/quantization.md).</p>
-<table><tr>{''.join(f'<th>{e(h)}</th>' for h in head)}</tr>
-{chr(10).join(rows)}
-</table>"""
+    return {"reason": None, "tick_rate": s.tick_rate, "open_ms": f"{1e3 * s.timing.open_delay:g}",
+            "close_ms": f"{1e3 * s.timing.close_delay:g}", "policy": s.policy, "edges": len(s.ticks),
+            "ticks": s.duration_ticks, "seconds": f"{s.duration_ticks / s.tick_rate:.3f}", "head": head, "rows": rows}
 
 
-def least_time_html(solution) -> str:
-    """The shipped t_f beside the paper's structure and the independent LP bound."""
-    e = html.escape
+def least_time_context(solution) -> dict:
+    """The shipped t_f beside the paper's structure and the independent LP bound (section `least_time`)."""
     st, b = solution.structure, solution.bound
     if solution.insensitivity is not None:
-        return insensitive_html(solution)
+        return insensitive_context(solution)
     rows = [("shipped", f"{solution.tf:.6f}", f"{st.edges - 2} switches, "
              + ("the paper's structure" if st.source == "paper" else "the structure the LP bound shows"),
              "certified time-optimal" if solution.certificate.certified else "NOT certified")]
@@ -419,12 +411,7 @@ def least_time_html(solution) -> str:
         rows.append(("LP bound", f"{b.tf:.6f}", f"least time of piecewise-constant inputs on {b.pieces} pieces"
                      f" ({b.lp_solves} LPs): an upper bound on the least time",
                      "t_f within it" if b.within else "t_f ABOVE IT"))
-    body = "\n".join("<tr>" + "".join(f"<td>{e(x)}</td>" for x in r) + "</tr>" for r in rows)
-    return f"""<h2>Least time</h2>
-<table><tr><th></th><th>t_f (s)</th><th>what</th><th>verdict</th></tr>
-{body}
-</table>
-{"<p>The LP bound was off (solver.bound = false) and not needed.</p>" if b is None else ""}"""
+    return {"insensitive": False, "rows": rows, "bound": b is not None}
 
 
 def _robustness_text(spec) -> str:
@@ -434,9 +421,8 @@ def _robustness_text(spec) -> str:
     return f"specified insensitivity: vibration ≤ {spec.max_vibration:g} on {bands}"
 
 
-def insensitive_html(solution) -> str:
+def insensitive_context(solution) -> dict:
     """The SI table's t_f, the band asked for and achieved, and what its certificate says."""
-    e = html.escape
     si, b, c = solution.insensitivity, solution.bound, solution.certificate
     asked = ", ".join(f"[{lo:.4f}, {hi:.4f}]" for lo, hi in (si.band[i] for i in solution.modes))
     got = ", ".join(f"[{lo:.4f}, {hi:.4f}]" for lo, hi in si.achieved)
@@ -447,33 +433,30 @@ def insensitive_html(solution) -> str:
             ("LP bound", f"{b.tf:.6f}", f"least time of grid inputs on {b.pieces} pieces meeting the move and the band"
              f" at its {si.samples} samples ({b.lp_solves} LPs): an upper bound on the sampled problem's least time",
              "t_f within it" if b.within else "t_f ABOVE IT")]
-    body = "\n".join("<tr>" + "".join(f"<td>{e(x)}</td>" for x in r) + "</tr>" for r in rows)
-    return f"""<h2>Least time with specified insensitivity</h2>
-<table><tr><th></th><th>t_f (s)</th><th>what</th><th>verdict</th></tr>
-{body}
-</table>
-<p>{e(c.reason)}. The certificate is a KKT point of the problem at the band samples and the LP bound,
-not a proof of global optimality (docs/design.md "Specified insensitivity").</p>"""
+    return {"insensitive": True, "rows": rows, "reason": c.reason}
+
+
+def plant_context(info) -> dict:
+    """Every mode's frequency, damping and gain as jetshape computed them, and the move in the spec's unit."""
+    rows = [(f"mode {i + 1}", f"{m.omega:.6g}", f"{units.hertz(m.omega):.6g}", f"{m.zeta:.3g}",
+             " ".join(f"{g:+.6g}" for g in m.gain), "yes" if m.constrained else "no (not excited)")
+            for i, m in enumerate(info.modes)]
+    return {"move": ", ".join(f"{n} {v:.6g}" for n, v in zip(info.names, info.final_position)), "unit": info.unit,
+            "source": info.source, "rigid_gain": " ".join(f"{g:+.6g}" for g in info.rigid_gain), "rows": rows}
+
+
+def _sections():
+    return codegen.environment().get_template("report_sections.html.j2").module
 
 
 def plant_html(info) -> str:
-    """Every mode's frequency, damping and gain as jetshape computed them, and the move in the spec's unit."""
-    e = html.escape
-    move = ", ".join(f"{n} {v:.6g}" for n, v in zip(info.names, info.final_position))
-    rows = "\n".join(f"<tr><td>mode {i + 1}</td><td>{m.omega:.6g}</td><td>{units.hertz(m.omega):.6g}</td>"
-                     f"<td>{m.zeta:.3g}</td><td>{e(' '.join(f'{g:+.6g}' for g in m.gain))}</td>"
-                     f"<td>{'yes' if m.constrained else 'no (not excited)'}</td></tr>" for i, m in enumerate(info.modes))
-    return f"""<h2>Plant</h2>
-<p>Move: {e(move)} ({e(info.unit)}), rest to rest. Modal form {e(info.source)}; rigid-mode gain per input
-{e(' '.join(f'{g:+.6g}' for g in info.rigid_gain))}.</p>
-<table><tr><th></th><th>ω (rad/s)</th><th>f (Hz)</th><th>ζ</th><th>gain per input</th><th>constrained</th></tr>
-{rows}
-</table>"""
+    """The page's plant section alone."""
+    return str(_sections().plant(plant_context(info)))
 
 
 def index_html(spec, cands: list[Candidate], figures: list[tuple[str, str]], q: Quantized | None = None,
                warnings: tuple[str, ...] = (), solution=None) -> str:
-    e = html.escape
+    """The page (templates/report.html.j2): every number formatted here, the markup and escaping there."""
     physical = spec.plant.shapes is not None
     head = ["input", "t_f (s)", "control-on time (s)", "switches", "5 % width in ω/ω0 [low, high]"]
     if physical:
@@ -481,45 +464,19 @@ def index_html(spec, cands: list[Candidate], figures: list[tuple[str, str]], q: 
     head.append("certificate")
     rows = []
     for c in cands:
-        cells = [e(c.label), f"{c.tf:.4f}", f"{c.control_on_time:.4f}", str(c.switch_count),
-                 "reference (100 %)" if c.key == "rigid" else e(_band_text(c.band))]
+        cells = [c.label, f"{c.tf:.4f}", f"{c.control_on_time:.4f}", str(c.switch_count),
+                 "reference (100 %)" if c.key == "rigid" else _band_text(c.band)]
         if physical:
             cells.append("—" if c.key == "rigid" or c.band.width == 0 else f"[{c.band.low ** 2:.4f}, {c.band.high ** 2:.4f}]")
-        cells.append(e(_cert_text(c)))
-        rows.append("<tr>" + "".join(f"<td>{x}</td>" for x in cells) + "</tr>")
-    figs = "\n".join(f'<figure><img src="{e(f)}" alt="{e(cap)}"><figcaption>{e(cap)}</figcaption></figure>' for f, cap in figures)
-    return f"""<!DOCTYPE html>
-<html lang="en"><head><meta charset="utf-8"><title>jetshape report: {e(spec.source)}</title>
-<style>
-body {{ font-family: sans-serif; max-width: 980px; margin: 2em auto; color: #222; }}
-table {{ border-collapse: collapse; font-size: 0.9em; }}
-td, th {{ border: 1px solid #bbb; padding: 0.3em 0.6em; text-align: right; }}
-td:first-child {{ text-align: left; }}
-figure {{ margin: 1.5em 0; }} img {{ max-width: 100%; }}
-code {{ font-size: 0.9em; }}
-.warn {{ border: 3px solid #c00; background: #fee; padding: 0.6em; font-weight: bold; }}
-</style></head><body>
-<h1>jetshape report</h1>
-{''.join(f'<p class="warn">WARNING: {e(w)}</p>' for w in warnings)}
-<p>Spec <code>{e(spec.source)}</code> (SHA-256 of the normalised spec <code>{e(spec.sha256)}</code>),
-{e(spec.actuator)} actuator, {e(_robustness_text(spec))}.</p>
-{least_time_html(solution) if solution is not None else ""}
-{plant_html(solution.plant) if solution is not None and solution.plant is not None else ""}
-<h2>Summary</h2>
-<table><tr>{''.join(f'<th>{e(h)}</th>' for h in head)}</tr>
-{chr(10).join(rows)}
-</table>
-<p>Residual vibration ratio: at frequency ratio r (every flexible frequency times r), the residual
-amplitude an input leaves in a mode divided by the amplitude the unshaped rigid bang-bang leaves in that
-mode at the same r, worst excited mode. The 5 % width is the length of the interval of r around 1 on
-which that ratio stays at or under 5 %. Control-on time is ∫|u| dt summed over the inputs (for shaped
-inputs with fractional levels, the open time an equivalent pulse-width modulation needs).
-See <code>docs/report.md</code>.</p>
-{quantized_html(q) if q is not None else ""}
-<h2>Figures</h2>
-{figs}
-</body></html>
-"""
+        cells.append(_cert_text(c))
+        rows.append(cells)
+    has_plant = solution is not None and solution.plant is not None
+    return codegen.environment().get_template("report.html.j2").render(
+        source=spec.source, sha256=spec.sha256, actuator=spec.actuator, robustness=_robustness_text(spec),
+        warnings=warnings, head=head, rows=rows, figures=figures,
+        least_time=least_time_context(solution) if solution is not None else None,
+        plant=plant_context(solution.plant) if has_plant else None,
+        quantized=quantized_context(q) if q is not None else None)
 
 
 # ------------------------------------------------------------------- build

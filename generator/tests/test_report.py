@@ -248,3 +248,15 @@ def test_damped_report_has_a_damped_ei_baseline(tmp_path):
     out = tmp_path / "d"
     assert cli.main(["report", str(EXAMPLES / "paper_case1_robust_damped.toml"), "-o", str(out)]) == 0
     assert "bang-bang + EI (5 %)" in (out / "index.html").read_text()
+
+
+def test_the_page_escapes_text_as_html_escape_does_and_the_c_templates_do_not():
+    from jetshape import codegen
+
+    env = codegen.environment()
+    reason = "no <timing> & \"jets\" in 'x'"
+    section = str(env.get_template("report_sections.html.j2").module.quantized({"reason": reason}))
+    assert section == ("<h2>Quantized schedule</h2>\n<p>No continuous-against-quantized figure: "
+                       "no &lt;timing&gt; &amp; &quot;jets&quot; in &#x27;x&#x27;.</p>")
+    shim = env.get_template("envelope_shim.c.j2").render(prefix="pc1r", PREFIX="PC1R")
+    assert "&jetshape_envelope_work, &out);" in shim and "pc1r_real_t f[PC1R_RESOLVE_N_FLEX];" in shim
