@@ -99,6 +99,10 @@ def onboard_edges(system: SquareSystem, x, spec, real: str):
 # ------------------------------------------------------------------ C code
 
 
+# CasADi's CodeGenerator writes every constant as a double literal (2., 5.0000000000000000e-01) and calls
+# the double math functions whatever casadi_real is, with no option for either (CasADi 3.8), and no
+# typedef or macro changes a literal's type: the float build rewrites them (_c_float_body), the double
+# build uses CasADi's output as it is.
 _FLOAT_LITERAL = re.compile(r"(?<![\w.])((?:\d+\.\d*|\.\d+)(?:[eE][+-]?\d+)?|\d+[eE][+-]?\d+)(?![\w.])")
 
 
