@@ -17,6 +17,9 @@ pytestmark = pytest.mark.numerical
 
 SPECS = Path(__file__).parent / "specs"
 HUB = SPECS / "hub_appendage_onboard.toml"
+HUB_VERIFIED = SPECS / "hub_dense_verified.toml"
+# where its on-board answers are checked apart from the generator: the corners, the nominal design, the centre
+HUB_VERIFIED_CHECKED = [(0.85, 0.85), (0.85, 1.12), (1.01, 0.85), (1.01, 1.12), (1.0, 1.0), (0.93, 0.985)]
 
 
 def _onboard(text: str, extra: str) -> str:
@@ -120,53 +123,81 @@ def _compiles_warning_free(files, tmp_path):
 
 
 @pytest.mark.slow
-@pytest.mark.skip(reason="the hub's declared envelope no longer verifies once the check quantizes (E_QUANTIZE where its "
-                         "optimum breaks the 20 ms minimum on-time); needs a verified sub-box of the hub envelope")
-def test_structures_per_cell_give_the_certified_optimum_on_the_hub_plant(tmp_path):
-    """The hub plant's declared envelope, across which its least-time structure changes (7 to 13 edges):
-    generation verifies it with a structure per cell, and at the point where one structure's
-    continuation gave 11.523 s the on-board answer is the least-time schedule, checked apart from
-    the generator by an ODE of the plant and by the LP's least time on a grid."""
+def test_hub_verified_box_gives_the_certified_optimum_on_the_dense_grid(tmp_path):
+    """The hub plant's verified box (hub_dense_verified.toml, whose header says why the box is what it is),
+    generated with the dense default check: all 41 x 41 grid points and the random ones agree with the
+    certified optimum within verify_iterations. Apart from the generator, at the box's corners (the
+    upper one nearest where the nominal structure's shortest pulse shrinks towards the 20 ms minimum
+    on-time, the lower one nearest where the optimum changes to the 7-edge structure), the nominal
+    design and the centre, the generated C's answer ends at rest on target in an ODE of the plant and
+    is no slower than the LP's least time on a grid (and beats it only by the grid's coarseness).
+
+    The issue's point frequency x 0.82025, move x 1.775 is not in the box: see
+    test_hub_issue_point_lies_beyond_a_band_that_cannot_fly."""
     from jetshape import codegen, lpbound, onboard, resolve_cells, resolve_system, solve as solve_mod, spec as spec_mod
 
-    import dataclasses
-
-    s = spec_mod.load(HUB)
-    s = dataclasses.replace(s, onboard=dataclasses.replace(s.onboard, verify_grid=6))  # not the dense check: the cells
+    s = spec_mod.load(HUB_VERIFIED)
     sol = solve_mod.solve(s)
     optima = resolve_cells.GroundOptima()
     resolver = onboard.build(s, sol, optima=optima)
-    files, verification = codegen.generate(s, sol, resolver), resolver.verification
-    v = verification.as_dict()
-    assert v["points_checked"] == 6 * 6 + 8 and v["declared_points_failed"] == 0 and not v["shrunk"]
-    assert v["max_iterations"] <= 4 and v["max_time_error_s"] <= 1e-9
-    assert v["switch_structures"] >= 3 and v["structures_answering"] >= 3 and v["max_solves"] >= 2
-    assert re.search(r"#define HUB_RESOLVE_N_STRUCTURES [3-9]u", files["hub_resolve.h"].decode())
+    files = codegen.generate(s, sol, resolver)
+    v = json.loads(files["manifest.json"])["onboard_verification"]
+    assert v["grid_points_per_axis"] == 41 and v["points_checked"] == 41 * 41 + s.onboard.verify_random
+    assert v["declared_points_failed"] == 0 and not v["shrunk"]
+    assert v["verified_envelope"] == {"frequency_scale": [[0.85, 1.01]], "displacement_scale": [0.85, 1.12]}
+    assert v["max_iterations"] <= v["iterations_allowed"] == s.onboard.verify_iterations
+    assert v["max_time_error_s"] <= 1e-9
     _compiles_warning_free(files, tmp_path)
 
-    # the generated C at frequency x0.9, move x1.5, through the envelope check's build of it
-    chosen = envelope.with_cells(s, verification.cells)
-    table = resolve_cells.start_table(chosen, sol, verification.cells, optima)
-    build = envelope.OnboardBuild(files, "hub", max(sy.n_z for sy in table.systems))
+    table = resolve_cells.start_table(resolver.spec, sol, resolver.verification.cells, optima)
+    build = envelope.OnboardBuild(files, "hubd", max(sy.n_z for sy in table.systems))
     try:
-        status, z, (structure, iterations, solves) = build.solve(envelope.Point((0.9, 1.5), None))
+        answers = [(f, d, *build.solve(envelope.Point((f, d), None))) for f, d in HUB_VERIFIED_CHECKED]
     finally:
         build.close()
-    assert status == "OK" and iterations <= 4
-    system = table.systems[structure]
-    scaled = resolve_cells.scaled_spec(s, (0.9,), 1.5)
-    problem = resolve_system.problem_of(scaled, system.solution)
-    times, levels = problem.edges(z[:system.n_x])
-    t_f = float(times[-1])
-    assert t_f < 11.5  # not the 11.523 s of the nominal structure's branch
-    err, vel = _ode_final_state(np.asarray(times), np.asarray(levels)[:, 0], t_f, 0.9, 1.5)
-    assert np.max(np.abs(err)) < 1e-7 and np.max(np.abs(vel)) < 1e-7
-    # the LP's least time on a grid of piecewise-constant inputs (HiGHS): the optimum is no slower,
-    # and beats it only by the grid's coarseness
-    bracket = solve_mod.time_bracket(scaled.plant, scaled.orders, problem.modes)
-    bound = lpbound.least_time(scaled.plant, problem.modes, scaled.orders, solve_mod.bounds_of(s.actuator), bracket,
-                               solve_mod._pieces(scaled, problem.modes, bracket))
-    assert solve_mod.within(t_f, bound) and t_f >= 0.99 * bound.tf
+    for f, d, status, z, (structure, iterations, _) in answers:
+        assert status == "OK" and iterations <= s.onboard.verify_iterations, (f, d, status, iterations)
+        system = table.systems[structure]
+        scaled = resolve_cells.scaled_spec(s, (f,), d)
+        problem = resolve_system.problem_of(scaled, system.solution)
+        times, levels = problem.edges(z[:system.n_x])
+        t_f = float(times[-1])
+        err, vel = _ode_final_state(np.asarray(times), np.asarray(levels)[:, 0], t_f, f, d)
+        assert np.max(np.abs(err)) < 1e-7 and np.max(np.abs(vel)) < 1e-7, (f, d, err, vel)
+        bracket = solve_mod.time_bracket(scaled.plant, scaled.orders, problem.modes)
+        bound = lpbound.least_time(scaled.plant, problem.modes, scaled.orders, solve_mod.bounds_of(s.actuator),
+                                   bracket, solve_mod._pieces(scaled, problem.modes, bracket))
+        assert solve_mod.within(t_f, bound) and t_f >= 0.99 * bound.tf, (f, d, t_f, bound.tf)
+
+
+def _breaks_a_valve_rule(sol) -> bool:
+    """Whether the schedule, rounded to the hub spec's 1 ms ticks by the nearest rule (a close commanded
+    early by the 6 ms close delay less the 4 ms open delay), has a pulse shorter than the 20 ms minimum
+    on-time or a jet off for less than the 20 ms minimum off-time between two of its pulses."""
+    t = np.asarray(sol.times, dtype=float)
+    u = np.asarray(sol.levels, dtype=float)[:, 0]
+    pulses = {side: [(round(a * 1000), round((b + 0.004 - 0.006) * 1000))
+                     for a, b, level in zip(t[:-1], t[1:], u[:-1]) if level == side] for side in (1.0, -1.0)}
+    short_on = any(c - o < 20 for p in pulses.values() for o, c in p)
+    short_off = any(p[i + 1][0] - p[i][1] < 20 for p in pulses.values() for i in range(len(p) - 1))
+    return short_on or short_off
+
+
+@pytest.mark.slow
+def test_hub_issue_point_lies_beyond_a_band_that_cannot_fly():
+    """At frequency x 0.82025, move x 1.775 the ground certifies a flyable 7-edge optimum (10.900406 s),
+    but no verified box holding the nominal design (1, 1) can hold it: such a box holds frequency x
+    0.8225, move x 1.7375, a point of the dense grid of the declared envelope where the certified
+    optimum (9 edges) has a pulse below the 20 ms minimum on-time, which no start table can fly."""
+    from jetshape import resolve_cells, solve as solve_mod, spec as spec_mod
+
+    s = spec_mod.load(HUB)
+    far = solve_mod.solve(resolve_cells.scaled_spec(s, (0.82025,), 1.775))
+    assert far.shippable and far.times.size == 7 and abs(far.tf - 10.900406) < 1e-6
+    assert not _breaks_a_valve_rule(far)
+    assert 0.82025 <= 0.8225 <= 1.0 and 1.0 <= 1.7375 <= 1.775  # inside every box holding both points
+    between = solve_mod.solve(resolve_cells.scaled_spec(s, (0.8225,), 1.7375))
+    assert between.shippable and _breaks_a_valve_rule(between)
 
 
 @pytest.mark.slow
@@ -277,10 +308,4 @@ def test_hub_dense_grid_refuses_the_optima_that_cannot_fly(tmp_path, capsys):
                   r"structure \d+\) does not quantize on board: E_QUANTIZE", err)
     assert m, err
     sol = solve_mod.solve(resolve_cells.scaled_spec(spec_mod.load(spec), (float(m.group(1)),), float(m.group(2))))
-    t = np.asarray(sol.times, dtype=float)
-    u = np.asarray(sol.levels, dtype=float)[:, 0]
-    pulses = {side: [(round(a * 1000), round((b + 0.004 - 0.006) * 1000))
-                     for a, b, level in zip(t[:-1], t[1:], u[:-1]) if level == side] for side in (1.0, -1.0)}
-    short_on = any(c - o < 20 for p in pulses.values() for o, c in p)
-    short_off = any(p[i + 1][0] - p[i][1] < 20 for p in pulses.values() for i in range(len(p) - 1))
-    assert short_on or short_off, pulses
+    assert _breaks_a_valve_rule(sol), (sol.times, sol.levels)
