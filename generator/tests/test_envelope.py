@@ -126,7 +126,8 @@ def _compiles_warning_free(files, tmp_path):
 def test_hub_verified_box_gives_the_certified_optimum_on_the_dense_grid(tmp_path):
     """The hub plant's verified box (hub_dense_verified.toml, whose header says why the box is what it is),
     generated with the dense default check: all 41 x 41 grid points and the random ones agree with the
-    certified optimum within verify_iterations. Apart from the generator, at the box's corners (the
+    certified optimum within verify_iterations, from one switch structure (the nominal 9-edge one, whose
+    least-time region the box lies in). Apart from the generator, at the box's corners (the
     upper one nearest where the nominal structure's shortest pulse shrinks towards the 20 ms minimum
     on-time, the lower one nearest where the optimum changes to the 7-edge structure), the nominal
     design and the centre, the generated C's answer ends at rest on target in an ODE of the plant and
@@ -147,6 +148,7 @@ def test_hub_verified_box_gives_the_certified_optimum_on_the_dense_grid(tmp_path
     assert v["verified_envelope"] == {"frequency_scale": [[0.85, 1.01]], "displacement_scale": [0.85, 1.12]}
     assert v["max_iterations"] <= v["iterations_allowed"] == s.onboard.verify_iterations
     assert v["max_time_error_s"] <= 1e-9
+    assert v["switch_structures"] == v["structures_answering"] == 1  # the box lies between the bands
     _compiles_warning_free(files, tmp_path)
 
     table = resolve_cells.start_table(resolver.spec, sol, resolver.verification.cells, optima)
@@ -162,6 +164,7 @@ def test_hub_verified_box_gives_the_certified_optimum_on_the_dense_grid(tmp_path
         problem = resolve_system.problem_of(scaled, system.solution)
         times, levels = problem.edges(z[:system.n_x])
         t_f = float(times[-1])
+        assert len(times) == 9, (f, d, times)  # the nominal design's structure, as the ground solves it there
         err, vel = _ode_final_state(np.asarray(times), np.asarray(levels)[:, 0], t_f, f, d)
         assert np.max(np.abs(err)) < 1e-7 and np.max(np.abs(vel)) < 1e-7, (f, d, err, vel)
         bracket = solve_mod.time_bracket(scaled.plant, scaled.orders, problem.modes)
