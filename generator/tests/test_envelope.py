@@ -133,8 +133,8 @@ def test_hub_verified_box_gives_the_certified_optimum_on_the_dense_grid(tmp_path
     design and the centre, the generated C's answer ends at rest on target in an ODE of the plant and
     is no slower than the LP's least time on a grid (and beats it only by the grid's coarseness).
 
-    The issue's point frequency x 0.82025, move x 1.775 is not in the box: see
-    test_hub_issue_point_lies_beyond_a_band_that_cannot_fly."""
+    The flyable point frequency x 0.82025, move x 1.775 is not in the box: see
+    test_hub_far_flyable_point_lies_beyond_a_band_that_cannot_fly."""
     from jetshape import codegen, lpbound, onboard, resolve_cells, resolve_system, solve as solve_mod, spec as spec_mod
 
     s = spec_mod.load(HUB_VERIFIED)
@@ -187,7 +187,7 @@ def _breaks_a_valve_rule(sol) -> bool:
 
 
 @pytest.mark.slow
-def test_hub_issue_point_lies_beyond_a_band_that_cannot_fly():
+def test_hub_far_flyable_point_lies_beyond_a_band_that_cannot_fly():
     """At frequency x 0.82025, move x 1.775 the ground certifies a flyable 7-edge optimum (10.900406 s),
     but no verified box holding the nominal design (1, 1) can hold it: such a box holds frequency x
     0.8225, move x 1.7375, a point of the dense grid of the declared envelope where the certified
@@ -198,7 +198,7 @@ def test_hub_issue_point_lies_beyond_a_band_that_cannot_fly():
     far = solve_mod.solve(resolve_cells.scaled_spec(s, (0.82025,), 1.775))
     assert far.shippable and far.times.size == 7 and abs(far.tf - 10.900406) < 1e-6
     assert not _breaks_a_valve_rule(far)
-    assert 0.82025 <= 0.8225 <= 1.0 and 1.0 <= 1.7375 <= 1.775  # inside every box holding both points
+    # frequency 0.8225 lies between 0.82025 and 1, move 1.7375 between 1 and 1.775
     between = solve_mod.solve(resolve_cells.scaled_spec(s, (0.8225,), 1.7375))
     assert between.shippable and _breaks_a_valve_rule(between)
 
@@ -293,14 +293,15 @@ def test_optimum_switching_twice_in_a_tick_is_refused_naming_the_point(tmp_path,
 
 @pytest.mark.slow
 def test_hub_dense_grid_refuses_the_optima_that_cannot_fly(tmp_path, capsys):
-    """The hub plant's declared envelope on the dense 41 x 41 grid, with the finest start table (16 cells):
-    it does not verify, and the message names points where the certified optimum breaks a valve rule
-    on board (E_QUANTIZE) and the largest verified box. At the first such point the ground optimum,
-    rounded here to 1 ms ticks by the nearest rule, has a pulse shorter than the 20 ms minimum on-time,
-    or a jet switching twice in a tick: no start table could make it fly."""
+    """The hub plant's declared envelope on the dense 41 x 41 grid does not verify, even with Newton's
+    iterations not held to fewer than the on-board cap (verify_iterations = max_iterations = 20): the
+    message names points where the certified optimum breaks a valve rule on board (E_QUANTIZE) and the
+    largest verified box. At the first such point the ground optimum, rounded here to 1 ms ticks by the
+    nearest rule, has a pulse shorter than the 20 ms minimum on-time, or a jet switching twice in a
+    tick: no start table could make it fly, so a coarse one (4 cells; 16 take twice the CPU) proves it."""
     from jetshape import resolve_cells, solve as solve_mod, spec as spec_mod
 
-    spec = _spec(tmp_path, HUB, "cells = 16\nverify_random = 0\n")
+    spec = _spec(tmp_path, HUB, "cells = 4\nverify_random = 0\nverify_iterations = 20\n")
     out = tmp_path / "out"
     assert cli.main(["generate", str(spec), "-o", str(out)]) == 3
     err = capsys.readouterr().err
