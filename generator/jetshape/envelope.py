@@ -414,7 +414,7 @@ def checked(spec, solution, render, bound):
     for cells in choices:
         chosen = with_cells(spec, cells)
         built = render(chosen)
-        size = flash.measure(built[0], spec.prefix, len(built[1].systems), built[1].n_starts)
+        size = _footprint(built, spec.prefix) if budget else None  # without a budget only the last is measured
         if budget and size.total > budget:
             if fitted is None:
                 raise EnvelopeError(over_budget_text(chosen, size, f"for the envelope {declared(spec.onboard).text()}"))
@@ -426,7 +426,12 @@ def checked(spec, solution, render, bound):
         outcomes = check(chosen, solution, built, bound, more)
         if len(outcomes) == len(points(spec.onboard, 0)) and not failures(outcomes):
             break
-    return chosen, outcomes, built[1], size, ""
+    return chosen, outcomes, built[1], size or _footprint(built, spec.prefix), ""
+
+
+def _footprint(built, prefix: str) -> flash.Footprint:
+    files, table = built
+    return flash.measure(files, prefix, len(table.systems), table.n_starts)
 
 
 def verify(spec, solution, render, shrink: bool, bound=None):
