@@ -29,7 +29,7 @@ def row(label: str, f: quantize.Figures) -> str:
 def main() -> int:
     base = spec.load(SPEC)
     solution = solve.solve(base)
-    print(f"{SPEC.name}: t_f = {solution.tf:.6f} s, band {list(base.timing.band)} ({base.timing.band_points} points),"
+    print(f"{SPEC.name}: t_f = {solution.tf:.6f} s, band {list(base.timing.rounding_band)} ({base.timing.rounding_band_points} points),"
           f" open/close delay {base.timing.open_delay}/{base.timing.close_delay} s")
     for rate in RATES:
         timing = dataclasses.replace(base.timing, tick_rate=rate, quantization="optimized")

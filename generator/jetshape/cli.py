@@ -21,16 +21,19 @@ Every command checks its output paths (outputs.py) before it solves anything.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import importlib.util
 import json
 import math
 import os
 import signal
 import sys
+import warnings
 from pathlib import Path
 
 from . import blas, inputs, outputs, progress, signals, table
-from .errors import ClusterError, EnvelopeError, NoSolution, OutputError, QualityError, SpecError, UsageError
+from .errors import (ClusterError, EnvelopeError, NoSolution, OutputError, QualityError, SpecDeprecation, SpecError,
+                     UsageError)
 from .signals import Terminated
 
 EXIT_SPEC = 2
@@ -835,13 +838,31 @@ class _Stdout:
 SIGNAL_EXITS = {KeyboardInterrupt: ("SIGINT", 128 + signal.SIGINT), Terminated: ("SIGTERM", 128 + signal.SIGTERM)}
 
 
+@contextlib.contextmanager
+def _warnings_as_lines():
+    """A SpecDeprecation (a spec key under its old name) as one line on stderr, not Python's two with a
+    source line; shown once a run, however often the spec is read."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("default", SpecDeprecation)
+        shown = warnings.showwarning
+
+        def show(message, category, filename, lineno, file=None, line=None):
+            if issubclass(category, SpecDeprecation):
+                print(f"jetshape: warning: {message}", file=sys.stderr)
+            else:
+                shown(message, category, filename, lineno, file, line)
+
+        warnings.showwarning = show
+        yield
+
+
 def main(argv=None) -> int:
     """Run one command: its exit status; one line on stderr for every way it can fail (the module docstring)."""
     blas.single_threaded()
     stdout = sys.stdout
     sys.stdout = wrapped = _Stdout(stdout)
     try:
-        with signals.handled():
+        with signals.handled(), _warnings_as_lines():
             status = _main(argv)
         sys.stdout.flush()
         return status

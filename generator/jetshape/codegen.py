@@ -213,8 +213,8 @@ def manifest_timing(t) -> dict:
         "open_delay": t.open_delay,
         "close_delay": t.close_delay,
         "quantization": t.quantization,
-        "band": list(t.band),
-        "band_points": t.band_points,
+        "band": list(t.rounding_band),
+        "band_points": t.rounding_band_points,
     }
 
 

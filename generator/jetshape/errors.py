@@ -10,6 +10,10 @@ class SpecError(ValueError):
         self.message = message
 
 
+class SpecDeprecation(FutureWarning):
+    """A spec key under a name it no longer has (spec.RENAMED_KEYS), read as the new one: one line on stderr."""
+
+
 class UsageError(SpecError):
     """A command-line argument jetshape cannot use (e.g. --vary): names it and what is allowed (CLI exit 2)."""
 

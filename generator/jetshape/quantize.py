@@ -320,8 +320,8 @@ def physical_input(trans, ticks, jets: Jets, timing: Timing, n_inputs: int) -> t
 
 
 def band_scales(timing: Timing) -> np.ndarray:
-    lo, hi = timing.band
-    return np.linspace(lo, hi, timing.band_points) if timing.band_points > 1 else np.array([lo])
+    lo, hi = timing.rounding_band
+    return np.linspace(lo, hi, timing.rounding_band_points) if timing.rounding_band_points > 1 else np.array([lo])
 
 
 def figures(plant: Plant, times, levels, timing: Timing, tf: float) -> Figures:

@@ -342,7 +342,7 @@ def quantized_figure(spec, solution, sched: Schedule, path: Path) -> None:
     x = np.linspace(*SENSITIVITY_RANGE, SENSITIVITY_POINTS)
     cont = 100.0 * residual_curve(plant, solution.times, solution.levels, x)
     quant = 100.0 * residual_curve(plant, sched.input_times, sched.input_levels, x)
-    lo, hi = timing.band
+    lo, hi = timing.rounding_band
     ax.axvspan(lo, hi, color="0.85", alpha=0.6, label=f"rounding band [{lo:g}, {hi:g}]")
     ax.semilogy(x, np.maximum(cont, QUANTIZED_YMIN), color="tab:blue", lw=2.0,
                 label=f"continuous (band RMS {100 * sched.before.band_rms:.3g} %)")
@@ -384,7 +384,7 @@ def quantized_context(q: Quantized) -> dict:
     if q.schedule is None:
         return {"reason": q.reason}
     s = q.schedule
-    lo, hi = s.timing.band
+    lo, hi = s.timing.rounding_band
     head = ["input", "residual at ω0 √ΣA²/|D|", f"band RMS over [{lo:g}, {hi:g}]", "band max",
             "position error /|D|", "velocity error ·t_f/|D|"]
     rows = [_figures_row("continuous solution (before)", s.before)]

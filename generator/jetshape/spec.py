@@ -13,6 +13,7 @@ import math
 import re
 import reprlib
 import tomllib
+import warnings
 from dataclasses import dataclass
 from fractions import Fraction
 from pathlib import Path
@@ -20,7 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from . import dispersion as dispersion_mod, inputs
-from .errors import SpecError
+from .errors import SpecDeprecation, SpecError
 from .plant import Plant, from_chain, from_matrices, from_modal
 
 DEFAULT_MAX_VIBRATION = 0.05  # [robustness].max_vibration
@@ -30,7 +31,7 @@ MAX_TICK_RATE = 1_000_000  # Hz; a faster tick leaves the scheduler ISR no time
 MAX_JET_BIT = 31  # jet masks are uint32_t
 MAX_NAME = 24  # jet names become parts of C macro names
 MAX_PREFIX = 16  # the prefix starts every generated symbol; C99 guarantees 31 significant characters
-# Smallest scale of timing.band and of the [onboard] envelope: far below it the
+# Smallest scale of timing.rounding_band and of the [onboard] envelope: far below it the
 # closed-form response divides by vanishing frequencies (y'/w overflows).
 MIN_SCALE = 0.1
 # Every physical number of a plant and a move lies within +-MAX_VALUE, and a
@@ -139,8 +140,8 @@ SCHEMA: dict[str, dict[str, Field]] = {
         "open_delay": Field("float", "valve opening delay: command to thrust", "s", required=True, ge=0, le=1),
         "close_delay": Field("float", "valve closing delay: command to no thrust", "s", required=True, ge=0, le=1),
         "quantization": Field("str", "rounding of the edges to ticks", default="optimized", choices=("nearest", "optimized")),
-        "band": Field("floats", "lowest and highest frequency scale of the band the optimized rounding minimises residual vibration over", "1", default=[0.9, 1.1], ge=MIN_SCALE, le=10),
-        "band_points": Field("int", "evenly spaced frequency scales in the band (both ends included)", default=21, ge=1, le=1001),
+        "rounding_band": Field("floats", "lowest and highest frequency scale of the band the optimized rounding minimises residual vibration over", "1", default=[0.9, 1.1], ge=MIN_SCALE, le=10),
+        "rounding_band_points": Field("int", "evenly spaced frequency scales in the rounding band (both ends included)", default=21, ge=1, le=1001),
         "max_residual_vibration": Field("float", "largest residual vibration of any flexible mode at its nominal frequency that the quantized schedule may leave, relative to the move", "1", default=0.02, gt=0, le=1000),
         "max_position_error": Field("float", "largest rigid positioning error the quantized schedule may leave, relative to the move", "1", default=0.05, gt=0, le=1000),
         "max_velocity_error": Field("float", "largest rigid end velocity the quantized schedule may leave, times t_f, relative to the move", "1", default=0.05, gt=0, le=1000),
@@ -176,6 +177,10 @@ SCHEMA["dispersion"] = dispersion_mod.fields(Field)
 
 REQUIRED_SECTIONS = ("plant", "actuator", "maneuver")
 
+# Keys renamed since they were released: section -> {old name: new name}. The old name
+# still parses, as the new one, with a warning (renamed()).
+RENAMED_KEYS = {"timing": {"band": "rounding_band", "band_points": "rounding_band_points"}}
+
 
 @dataclass(frozen=True)
 class Timing:
@@ -185,8 +190,8 @@ class Timing:
     open_delay: float  # s
     close_delay: float  # s
     quantization: str  # "nearest" | "optimized"
-    band: tuple[float, float]  # frequency scales
-    band_points: int
+    rounding_band: tuple[float, float]  # frequency scales the optimized rounding covers ([timing].rounding_band)
+    rounding_band_points: int
     # Limits on the quantized schedule's figures, relative to the move (quantize.Figures).
     max_residual_vibration: float
     max_position_error: float
@@ -552,13 +557,13 @@ def _check_plant(plant: Plant, actuator: str, move_key: str):
 
 
 def _timing(t: dict) -> Timing:
-    band = t["band"]
+    band = t["rounding_band"]
     if len(band) != 2:
-        raise SpecError("timing.band", f"must be [lowest, highest] frequency scale (got {len(band)} numbers)")
+        raise SpecError("timing.rounding_band", f"must be [lowest, highest] frequency scale (got {len(band)} numbers)")
     if band[0] > band[1]:
-        raise SpecError("timing.band", f"lowest scale must not exceed the highest (got {band!r})")
-    if t["band_points"] == 1 and band[0] != band[1]:
-        raise SpecError("timing.band_points", "must be >= 2 unless timing.band is a single scale [s, s]")
+        raise SpecError("timing.rounding_band", f"lowest scale must not exceed the highest (got {band!r})")
+    if t["rounding_band_points"] == 1 and band[0] != band[1]:
+        raise SpecError("timing.rounding_band_points", "must be >= 2 unless timing.rounding_band is a single scale [s, s]")
     return Timing(
         tick_rate=t["tick_rate"],
         min_on_time=float(t["min_on_time"]),
@@ -566,8 +571,8 @@ def _timing(t: dict) -> Timing:
         open_delay=float(t["open_delay"]),
         close_delay=float(t["close_delay"]),
         quantization=t["quantization"],
-        band=(float(band[0]), float(band[1])),
-        band_points=t["band_points"],
+        rounding_band=(float(band[0]), float(band[1])),
+        rounding_band_points=t["rounding_band_points"],
         max_residual_vibration=float(t["max_residual_vibration"]),
         max_position_error=float(t["max_position_error"]),
         max_velocity_error=float(t["max_velocity_error"]),
@@ -664,7 +669,30 @@ def normalised_hash(doc: dict) -> str:
     return hashlib.sha256(text.encode()).hexdigest()
 
 
+def renamed(doc: dict) -> dict:
+    """`doc` with every key under its current name (RENAMED_KEYS), a SpecDeprecation warning for each old one.
+
+    The old name is read as the new one, so both spell the same spec, hash and output.
+    """
+    out = dict(doc)
+    for section, names in RENAMED_KEYS.items():
+        table = doc.get(section)
+        if not isinstance(table, dict):
+            continue  # _check_table names what is wrong with it
+        for old, new in names.items():
+            if old not in table:
+                continue
+            if new in table:
+                raise SpecError(f"{section}.{old}, {section}.{new}",
+                                f"both given, and {section}.{old} is the old name of {section}.{new}: keep only {section}.{new}")
+            warnings.warn(f"{section}.{old} is deprecated: it is now {section}.{new} (read as that)", SpecDeprecation)
+            table = {(new if key == old else key): value for key, value in table.items()}
+        out[section] = table
+    return out
+
+
 def parse(doc: dict, source: str = "<spec>") -> Spec:
+    doc = renamed(doc)
     for key in doc:
         if key not in SCHEMA or key == "plant.mode":
             raise SpecError(_cut(key), "unknown section; allowed: " + ", ".join(s for s in SCHEMA if "." not in s))

@@ -351,8 +351,8 @@ def test_generate_uplink_and_report_exit_3_above_a_limit_and_write_nothing(tmp_p
 
 
 def test_a_band_that_would_underflow_exits_2_in_every_command(tmp_path, capsys):
-    spec_file = _spec_file(tmp_path, "paper_case1_robust", band="[5e-324, 10.0]")
+    spec_file = _spec_file(tmp_path, "paper_case1_robust", rounding_band="[5e-324, 10.0]")
     for command, argv in _commands(tmp_path, spec_file):
         assert cli.main(argv) == 2, command
-        assert "timing.band[0]: must be >= 0.1 and <= 10 (got 5e-324)" in capsys.readouterr().err, command
+        assert "timing.rounding_band[0]: must be >= 0.1 and <= 10 (got 5e-324)" in capsys.readouterr().err, command
         assert [p.name for p in tmp_path.iterdir()] == ["spec.toml"], command

@@ -43,8 +43,8 @@ def timings(draw) -> dict:
         "open_delay": draw(seconds | st.sampled_from([0.5, 1.0])),
         "close_delay": draw(seconds | st.sampled_from([0.5, 1.0])),
         "quantization": draw(st.sampled_from(["nearest", "optimized"])),
-        "band": [lo, hi],
-        "band_points": 1 if lo == hi else draw(st.integers(2, 9)),
+        "rounding_band": [lo, hi],
+        "rounding_band_points": 1 if lo == hi else draw(st.integers(2, 9)),
     }
 
 

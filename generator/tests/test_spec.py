@@ -1,5 +1,6 @@
 """Bad specs: exit status 2, a message naming the key path and what is allowed, no output left."""
 import copy
+import json
 import math
 import re
 import tomllib
@@ -213,7 +214,7 @@ HUGE = [
     (edit(MODAL, ["plant", "mode", 0, "omega"], 5e-324), "plant.mode[0].omega", ">= 1e-09"),
     (edit(MODAL, ["plant", "mode", 0, "gain"], -1e300), "plant.mode[0].gain", ">= -1e+09"),
     (edit(MODAL, ["maneuver", "rigid_displacement"], 1e300), "maneuver.rigid_displacement", "<= 1e+09"),
-    (edit(BASE, ["timing", "band"], [5e-324, 10.0]), "timing.band[0]", ">= 0.1"),
+    (edit(BASE, ["timing", "rounding_band"], [5e-324, 10.0]), "timing.rounding_band[0]", ">= 0.1"),
     (edit(BASE, ["timing", "max_residual_vibration"], 0.0), "timing.max_residual_vibration", "> 0"),
 ]
 
@@ -247,3 +248,44 @@ def test_moves_outside_the_solvers_time_scale_name_the_move(tmp_path, capsys, ga
 def test_the_time_scale_checks_pass_inside_the_envelope():
     # t_r = 4000 s, omega t_r = 1.414 * 4000 = 5657 rad
     assert spec_mod.parse(_modal(0.5, 2e6, 1.4142135623730951)).plant.rigid_target == 2e6
+
+
+# ----------------------------------------------------- renamed keys
+
+ROUNDING_BAND = {"new": "rounding_band = [0.85, 1.15]\nrounding_band_points = 7\n",
+                 "old": "band = [0.85, 1.15]\nband_points = 7\n"}
+
+
+def _rounding_spec(spec_file, keys: str):
+    """paper_case1 with optimized rounding over a band other than the default, under `keys`."""
+    text = (EXAMPLES / "paper_case1.toml").read_text()
+    assert 'quantization = "nearest"\n' in text
+    spec_file.write_text(text.replace('quantization = "nearest"\n', 'quantization = "optimized"\n' + keys))
+    return spec_file
+
+
+def _generated(tmp_path, capsys, name: str, keys: str) -> tuple[dict[str, bytes], str]:
+    out = tmp_path / name
+    assert cli.main(["generate", str(_rounding_spec(tmp_path / f"{name}.toml", keys)), "-o", str(out)]) == 0
+    return {p.name: p.read_bytes() for p in sorted(out.iterdir())}, capsys.readouterr().err
+
+
+def test_old_timing_band_keys_give_the_same_files_with_one_warning_each(tmp_path, capsys):
+    new, new_err = _generated(tmp_path, capsys, "new", ROUNDING_BAND["new"])
+    old, old_err = _generated(tmp_path, capsys, "old", ROUNDING_BAND["old"])
+    assert "warning" not in new_err
+    assert old == new  # the spec's hash too: the banner and the manifest carry it
+    assert json.loads(new["manifest.json"])["timing"]["band"] == [0.85, 1.15]  # read, not left at the default
+    warnings = [line for line in old_err.splitlines() if "warning" in line]
+    assert warnings == [
+        "jetshape: warning: timing.band is deprecated: it is now timing.rounding_band (read as that)",
+        "jetshape: warning: timing.band_points is deprecated: it is now timing.rounding_band_points (read as that)",
+    ]
+
+
+@pytest.mark.parametrize("old, new", [("band", "rounding_band"), ("band_points", "rounding_band_points")])
+def test_a_key_under_both_names_exits_2_naming_both(tmp_path, capsys, old, new):
+    doc = edit(BASE, ["timing", new], [0.9, 1.1] if old == "band" else 21)
+    doc = edit(doc, ["timing", old], doc["timing"][new])
+    test_bad_spec_exits_2_names_key_and_leaves_nothing(tmp_path, capsys, doc, f"timing.{old}, timing.{new}",
+                                                       f"timing.{old} is the old name of timing.{new}")
