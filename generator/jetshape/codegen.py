@@ -1,10 +1,10 @@
 """Codegen: a Schedule rendered into C sources and a manifest (`jetshape generate`).
 
 One Jinja2 template per generated file (templates/<file>.j2, package data
-jetshape.templates); one small
-function per file or per piece of context, so each output is easy to find
-and to test. Everything is rendered in memory first; only when every file
-exists are they written (outputs.py: each staged beside its target, then all
+jetshape.templates); one small function per piece of context, so each
+output is easy to find and to test. Everything is rendered in memory first
+(render_*: bytes, nothing written); only when every file exists are they
+written (outputs.py: each staged beside its target, then all
 renamed into place, manifest.json last: it lists the hashes of the others, so
 a manifest that exists vouches for a complete set). The folder's generated
 files belong to generate: what an earlier run wrote and this one does not is
@@ -168,26 +168,12 @@ def context(spec, solution, schedule) -> dict:
     }
 
 
-# ------------------------------------------------------------ one per file
+# ----------------------------------------------------------------- render
 
 
-def write_template(env, template: str, ctx: dict) -> bytes:
+def render_template(env, template: str, ctx: dict) -> bytes:
+    """One generated file's bytes, in memory: write_outputs() is what writes."""
     return env.get_template(template).render(**ctx).encode()
-
-
-def write_table_c(env, ctx) -> bytes:
-    return write_template(env, "table.c.j2", ctx)
-
-
-def write_table_h(env, ctx) -> bytes:
-    return write_template(env, "table.h.j2", ctx)
-
-
-def write_config_h(env, ctx) -> bytes:
-    return write_template(env, "config.h.j2", ctx)
-
-
-WRITERS = {"table.c.j2": write_table_c, "table.h.j2": write_table_h, "config.h.j2": write_config_h}
 
 
 # ---------------------------------------------------------------- manifest
@@ -285,7 +271,7 @@ def render(spec, solution, schedule, resolver=None) -> dict[str, bytes]:
     """
     env = environment()
     ctx = context(spec, solution, schedule)
-    files = {name: WRITERS[template](env, ctx) for template, name in file_names(spec.prefix).items()}
+    files = {name: render_template(env, template, ctx) for template, name in file_names(spec.prefix).items()}
     if resolver is not None:
         # [onboard]: the re-solver's data as the onboard stage verified it (onboard.py, docs/resolve.md).
         files.update(resolver.files)

@@ -514,7 +514,7 @@ def solve(spec, bound: bool | None = None) -> Solution:
     attempts = [paper] if paper is not None else []
     bracket = time_bracket(spec.plant, spec.orders, problem.modes)
     lp = None
-    if paper is not None and paper.certified and (spec.bound if bound is None else bound):
+    if paper is not None and paper.certified and (spec.check_bound if bound is None else bound):
         lp = lpbound.least_time(spec.plant, problem.modes, spec.orders, bounds,
                                 (bracket[0], paper.tf * (1 + 1e-6)), _pieces(spec, problem.modes, bracket))
     if paper is None or not paper.certified or (lp is not None and not within(paper.tf, lp)):

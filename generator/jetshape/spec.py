@@ -265,7 +265,7 @@ class Spec:
     prefix: str | None = None  # [output].prefix; needed by `generate`
     require_authentication: bool = False  # [output].require_authentication: the on-board limits refuse v1 images
     onboard: Onboard | None = None  # [onboard]; when present `generate` also writes the re-solver
-    bound: bool = True  # [solver].bound: check the solution against the LP bound on the least time
+    check_bound: bool = True  # [solver].bound: compute the LP bound on the least time, check the solution against it
     bound_pieces: int = 800  # [solver].bound_pieces
     all_seeds: bool = False  # [solver].all_seeds: no early end of the multi-start at a certified root
     band: tuple[tuple[float, float], ...] | None = None  # [robustness].band per flexible mode (specified insensitivity)
@@ -733,7 +733,7 @@ def parse(doc: dict, source: str = "<spec>") -> Spec:
         all_seeds=solver["all_seeds"],
         seed=solver["seed"],
         pulses_per_jet=solver.get("pulses_per_jet"),
-        bound=solver["bound"],
+        check_bound=solver["bound"],
         bound_pieces=solver["bound_pieces"],
         sha256=normalised_hash(doc),
         source=source,

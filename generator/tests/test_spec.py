@@ -289,3 +289,13 @@ def test_a_key_under_both_names_exits_2_naming_both(tmp_path, capsys, old, new):
     doc = edit(doc, ["timing", old], doc["timing"][new])
     test_bad_spec_exits_2_names_key_and_leaves_nothing(tmp_path, capsys, doc, f"timing.{old}, timing.{new}",
                                                        f"timing.{old} is the old name of timing.{new}")
+
+
+def test_solver_bound_false_is_read_and_skips_the_lp_bound():
+    """[solver].bound (Spec.check_bound) switches the LP bound (Solution.bound) off; paper_case1's root certifies."""
+    from jetshape.solve import solve
+
+    off = spec_mod.parse(edit(BASE, ["solver", "bound"], False))
+    assert off.check_bound is False and spec_mod.parse(BASE).check_bound is True
+    assert solve(off).bound is None
+    assert solve(spec_mod.parse(BASE)).bound.within
