@@ -19,6 +19,7 @@ from pathlib import Path
 
 import jinja2
 
+from . import constants
 from . import quantize as quantize_mod
 from . import resolve_codegen
 from . import inputs, outputs, resources, uplink, versions
@@ -113,32 +114,6 @@ def edges_context(schedule) -> list[dict]:
 LIMIT_IDS = {"spacecraft_id": "spacecraft", "table_id": "table", "thruster_config_id": "thruster_config"}
 
 
-def limits_initializer(lim) -> list[str]:
-    """Designated initializer members of jet_table_limits_t, one a line, for <PREFIX>_TABLE_LIMITS(...).
-
-    `lim` is uplink.limits_for's, which `uplink --limits-out` writes as JSON;
-    its ids are left out: they are the macro's parameters.
-    """
-    pairs = ", ".join(f"{{{a}u, {b}u}}" for a, b in lim.forbidden_pairs)
-    members = [f".{member} = ({param})" for member, param in LIMIT_IDS.items()] + [
-        f".tick_rate_hz = {lim.tick_rate_hz}u",
-        f".max_edges = {lim.max_edges}u",
-        f".jet_count = {lim.jet_count}u",
-        f".allowed_mask = {{{', '.join(hex_mask(m) for m in lim.allowed_masks)}}}",
-        f".allowed_mask_count = {len(lim.allowed_masks)}u",
-    ]
-    if lim.forbidden_pairs:  # an empty initializer list is not C99
-        members.append(f".forbidden_pair = {{{pairs}}}")
-    members += [
-        f".forbidden_pair_count = {len(lim.forbidden_pairs)}u",
-        f".min_on_ticks = {lim.min_on_ticks}u",
-        f".min_off_ticks = {lim.min_off_ticks}u",
-        f".max_duration_ticks = {lim.max_duration_ticks}u",
-        f".require_authentication = {int(lim.require_authentication)}u",
-    ]
-    return members
-
-
 def context(spec, solution, schedule) -> dict:
     t = spec.timing
     jets = spec.jets
@@ -161,10 +136,11 @@ def context(spec, solution, schedule) -> dict:
         "min_off_ticks": t.min_off_ticks,
         "open_delay": c_double(t.open_delay),
         "close_delay": c_double(t.close_delay),
-        "limit_ids": ", ".join(LIMIT_IDS.values()),
-        "limits": limits_initializer(limits),
-        "mask_count": len(limits.allowed_masks),
-        "pair_count": len(limits.forbidden_pairs),
+        # uplink.limits_for's, which `uplink --limits-out` writes as JSON; its ids are left to
+        # the firmware: they are the parameters of <PREFIX>_TABLE_LIMITS (config.h.j2).
+        "limit_ids": LIMIT_IDS,
+        "limits": limits,
+        "allowed_masks": [hex_mask(m) for m in limits.allowed_masks],
     }
 
 
@@ -174,6 +150,11 @@ def context(spec, solution, schedule) -> dict:
 def render_template(env, template: str, ctx: dict) -> bytes:
     """One generated file's bytes, in memory: write_outputs() is what writes."""
     return env.get_template(template).render(**ctx).encode()
+
+
+def render_constants_h() -> str:
+    """firmware/jet_constants.h, as committed: jetshape.constants in C (python -m jetshape.constants)."""
+    return environment().get_template("jet_constants.h.j2").render(C=constants)
 
 
 # ---------------------------------------------------------------- manifest

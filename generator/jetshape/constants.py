@@ -4,15 +4,17 @@ The table image format (docs/table-format.md): magic, versions, lengths,
 header offsets, the on-board store's default capacities; the scheduler's
 tick bound; the table statuses, their order and their meaning.
 
-``firmware/jet_constants.h`` is rendered from this module
-(``python -m jetshape.constants firmware/jet_constants.h``) and committed, so
+``firmware/jet_constants.h`` is rendered from this module by
+templates/jet_constants.h.j2 (``python -m jetshape.constants
+firmware/jet_constants.h``, codegen.render_constants_h) and committed, so
 a firmware build needs no Python; ``generator/tests/test_constants.py`` fails
 when the committed header is not what this module renders.
 """
 from __future__ import annotations
 
 import sys
-from pathlib import Path
+
+from . import atomic
 
 # Longest schedule (its last edge's tick) the scheduler accepts: 2^30 - 1.
 # The scheduler reads an elapsed time below 2^31 as "now or later" and one of
@@ -135,88 +137,16 @@ RESOLVE_STATUSES: tuple[tuple[str, str], ...] = (
 RESOLVE_STATUS_NAMES = tuple(name for name, _ in RESOLVE_STATUSES)
 
 
-def _define(name: str, value: int, comment: str = "", hex_digits: int = 8) -> str:
-    text = f"#define {name} 0x{value:0{hex_digits}X}u" if hex_digits else f"#define {name} {value}u"
-    return f"{text} /* {comment} */" if comment else text
-
-
-def _x_list(entries) -> list[str]:
-    """The body of an X-macro list: one `X(name) /* note */` line each, aligned."""
-    width = max(len(name) for name, _ in entries) + 3
-    return [f"    {f'X({name})':<{width}} /* {note} */ \\" for name, note in entries]
-
-
-def c_header() -> str:
-    """firmware/jet_constants.h, as committed."""
-    out = [
-        "/*",
-        " * jet_constants.h - the numbers the generator and the C runtime share: the",
-        " * table image format (docs/table-format.md), the scheduler's tick bound,",
-        " * the table statuses and the re-solver's (docs/resolve.md).",
-        " *",
-        " * Generated from generator/jetshape/constants.py by",
-        " *     python -m jetshape.constants firmware/jet_constants.h",
-        " * Do not edit: generator/tests/test_constants.py fails when this file is",
-        " * not what that module renders.",
-        " */",
-        "#ifndef JET_CONSTANTS_H",
-        "#define JET_CONSTANTS_H",
-        "",
-        "#ifdef __cplusplus",
-        'extern "C" {',
-        "#endif",
-        "",
-        "/* Longest schedule: its last edge's tick. Elapsed times up to 2^31 - 1 are",
-        " * read as 'now or later', so the last edge may be reached up to",
-        " * JET_LATE_SLACK ticks late and still end the maneuver. */",
-        _define("JET_MAX_TICK", MAX_TICK),
-        _define("JET_LATE_SLACK", LATE_SLACK),
-        "",
-        "/* Table image format */",
-        _define("JET_TABLE_MAGIC", MAGIC, '"JETS"'),
-        _define("JET_TABLE_FORMAT_V1", FORMAT_V1, "unauthenticated", 0),
-        _define("JET_TABLE_FORMAT_V2", FORMAT_V2, "authenticated: HMAC-SHA-256", 0),
-        _define("JET_TABLE_FORMAT_MINOR", FORMAT_MINOR, "newest minor accepted, each major", 0),
-        _define("JET_TABLE_HEADER_LEN", HEADER_LEN, "", 0),
-        _define("JET_TABLE_RECORD_LEN", RECORD_LEN, "", 0),
-        _define("JET_TABLE_MAC_LEN", MAC_LEN, "v2 only", 0),
-        _define("JET_TABLE_CRC_LEN", CRC_LEN, "", 0),
-        _define("JET_AUTH_KEY_MIN_LEN", KEY_MIN_BYTES, "shortest key a MAC hook may use", 0),
-        "",
-        "/* Header field offsets (big-endian); 44 is `reserved` in v1, `key_id` in v2. */",
-    ]
-    out += [_define(f"JET_TABLE_OFF_{name.upper()}", off, "", 0) for name, off, _ in HEADER_FIELDS]
-    out += [
-        _define("JET_TABLE_OFF_KEY_ID", OFFSET["key_id"], "", 0),
-        "",
-        "/* Default capacities of the store (jet_table.h lets a firmware override them). */",
-        _define("JET_TABLE_DEFAULT_MAX_EDGES", CAP_MAX_EDGES, "", 0),
-        _define("JET_TABLE_DEFAULT_MAX_MASKS", CAP_MAX_MASKS, "", 0),
-        _define("JET_TABLE_DEFAULT_MAX_PAIRS", CAP_MAX_PAIRS, "16 x 16: any two sides of 32 jets", 0),
-        _define("JET_TABLE_MAX_JETS", CAP_MAX_JETS, "bits of a jet mask", 0),
-        "",
-        "/* The table statuses in enum order, for X-macros: jet_table.h builds",
-        " * jet_table_status_t from it, jet_table_image.c the names. (rule) meaning */",
-        "#define JET_TABLE_STATUS_LIST(X) \\",
-    ]
-    out += _x_list([(name, f"({rule}) {meaning}" if rule else meaning) for name, rule, meaning in STATUSES])
-    out += [
-        "",
-        "/* The re-solver statuses in enum order, for X-macros: jet_resolve.h builds",
-        " * jet_resolve_status_t from it, jet_resolve.c the names. */",
-        "#define JET_RESOLVE_STATUS_LIST(X) \\",
-    ]
-    out += _x_list(RESOLVE_STATUSES)
-    out += ["", "#ifdef __cplusplus", "}", "#endif", "", "#endif /* JET_CONSTANTS_H */", ""]
-    return "\n".join(out)
-
-
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
     if len(argv) != 1 or argv[0].startswith("-"):
         print("usage: python -m jetshape.constants OUT.h", file=sys.stderr)
         return 2
-    Path(argv[0]).write_text(c_header())
+    # codegen sits above every stage and this module below them all: imported here, where the
+    # header is rendered, not by the stages that only need the numbers (and not Jinja2).
+    from . import codegen
+
+    atomic.write_atomic(argv[0], codegen.render_constants_h())
     return 0
 
 

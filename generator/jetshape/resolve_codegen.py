@@ -150,8 +150,9 @@ def casadi_name(prefix: str, k: int) -> str:
     return f"{prefix}_rs{k}"
 
 
-def casadi_sources(systems: list, prefix: str, precision: str, banner: str) -> dict[str, bytes]:
-    """<prefix>_resolve_casadi.c/.h by CasADi's CodeGenerator, made to build under the project's flags."""
+def casadi_sources(env, systems: list, prefix: str, precision: str, banner: str) -> dict[str, bytes]:
+    """<prefix>_resolve_casadi.c/.h by CasADi's CodeGenerator, made to build under the project's flags
+    (templates/resolve_casadi.*.j2 put the includes around it)."""
     base = f"{prefix}_resolve_casadi"
     funcs = [f for k, s in enumerate(systems) for f in casadi_functions(s, casadi_name(prefix, k))]
     opts = {
@@ -164,7 +165,7 @@ def casadi_sources(systems: list, prefix: str, precision: str, banner: str) -> d
         "main": False,
         "mex": False,
         "cpp": False,
-        "include_math": False,  # our preamble includes math.h (float: after the f-suffixing)
+        "include_math": False,  # resolve_casadi.c.j2 includes math.h
         "verbose": False,
         "indent": 2,
     }
@@ -175,31 +176,11 @@ def casadi_sources(systems: list, prefix: str, precision: str, banner: str) -> d
         cg.generate(d + "/")
         c_text = Path(d, f"{base}.c").read_text()
         h_text = Path(d, f"{base}.h").read_text()
-    math_h = "math.h"
-    why = (
-        "/*\n"
-        " * CasADi's generated functions take (arg, res, iw, w, mem) whether they use\n"
-        " * them or not, so -Wunused-parameter is relaxed for this file only (and\n"
-        " * only that warning). "
-        + ("Float build: jetshape made every math call its float version\n"
-           " * (sinf, cosf, ...) and suffixed every literal with f: no double arithmetic.\n" if precision == "float"
-           else "Double build.\n")
-        + " */\n"
-    )
-    pre = (
-        f"/* {banner} */\n"
-        + why
-        + "#if defined(__GNUC__)\n#pragma GCC diagnostic ignored \"-Wunused-parameter\"\n#endif\n"
-        + f"#include <stdint.h>\n#include <{math_h}>\n#include \"{base}.h\"\n"
-    )
     if precision == "float":
         c_text = _c_float_body(c_text)
-    h_pre = f"/* {banner} */\n#include <stdint.h>\n"
-    # CasADi's header defines casadi_real and casadi_int unless they are defined: left defined, the
-    # header of a second re-solver (another prefix, another precision) included after this one would
-    # declare its functions with this one's real type. The .c file defines its own again.
-    h_post = "#undef casadi_real\n#undef casadi_int\n"
-    return {f"{base}.c": (pre + c_text).encode(), f"{base}.h": (h_pre + h_text + h_post).encode()}
+    ctx = {"banner": banner, "base": base, "is_float": precision == "float"}
+    return {f"{base}.c": env.get_template("resolve_casadi.c.j2").render(body=c_text, **ctx).encode(),
+            f"{base}.h": env.get_template("resolve_casadi.h.j2").render(body=h_text, **ctx).encode()}
 
 
 def c_real(x: float, precision: str) -> str:
@@ -311,7 +292,7 @@ def file_names(prefix: str) -> dict[str, str]:
 
 def render(env, spec, table: resolve_cells.StartTable, banner: str) -> dict[str, bytes]:
     """Every re-solver file of `spec` with its start table (resolve_cells.start_table), name -> bytes."""
-    files = casadi_sources(table.systems, spec.prefix, spec.onboard.precision, banner)
+    files = casadi_sources(env, table.systems, spec.prefix, spec.onboard.precision, banner)
     ctx = context(spec, table, banner)
     for template, name in file_names(spec.prefix).items():
         files[name] = env.get_template(template).render(**ctx).encode()

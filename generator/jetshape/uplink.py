@@ -22,7 +22,7 @@ def limits_for(spec, spacecraft_id: int, table_id: int, thruster_config_id: int,
 
     The one source of them: `uplink --limits-out` writes them as JSON and
     `generate` as the `<PREFIX>_TABLE_LIMITS(...)` initializer of the config
-    header (codegen.limits_initializer). They require authentication when the
+    header (templates/config.h.j2). They require authentication when the
     spec's [output] says so or `require_authentication` is given (uplink
     with a key, generate --require-authentication).
     """

@@ -15,7 +15,11 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
 FIRMWARE_HEADERS = sorted((ROOT / "firmware").glob("*.h"))
-TEMPLATE_HEADERS = sorted(p for p in (ROOT / "templates").glob("*.h.j2") if not p.name.startswith("_"))
+# Not read as templates: jet_constants.h.j2 renders firmware/jet_constants.h (read above), and
+# resolve_casadi.h.j2 puts includes around CasADi's header, which writes its own extern "C" guards.
+RENDERED_ELSEWHERE = {"jet_constants.h.j2", "resolve_casadi.h.j2"}
+TEMPLATE_HEADERS = sorted(p for p in (ROOT / "templates").glob("*.h.j2")
+                          if not p.name.startswith("_") and p.name not in RENDERED_ELSEWHERE)
 HEADERS = FIRMWARE_HEADERS + TEMPLATE_HEADERS
 DIRECTIONS = ("in", "out", "in,out")
 SECTIONS = ("@par Assumptions", "@par ISR and reentrancy")

@@ -3,16 +3,16 @@ import re
 from pathlib import Path
 
 from jetshape import constants as C
-from jetshape import quantize, table
+from jetshape import codegen, quantize, table
 
 ROOT = Path(__file__).resolve().parents[2]
 HEADER = ROOT / "firmware" / "jet_constants.h"
 
 
 def test_committed_c_header_is_what_the_module_renders():
-    assert HEADER.read_text() == C.c_header(), (
+    assert HEADER.read_text() == codegen.render_constants_h(), (
         "firmware/jet_constants.h is stale: run "
-        "`PYTHONPATH=generator python -m jetshape.constants firmware/jet_constants.h`")
+        "`.venv/bin/python -m jetshape.constants firmware/jet_constants.h`")
 
 
 def test_c_header_defines_every_number():

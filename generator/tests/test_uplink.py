@@ -144,7 +144,6 @@ def test_uplink_with_a_key_writes_limits_that_refuse_v1(tmp_path):
 
 def test_spec_requiring_authentication(tmp_path, capsys):
     """[output] require_authentication: uplink needs a key, and the generated limits require it."""
-    from jetshape import codegen
     from jetshape.uplink import limits_for
 
     spec_file = _spec_requiring_authentication(tmp_path)
@@ -153,7 +152,9 @@ def test_spec_requiring_authentication(tmp_path, capsys):
     assert spec.require_authentication is True
     assert spec_mod.load(EXAMPLES / "paper_case1.toml").require_authentication is False
     assert limits_for(spec, 7, 1, 0x22).require_authentication is True
-    assert ".require_authentication = 1u" in codegen.limits_initializer(limits_for(spec, 0, 0, 0))
+    assert cli.main(["generate", str(spec_file), "-o", str(tmp_path / "gen")]) == 0
+    capsys.readouterr()
+    assert ".require_authentication = 1u \\\n" in (tmp_path / "gen" / f"{spec.prefix}_config.h").read_text()
     assert cli.main(["uplink", str(spec_file), "-o", str(image), *IDS]) == 2
     err = capsys.readouterr().err
     assert "--key-file" in err and "require_authentication" in err and len(err.strip().splitlines()) == 1
