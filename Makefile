@@ -32,6 +32,8 @@ demo: $(STAMP)
 # One verification cache for every step (docs/resolve.md): the [onboard] envelope of a spec is
 # checked once, not again by each build directory, the consumer's wheel included.
 export JETSHAPE_CACHE_DIR ?= $(abspath $(BUILD)/cache)
+# Each lookup and check of that cache is a line here; scripts/run-steps counts them per step.
+export JETSHAPE_CACHE_LOG ?= $(abspath $(BUILD)/cache.log)
 
 TEST_STEPS  := pytest fuzz sanitize build-step-test target-test example-firmware consumer-test ctest dialect-matrix
 CHECK_STEPS := pytest-quick

@@ -15,6 +15,11 @@ An entry is one JSON file <key>.json, written atomically; it carries its key
 and the SHA-256 of its payload. One that does not parse, is truncated, holds
 another key or whose checksum does not match is ignored: the check runs and
 the entry is replaced.
+
+With $JETSHAPE_CACHE_LOG naming a file, each lookup and each check kept
+appends one line to it: `miss|cached|verified KEY16 PREFIX PRECISION`, and
+for a check the seconds since its lookup. `make test` counts them per step
+(scripts/run-steps), which shows where the checks are paid.
 """
 from __future__ import annotations
 
@@ -24,6 +29,7 @@ import hashlib
 import json
 import os
 import subprocess
+import time
 from pathlib import Path
 
 from . import atomic, envelope, flash, inputs, resources, versions
@@ -31,6 +37,7 @@ from . import atomic, envelope, flash, inputs, resources, versions
 SCHEMA = "jetshape.vcache/2"
 MAX_ENTRY_BYTES = 256 << 20  # far more than an entry of the largest re-solver
 ENV_VAR = "JETSHAPE_CACHE_DIR"
+LOG_VAR = "JETSHAPE_CACHE_LOG"
 # The types an entry may hold, by name: decoding builds only these.
 TYPES = {cls.__name__: cls for cls in (envelope.Verification, envelope.Box, envelope.Outcome, envelope.Point,
                                              flash.Footprint)}
@@ -138,6 +145,7 @@ class Cache:
         self.folder = Path(folder)
         self.outcome = None
         self._name = None
+        self._looked_up = None  # (spec, time) of the last lookup, for the log
 
     def path(self, name: str) -> Path:
         return self.folder / f"{name}.json"
@@ -147,6 +155,8 @@ class Cache:
         self._name = key(spec, solution, shrink, bound)
         hit = self.load(self._name, spec)
         self.outcome = "cached" if hit is not None else None
+        self._looked_up = (spec, time.monotonic())
+        self._log("cached" if hit is not None else "miss")
         return hit
 
     def keep(self, verification, resolver: dict[str, bytes]) -> None:
@@ -157,6 +167,21 @@ class Cache:
             self.outcome = "verified"
         except OSError as e:
             self.outcome = f"verified, not kept: {e.strerror or e}"
+        self._log(f"verified {time.monotonic() - self._looked_up[1]:.1f}s")
+
+    def _log(self, event: str) -> None:
+        """One line of $JETSHAPE_CACHE_LOG, if set; a log that cannot be written is not the cache's failure."""
+        path = os.environ.get(LOG_VAR)
+        if not path:
+            return
+        spec = self._looked_up[0]
+        head, _, tail = event.partition(" ")
+        line = " ".join([head, self._name[:16], spec.prefix, spec.onboard.precision, *([tail] if tail else [])])
+        try:
+            with open(path, "a", encoding="utf-8") as f:  # one short write: lines of parallel runs do not mix
+                f.write(line + "\n")
+        except OSError:
+            pass
 
     def load(self, name: str, spec):
         """The entry `name` as lookup returns it; None if absent or not sound."""

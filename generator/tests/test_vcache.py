@@ -172,3 +172,16 @@ def test_generate_writes_the_same_bytes_from_the_cache_and_shows_its_stages(tmp_
     assert "jetshape: verification: verified" in capsys.readouterr().err
     assert _read(tmp_path / "d") == _read(tmp_path / "a")
     assert vcache.Cache(cache).load(entry.stem, spec_mod.load(spec)) is not None
+
+
+def test_with_a_log_each_lookup_and_each_kept_check_is_one_line(tmp_path, monkeypatch):
+    spec, cache, log = spec_mod.load(SPEC), vcache.Cache(tmp_path / "c"), tmp_path / "log"
+    monkeypatch.setenv(vcache.LOG_VAR, str(log))
+    assert cache.lookup(spec, _Solution(), False, None) is None
+    cache.keep(_verification(), RESOLVER)
+    assert cache.lookup(spec, _Solution(), False, None) is not None
+    name = vcache.key(spec, _Solution(), False, None)
+    lines = [line.split(" ") for line in log.read_text().splitlines()]
+    assert [line[0] for line in lines] == ["miss", "verified", "cached"]
+    assert all(line[1:4] == [name[:16], "pc1r", "double"] for line in lines)
+    assert float(lines[1][4].removesuffix("s")) >= 0.0 and len(lines[0]) == len(lines[2]) == 4
