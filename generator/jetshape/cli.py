@@ -212,7 +212,7 @@ class GenerateCommand:
     def run(args) -> int:
         from dataclasses import replace
 
-        from . import codegen, onboard
+        from . import codegen, onboard, quantize
 
         outputs.check_folder(args.output)
         cache = _verification_cache(args)
@@ -222,6 +222,7 @@ class GenerateCommand:
             if args.require_authentication:
                 spec = replace(spec, require_authentication=True)
             spec.require_generation()
+            quantize.quantize(spec, solution)  # a schedule over a [timing] limit is refused before the envelope check
             resolver = onboard.build(spec, solution, shrink=args.shrink_envelope,
                                      bound=False if args.no_bound else None, cache=cache)
         if resolver is not None:

@@ -9,7 +9,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from jetshape import cli, quantize, response
+from jetshape import cli, envelope, quantize, response
 from jetshape.errors import QualityError
 from jetshape.spec import SpecError, load
 
@@ -340,7 +340,11 @@ def _commands(tmp_path, spec_file):
         yield "report", ["report", str(spec_file), "-o", str(out)]
 
 
-def test_generate_uplink_and_report_exit_3_above_a_limit_and_write_nothing(tmp_path, capsys):
+def test_generate_uplink_and_report_exit_3_above_a_limit_and_write_nothing(tmp_path, capsys, monkeypatch):
+    def no_check(*args, **kwargs):
+        raise AssertionError("the [onboard] envelope was checked for a schedule that is refused")
+
+    monkeypatch.setattr(envelope, "check", no_check)  # the refusal comes first, not after a minute's check
     spec_file = _spec_file(tmp_path, "paper_case1_robust", open_delay="0.5", close_delay="0.0")
     for command, argv in _commands(tmp_path, spec_file):
         assert cli.main(argv) == 3, command
