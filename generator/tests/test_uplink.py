@@ -267,7 +267,9 @@ def test_generated_limits_initializer_is_what_limits_out_writes(tmp_path, name):
     cc = shutil.which("cc") or shutil.which("gcc")
     if cc is None:
         pytest.skip("no C compiler")
-    spec_file = EXAMPLES / f"{name}.toml"
+    # The limits are what is compared; the [onboard] envelope is checked on a coarse grid (test_envelope.py's matter).
+    spec_file = tmp_path / f"{name}.toml"
+    spec_file.write_text((EXAMPLES / f"{name}.toml").read_text().replace("[onboard]\n", "[onboard]\nverify_grid = 3\n"))
     out, image, limits = tmp_path / "gen", tmp_path / "t.bin", tmp_path / "limits.json"
     assert cli.main(["generate", str(spec_file), "-o", str(out), "--no-bound"]) == 0
     assert cli.main(["uplink", str(spec_file), "-o", str(image), "--limits-out", str(limits), "--no-bound", *IDS]) == 0
