@@ -21,8 +21,16 @@ def _check(values, chunk):
     assert s.greatest == values.max() and s.greatest_at == int(np.argmax(values)) and s.least == values.min()
     exact = np.percentile(values, PERCENTS)
     got = s.percentiles(PERCENTS)
-    # The stated bound, and an absolute 2^LOW_EXPONENT for values below the histogram's range.
-    assert np.all(np.abs(got - exact) <= P.RELATIVE_ERROR * exact + 2.0 ** P.LOW_EXPONENT), (got, exact)
+    # The stated bound, and an absolute 2^LOW_EXPONENT for values below the histogram's range. The bound is
+    # reached (a value at its bin's lower edge), so the few roundings of the interpolation and of numpy's
+    # own percentile may exceed it by some ulps: 1e-12 relative covers them.
+    bound = P.RELATIVE_ERROR * exact * (1 + 1e-12) + 2.0 ** P.LOW_EXPONENT
+    assert np.all(np.abs(got - exact) <= bound), (got, exact)
+
+
+def test_a_value_at_its_bins_lower_edge_interpolated_from_zero_is_within_the_bound():
+    """[0, 1, 2] at 1 %: 0.02 x the midpoint of 1's bin, 2^-11 relative off, as the bound allows."""
+    _check(np.array([0.0, 1.0, 2.0]), 1)
 
 
 finite = st.floats(min_value=0.0, max_value=1e18, allow_nan=False, allow_infinity=False)
