@@ -26,6 +26,7 @@ typedef struct {
     jet_real_t *p;
     jet_real_t *p_target;
     jet_real_t *h;
+    jet_real_t *frac;
     uint32_t *pivot;
     int64_t *tick;
     jet_resolve_transition_t *tr;
@@ -49,6 +50,7 @@ static work_view_t jet_onboard_work_view(const model_t *m, void *work)
     w.p = (jet_real_t *)(void *)(base + l->p);
     w.p_target = (jet_real_t *)(void *)(base + l->p_target);
     w.h = (jet_real_t *)(void *)(base + l->h);
+    w.frac = (jet_real_t *)(void *)(base + l->frac);
     w.pivot = (uint32_t *)(void *)(base + l->pivot);
     w.tick = (int64_t *)(void *)(base + l->tick);
     w.tr = (jet_resolve_transition_t *)(void *)(base + l->tr);
@@ -107,10 +109,10 @@ static void jet_onboard_params(const model_t *m, const jet_real_t *freq_scale, j
 /*
  * The envelope check of the inputs (E_NOT_FINITE before E_ENVELOPE, OK)
  * and *cell, the start-table cell they fall in: per axis, the upper bound
- * belongs to its last cell.
+ * belongs to its last cell; frac[axis] is where in the cell, 0 .. 1.
  */
 static jet_resolve_status_t jet_onboard_locate(const model_t *m, const jet_real_t *freq_scale, jet_real_t disp_scale,
-                                               uint32_t *cell)
+                                               uint32_t *cell, jet_real_t *frac)
 {
     const jet_real_t cells = (jet_real_t)m->cells;
     uint32_t a;
@@ -128,9 +130,11 @@ static jet_resolve_status_t jet_onboard_locate(const model_t *m, const jet_real_
         }
         const int inside = v >= lo && v <= hi;
         outside |= !inside;
+        frac[a] = JET_REAL_C(0.0);
         if (inside && width > JET_REAL_C(0.0)) {
             const jet_real_t t = (v - lo) / width;
             i = t < cells ? (uint32_t)t : m->cells - 1u;
+            frac[a] = t - (jet_real_t)i;
         }
         c = c * m->cells + i;
     }
@@ -139,6 +143,46 @@ static jet_resolve_status_t jet_onboard_locate(const model_t *m, const jet_real_
     }
     *cell = c;
     return JET_RESOLVE_OK;
+}
+
+/*
+ * The leaf of `cell` the inputs fall in: down the cell's k-d tree, each
+ * split halving frac on its axis (exact in binary: a doubling, then at most
+ * a subtraction of 1 from a value in [1, 2]); the midpoint belongs to the
+ * upper half. E_SIZE for a malformed tree: an index out of range, a split
+ * on no axis, or more than max_depth splits; never a read out of bounds.
+ */
+static jet_resolve_status_t jet_onboard_leaf(const model_t *m, uint32_t cell, jet_real_t *frac, uint32_t *leaf)
+{
+    uint32_t node = cell;
+    uint32_t depth;
+    if (m->n_nodes == 0u) {
+        *leaf = cell;
+        return cell < m->n_leaves ? JET_RESOLVE_OK : JET_RESOLVE_E_SIZE;
+    }
+    if (m->node == NULL || cell >= m->n_nodes || m->max_depth > JET_ONBOARD_MAX_DEPTH) {
+        return JET_RESOLVE_E_SIZE;
+    }
+    for (depth = 0u; depth <= JET_ONBOARD_MAX_DEPTH; ++depth) {
+        const jet_onboard_node_t *n = &m->node[node];
+        uint32_t axis;
+        jet_real_t u;
+        if (n->split == 0u) {
+            if (n->child >= m->n_leaves) {
+                return JET_RESOLVE_E_SIZE;
+            }
+            *leaf = n->child;
+            return JET_RESOLVE_OK;
+        }
+        axis = (uint32_t)n->split - 1u;
+        if (depth >= m->max_depth || axis > m->n_flex || (uint32_t)n->child + 1u >= m->n_nodes) {
+            return JET_RESOLVE_E_SIZE;
+        }
+        u = frac[axis] + frac[axis];
+        node = (uint32_t)n->child + (u >= JET_REAL_C(1.0) ? 1u : 0u);
+        frac[axis] = u >= JET_REAL_C(1.0) ? u - JET_REAL_C(1.0) : u;
+    }
+    return JET_RESOLVE_E_SIZE;
 }
 
 /*
@@ -269,29 +313,32 @@ jet_resolve_status_t JET_REAL_NAME(onboard_solve)(const model_t *model, const je
     work_view_t w;
     jet_real_t best = JET_REAL_C(0.0);
     jet_resolve_status_t first; /* the cell's own start's, reported when every start fails */
-    uint32_t i, k, cell;
+    uint32_t i, k, cell = 0u, leaf = 0u;
 
     if (model == NULL || freq_scale == NULL || work == NULL || out == NULL) {
         return JET_RESOLVE_E_NULL;
     }
     w = jet_onboard_work_view(model, work);
     jet_onboard_clear_result(out, w.root);
-    first = jet_onboard_locate(model, freq_scale, disp_scale, &cell);
+    first = jet_onboard_locate(model, freq_scale, disp_scale, &cell, w.frac);
+    if (first == JET_RESOLVE_OK) {
+        first = jet_onboard_leaf(model, cell, w.frac, &leaf);
+    }
     if (first != JET_RESOLVE_OK) {
         return jet_onboard_no_answer(model, w.root, first);
     }
     jet_onboard_params(model, freq_scale, disp_scale, w.p_target);
-    out->cell = cell;
-    if (model->cell_first[cell + 1u] <= model->cell_first[cell]) {
-        /* a cell without starts is malformed model data: no answer, not an empty OK */
+    out->cell = leaf;
+    if (model->cell_first[leaf + 1u] <= model->cell_first[leaf]) {
+        /* a leaf without starts is malformed model data: no answer, not an empty OK */
         return jet_onboard_no_answer(model, w.root, JET_RESOLVE_E_SIZE);
     }
     /*
-     * Every start of the cell; each root that keeps its structure is a
+     * Every start of the leaf; each root that keeps its structure is a
      * feasible schedule, and the least t_f among them is the answer (the
-     * optimum's structure is among the cell's; docs/resolve.md).
+     * optimum's structure is among the leaf's; docs/resolve.md).
      */
-    for (k = model->cell_first[cell]; k < model->cell_first[cell + 1u]; ++k) {
+    for (k = model->cell_first[leaf]; k < model->cell_first[leaf + 1u]; ++k) {
         const uint32_t sk = model->start_structure[k];
         const structure_t *s = &model->structure[sk];
         uint32_t iterations = 0u;
@@ -301,7 +348,7 @@ jet_resolve_status_t JET_REAL_NAME(onboard_solve)(const model_t *model, const je
         out->iterations_total += iterations;
         out->solves += 1u;
         if (st != JET_RESOLVE_OK) {
-            first = k == model->cell_first[cell] ? st : first;
+            first = k == model->cell_first[leaf] ? st : first;
             continue;
         }
         tf = jet_onboard_final_time(model, s, w.z);

@@ -50,6 +50,19 @@ typedef struct {
     uint8_t edge;
 } jet_onboard_transition_t;
 
+/*
+ * A node of a start-table cell's k-d tree: a split halves its box at the
+ * midpoint of one axis (the lower half is node child, the upper child + 1);
+ * a leaf's starts are those of leaf `child` (cell_first[child] ..).
+ */
+typedef struct {
+    uint16_t child;
+    uint8_t split; /* 0: a leaf; else 1 + the axis split (the frequency scales' in order, then the move's) */
+} jet_onboard_node_t;
+
+/* The deepest any model's tree may be: the descent's loop bound. */
+#define JET_ONBOARD_MAX_DEPTH 12u
+
 /* Where the arrays of the caller's workspace struct lie (offsetof, bytes). */
 typedef struct {
     size_t z;        /* n_z reals: the iterate */
@@ -58,6 +71,7 @@ typedef struct {
     size_t p;        /* n_p reals: the parameters Newton solves at */
     size_t p_target; /* n_p reals: the parameters asked for */
     size_t h;        /* n_check reals: a structure check's values */
+    size_t frac;     /* n_flex + 1 reals: where the inputs lie in their cell, per axis, during the descent */
     size_t pivot;    /* JET_NEWTON_WORK_INDICES(n_z) uint32_t */
     size_t tick;     /* n_transitions int64_t: commanded ticks */
     size_t tr;       /* n_transitions jet_resolve_transition_t */
@@ -94,8 +108,10 @@ typedef struct {                                                                
 /*                                                                                                                     \
  * A spec's re-solver, fixed at generation (the generated <prefix>_resolve.c).                                         \
  * Start table: the envelope ([onboard]) cut into `cells` per axis (one axis                                           \
- * per flexible mode, then the move; row-major, the move last); cell c has                                             \
- * the starts cell_first[c] .. cell_first[c + 1] - 1, each a root z at its                                             \
+ * per flexible mode, then the move; row-major, the move last); without a                                              \
+ * tree (n_nodes 0) cell c is leaf c, else node c is the root of cell c's                                              \
+ * k-d tree, at most max_depth splits above its leaves. Leaf l has                                                     \
+ * the starts cell_first[l] .. cell_first[l + 1] - 1, each a root z at its                                             \
  * anchor p with its sensitivity dz/dp, stored in `start` as the row                                                   \
  * p[n_p], z[n_z], dz_dp[n_z][n_p] (entries past its structure's n_z are 0).                                           \
  */                                                                                                                    \
@@ -107,11 +123,15 @@ typedef struct {                                                                
     uint32_t cells;          /* start-table cells per axis */                                                          \
     uint32_t max_iterations; /* Newton iterations per sub-step */                                                      \
     uint32_t substeps;       /* from a start's anchor to the new parameters, >= 1 */                                   \
+    uint32_t max_depth;      /* splits from a cell to its deepest leaf, <= JET_ONBOARD_MAX_DEPTH */                    \
+    uint32_t n_nodes;        /* tree nodes (0: no tree), the first cells^(n_flex + 1) the cells */                     \
+    uint32_t n_leaves;       /* leaves: without a tree the cells */                                                    \
     const jet_onboard_structure_t_##S *structure;                                                                      \
     const jet_onboard_transition_t *transition;                                                                        \
     const R *start;    /* one row per start, layout above */                                                           \
     const uint8_t *start_structure;   /* per start, its structure */                                                   \
-    const uint16_t *cell_first;       /* cells^(n_flex + 1) + 1 entries */                                             \
+    const uint16_t *cell_first;       /* n_leaves + 1 entries */                                                       \
+    const jet_onboard_node_t *node;   /* n_nodes, NULL without a tree */                                               \
     const R *omega_nominal; /* n_p - 1: nominal omega of each constrained mode */                                      \
     const uint8_t *mode_of;                /* n_p - 1: which flexible mode each is */                                  \
     const R *freq_lo;       /* n_flex: the envelope */                                                                 \
@@ -135,7 +155,7 @@ typedef struct {                                                                
     uint32_t iterations;       /* Newton iterations to the answer, all sub-steps */                                    \
     uint32_t iterations_total; /* Newton iterations over every start tried */                                          \
     uint32_t solves;           /* starts tried: those of the cell */                                                   \
-    uint32_t cell;             /* the start-table cell the scales fall in */                                           \
+    uint32_t cell;             /* the start-table leaf the scales fall in (without a tree, the cell) */                \
     jet_table_status_t table_status; /* when E_TABLE: why the image was refused */                                     \
 } jet_onboard_result_t_##S;                                                                                            \
 /**                                                                                                                    \
@@ -161,8 +181,8 @@ typedef struct {                                                                
  * @retval JET_RESOLVE_E_ITERATIONS, JET_RESOLVE_E_NO_DESCENT, JET_RESOLVE_E_SINGULAR,                                 \
  *         JET_RESOLVE_E_DIVERGED, JET_RESOLVE_E_ORDERING, JET_RESOLVE_E_SIZE                                          \
  *         no start's root keeps its structure: the status of the cell's first start (Newton's,                        \
- *         E_ORDERING when its root leaves its structure, E_SIZE for a model sized out of bounds                       \
- *         or a cell without starts).                                                                                  \
+ *         E_ORDERING when its root leaves its structure, E_SIZE for a model sized out of bounds,                      \
+ *         a malformed tree (an index out of range, deeper than max_depth) or a leaf without starts).                  \
  * @par Assumptions                                                                                                    \
  *     model is the generated one and work its <prefix>_resolve_work_t. out->x is valid until work                     \
  *     is used again.                                                                                                  \
@@ -242,8 +262,8 @@ jet_resolve_status_t jet_onboard_quantize_##S(const jet_onboard_model_t_##S *mod
  * @retval JET_RESOLVE_E_ITERATIONS, JET_RESOLVE_E_NO_DESCENT, JET_RESOLVE_E_SINGULAR,                                 \
  *         JET_RESOLVE_E_DIVERGED, JET_RESOLVE_E_ORDERING, JET_RESOLVE_E_SIZE                                          \
  *         no start's root keeps its structure: the status of the cell's first start (Newton's,                        \
- *         E_ORDERING when its root leaves its structure, E_SIZE for a model sized out of bounds                       \
- *         or a cell without starts).                                                                                  \
+ *         E_ORDERING when its root leaves its structure, E_SIZE for a model sized out of bounds,                      \
+ *         a malformed tree (an index out of range, deeper than max_depth) or a leaf without starts).                  \
  * @retval JET_RESOLVE_E_QUANTIZE  the ticks break a valve rule.                                                       \
  * @retval JET_RESOLVE_E_TABLE   encoding (E_BUFFER) or validation refused the image:                                  \
  *                               out->table_status says why.                                                           \
@@ -283,8 +303,8 @@ jet_resolve_status_t jet_onboard_image_##S(const jet_onboard_model_t_##S *model,
  * @retval JET_RESOLVE_E_ITERATIONS, JET_RESOLVE_E_NO_DESCENT, JET_RESOLVE_E_SINGULAR,                                 \
  *         JET_RESOLVE_E_DIVERGED, JET_RESOLVE_E_ORDERING, JET_RESOLVE_E_SIZE                                          \
  *         no start's root keeps its structure: the status of the cell's first start (Newton's,                        \
- *         E_ORDERING when its root leaves its structure, E_SIZE for a model sized out of bounds                       \
- *         or a cell without starts).                                                                                  \
+ *         E_ORDERING when its root leaves its structure, E_SIZE for a model sized out of bounds,                      \
+ *         a malformed tree (an index out of range, deeper than max_depth) or a leaf without starts).                  \
  * @retval JET_RESOLVE_E_QUANTIZE  the ticks break a valve rule.                                                       \
  * @retval JET_RESOLVE_E_TABLE   encoding, signing or staging failed: out->table_status says why.                      \
  * @par Assumptions                                                                                                    \

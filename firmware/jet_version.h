@@ -16,7 +16,7 @@
 extern "C" {
 #endif
 
-#define JETSHAPE_RUNTIME_VERSION 3
+#define JETSHAPE_RUNTIME_VERSION 4
 
 #ifdef __cplusplus
 }

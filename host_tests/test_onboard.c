@@ -22,7 +22,12 @@
  *      out of the scheduler's range and a bad structure index are refused;
  *   5. the edges the valve rules accept, from the quantizer;
  *   6. the driver writes only the workspace's arrays the model's layout
- *      names (guards between them stay).
+ *      names (guards between them stay);
+ *   7. a k-d tree under cell 0 (split at freq 0.9, its upper half at disp
+ *      1.25): each point gets its leaf's starts, a midpoint goes to the
+ *      upper half; a malformed tree (an index out of range, a split on no
+ *      axis, deeper than max_depth, a cycle) gives E_SIZE, never a read
+ *      past its arrays.
  */
 #include <math.h>
 #include <stddef.h>
@@ -69,6 +74,8 @@ typedef struct {
     jet_real_t g4;
     jet_real_t h[N_CHECK];
     jet_real_t g5;
+    jet_real_t frac[N_P];
+    jet_real_t g9;
     uint32_t pivot[JET_NEWTON_WORK_INDICES(N_Z)];
     uint32_t g6;
     int64_t tick[N_TRANSITIONS];
@@ -158,22 +165,50 @@ static const jet_real_t freq_lo[1] = {JET_REAL_C(0.8)};
 static const jet_real_t freq_hi[1] = {JET_REAL_C(1.2)};
 
 static const model_t model = {
-    1u, N_P, N_Z, 2u, 2u, 8u, 1u,
-    structures, transitions, starts, start_structure, cell_first, omega_nominal, mode_of, freq_lo, freq_hi,
+    1u, N_P, N_Z, 2u, 2u, 8u, 1u, 0u, 0u, 4u, /* ..., substeps, max_depth, n_nodes, n_leaves */
+    structures, transitions, starts, start_structure, cell_first, NULL, omega_nominal, mode_of, freq_lo, freq_hi,
     JET_REAL_C(1.0), JET_REAL_C(1.0), JET_REAL_C(2.0), /* target, disp_lo, disp_hi */
     NEWTON_TOL,                                        /* tolerance */
     JET_REAL_C(1e-12),                                 /* snap_rtol */
     JET_REAL_C(64.0), JET_REAL_C(0.0625), 1u,          /* tick rate, closing shift, two-sided */
     {64u, 0x1u, 0x2u, 1u, 1u},
     {offsetof(work_t, z), offsetof(work_t, root), offsetof(work_t, newton), offsetof(work_t, p),
-     offsetof(work_t, p_target), offsetof(work_t, h), offsetof(work_t, pivot), offsetof(work_t, tick),
-     offsetof(work_t, tr), offsetof(work_t, edge)},
+     offsetof(work_t, p_target), offsetof(work_t, h), offsetof(work_t, frac), offsetof(work_t, pivot),
+     offsetof(work_t, tick), offsetof(work_t, tr), offsetof(work_t, edge)},
 };
+
+/*
+ * The same cells, cell 0 (freq 0.8 .. 1, disp 1 .. 1.5) split at freq 0.9
+ * (node 4 below, leaf 0: structure 0), its upper half at disp 1.25 (node 6
+ * below, leaf 4: structure 0; node 7 above, leaf 5: structure 1 alone).
+ * Cells 1 .. 3 are leaves 1 .. 3 with one start each.
+ */
+static const jet_real_t tree_starts[6 * 5] = {START_0, START_0, START_1, START_1, START_0, START_1};
+static const uint8_t tree_start_structure[6] = {0u, 0u, 1u, 1u, 0u, 1u};
+static const uint16_t tree_leaf_first[7] = {0u, 1u, 2u, 3u, 4u, 5u, 6u};
+static const jet_onboard_node_t tree[8] = {
+    {4u, 1u}, {1u, 0u}, {2u, 0u}, {3u, 0u}, /* the cells; cell 0 split on axis 0 (freq) */
+    {0u, 0u}, {6u, 2u},                     /* freq below 0.9: leaf 0; above, split on axis 1 (disp) */
+    {4u, 0u}, {5u, 0u},                     /* disp below 1.25: leaf 4; above: leaf 5 */
+};
+
+static model_t tree_model(void)
+{
+    model_t m = model;
+    m.max_depth = 2u;
+    m.n_nodes = 8u;
+    m.n_leaves = 6u;
+    m.start = tree_starts;
+    m.start_structure = tree_start_structure;
+    m.cell_first = tree_leaf_first;
+    m.node = tree;
+    return m;
+}
 
 void setUp(void)
 {
     memset(&work, 0, sizeof(work));
-    work.g0 = work.g1 = work.g2 = work.g3 = work.g4 = work.g5 = GUARD;
+    work.g0 = work.g1 = work.g2 = work.g3 = work.g4 = work.g5 = work.g9 = GUARD;
     work.g6 = 0xA5A5A5A5u;
     work.g7 = -12345;
     work.g8 = 0x5A5A5A5Au;
@@ -182,7 +217,7 @@ void setUp(void)
 void tearDown(void)
 {
     TEST_ASSERT_TRUE(work.g0 == GUARD && work.g1 == GUARD && work.g2 == GUARD && work.g3 == GUARD &&
-                     work.g4 == GUARD && work.g5 == GUARD);
+                     work.g4 == GUARD && work.g5 == GUARD && work.g9 == GUARD);
     TEST_ASSERT_EQUAL_HEX32(0xA5A5A5A5u, work.g6);
     TEST_ASSERT_TRUE(work.g7 == -12345);
     TEST_ASSERT_EQUAL_HEX32(0x5A5A5A5Au, work.g8);
@@ -272,6 +307,96 @@ static void test_a_cell_without_starts_is_no_answer(void)
     TEST_ASSERT_EQUAL_INT(JET_RESOLVE_OK, onboard_solve(&bad, &freq, JET_REAL_C(1.2), &work, &out));
 }
 
+static jet_resolve_status_t tree_solve_at(const model_t *m, jet_real_t freq, jet_real_t disp, result_t *out)
+{
+    return onboard_solve(m, &freq, disp, &work, out);
+}
+
+static void test_descent_to_the_leaf(void)
+{
+    const model_t m = tree_model();
+    result_t out;
+    TEST_ASSERT_EQUAL_INT(JET_RESOLVE_OK, tree_solve_at(&m, JET_REAL_C(0.85), JET_REAL_C(1.2), &out));
+    TEST_ASSERT_EQUAL_UINT32(0u, out.cell);
+    TEST_ASSERT_EQUAL_UINT32(0u, out.structure);
+    TEST_ASSERT_DOUBLE_WITHIN(TOL, sqrt(0.85 * 1.2), (double)out.x[0]);
+    TEST_ASSERT_EQUAL_INT(JET_RESOLVE_OK, tree_solve_at(&m, JET_REAL_C(0.95), JET_REAL_C(1.2), &out));
+    TEST_ASSERT_EQUAL_UINT32(4u, out.cell);
+    TEST_ASSERT_EQUAL_UINT32(0u, out.structure);
+    TEST_ASSERT_DOUBLE_WITHIN(TOL, sqrt(0.95 * 1.2), (double)out.x[0]);
+    /* leaf 5 holds structure 1 alone: its root, though structure 0's would be sooner */
+    TEST_ASSERT_EQUAL_INT(JET_RESOLVE_OK, tree_solve_at(&m, JET_REAL_C(0.95), JET_REAL_C(1.4), &out));
+    TEST_ASSERT_EQUAL_UINT32(5u, out.cell);
+    TEST_ASSERT_EQUAL_UINT32(1u, out.structure);
+    TEST_ASSERT_EQUAL_UINT32(1u, out.solves);
+    TEST_ASSERT_DOUBLE_WITHIN(TOL, 1.5 * 1.4, (double)out.x[0]);
+    /* disp 1.25 is the split's midpoint exactly (a quarter of the way up a cell 0.5 wide): the upper half */
+    TEST_ASSERT_EQUAL_INT(JET_RESOLVE_OK, tree_solve_at(&m, JET_REAL_C(0.95), JET_REAL_C(1.25), &out));
+    TEST_ASSERT_EQUAL_UINT32(5u, out.cell);
+    TEST_ASSERT_EQUAL_INT(JET_RESOLVE_OK, tree_solve_at(&m, JET_REAL_C(0.95), JET_REAL_C(1.2495), &out));
+    TEST_ASSERT_EQUAL_UINT32(4u, out.cell);
+    /* the unsplit cells are their leaves; the envelope's upper corner is the last */
+    TEST_ASSERT_EQUAL_INT(JET_RESOLVE_OK, tree_solve_at(&m, JET_REAL_C(1.1), JET_REAL_C(1.2), &out));
+    TEST_ASSERT_EQUAL_UINT32(2u, out.cell);
+    TEST_ASSERT_EQUAL_UINT32(1u, out.structure);
+    TEST_ASSERT_EQUAL_INT(JET_RESOLVE_OK, tree_solve_at(&m, JET_REAL_C(1.2), JET_REAL_C(2.0), &out));
+    TEST_ASSERT_EQUAL_UINT32(3u, out.cell);
+    TEST_ASSERT_DOUBLE_WITHIN(TOL, 3.0, (double)out.x[0]);
+}
+
+/* Each malformed tree refuses the points that reach its fault (E_SIZE, zeroed root, nothing solved). */
+static void assert_refused(const model_t *m, jet_real_t freq, jet_real_t disp)
+{
+    result_t out;
+    work.root[0] = JET_REAL_C(7.0);
+    TEST_ASSERT_EQUAL_INT(JET_RESOLVE_E_SIZE, tree_solve_at(m, freq, disp, &out));
+    TEST_ASSERT_EQUAL_UINT32(0u, out.solves);
+    TEST_ASSERT_EQUAL_UINT32(0u, out.n_x);
+    TEST_ASSERT_TRUE(work.root[0] == JET_REAL_C(0.0));
+}
+
+static void test_a_malformed_tree_is_no_answer(void)
+{
+    jet_onboard_node_t bad[8];
+    model_t m = tree_model();
+    result_t out;
+    m.node = bad;
+
+    memcpy(bad, tree, sizeof(bad));
+    bad[5].child = 7u; /* its upper child would be node 8, past the 8 nodes */
+    assert_refused(&m, JET_REAL_C(0.95), JET_REAL_C(1.2));
+    TEST_ASSERT_EQUAL_INT(JET_RESOLVE_OK, tree_solve_at(&m, JET_REAL_C(0.85), JET_REAL_C(1.2), &out));
+
+    memcpy(bad, tree, sizeof(bad));
+    bad[7].child = 6u; /* leaf 6 of 6 leaves */
+    assert_refused(&m, JET_REAL_C(0.95), JET_REAL_C(1.4));
+
+    memcpy(bad, tree, sizeof(bad));
+    bad[5].split = 3u; /* axis 2: the model has two */
+    assert_refused(&m, JET_REAL_C(0.95), JET_REAL_C(1.2));
+
+    memcpy(bad, tree, sizeof(bad));
+    bad[5].child = 4u; /* a cycle: node 5's upper child is itself, ended by max_depth */
+    assert_refused(&m, JET_REAL_C(0.95), JET_REAL_C(1.4));
+
+    memcpy(bad, tree, sizeof(bad));
+    m.max_depth = 1u; /* leaves 4 and 5 lie deeper */
+    assert_refused(&m, JET_REAL_C(0.95), JET_REAL_C(1.2));
+    TEST_ASSERT_EQUAL_INT(JET_RESOLVE_OK, tree_solve_at(&m, JET_REAL_C(0.85), JET_REAL_C(1.2), &out));
+    m.max_depth = JET_ONBOARD_MAX_DEPTH + 1u;
+    assert_refused(&m, JET_REAL_C(0.85), JET_REAL_C(1.2));
+
+    m = tree_model();
+    m.n_nodes = 3u; /* fewer nodes than cells */
+    assert_refused(&m, JET_REAL_C(1.1), JET_REAL_C(1.8));
+    m = tree_model();
+    m.node = NULL;
+    assert_refused(&m, JET_REAL_C(0.85), JET_REAL_C(1.2));
+    m = model;
+    m.n_leaves = 3u; /* no tree, cell_first too short for cell 3 */
+    assert_refused(&m, JET_REAL_C(1.1), JET_REAL_C(1.8));
+}
+
 static void test_nearest_ticks(void)
 {
     int64_t tick[N_TRANSITIONS];
@@ -329,6 +454,8 @@ int main(void)
     RUN_TEST(test_upper_bounds_belong_to_the_last_cells);
     RUN_TEST(test_bad_inputs_refused_before_any_solve);
     RUN_TEST(test_a_cell_without_starts_is_no_answer);
+    RUN_TEST(test_descent_to_the_leaf);
+    RUN_TEST(test_a_malformed_tree_is_no_answer);
     RUN_TEST(test_nearest_ticks);
     RUN_TEST(test_quantized_edges);
     RUN_TEST(test_image_needs_its_arguments);

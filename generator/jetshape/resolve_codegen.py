@@ -278,6 +278,9 @@ def context(spec, table: resolve_cells.StartTable, banner: str) -> dict:
         "case": spec.case,
         "cells": o.cells,
         "n_cells": len(table.cells),
+        "n_leaves": len(table.cells),  # every cell a leaf: no k-d tree
+        "nodes": [],
+        "max_depth": 0,
         "starts": starts,
         "cell_first": first,
         "max_starts": max(len(c) for c in table.cells),
