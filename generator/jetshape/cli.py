@@ -164,7 +164,9 @@ def report_envelope(verification) -> None:
           f"{v['grid_points_per_axis']} per axis and random ones): on-board times within "
           f"{v['max_time_error_s']:.2g} s of the certified optimum, at most {v['max_iterations']} Newton iterations "
           f"(mean {v['mean_iterations']:.2f}) from a start table of {v['start_cells_per_axis']} "
-          f"cell{'s' if v['start_cells_per_axis'] != 1 else ''} per axis; re-solver data {v['flash']['total_bytes']} bytes"
+          f"cell{'s' if v['start_cells_per_axis'] != 1 else ''} per axis"
+          + (f", {v['start_leaves']} leaves at most {v['tree_depth']} splits deep" if v["tree_depth"] else "")
+          + f", {v['flash']['starts']} start{'s' if v['flash']['starts'] != 1 else ''}; re-solver data {v['flash']['total_bytes']} bytes"
           + (f" of the {v['max_table_bytes']}-byte budget" if v["max_table_bytes"] else ""), file=sys.stderr)
     if verification.shrunk:
         print(f"jetshape: ENVELOPE SHRUNK (--shrink-envelope): {verification.declared_failures} points of the declared "

@@ -24,6 +24,13 @@ The answer is the root of one of the switch structures of the start table
 (resolve_cells.py): the one the on-board code reports, whose square system
 the ground polishes and certifies.
 
+The start table is refined where the check fails (checked): every leaf of
+its partition holding a failing point is halved at the midpoint of one axis
+(split_axis), up to onboard.max_depth splits below its cell, and the new
+table checked again; a point whose on-board answer is the same as before is
+not judged again. A point whose certified optimum cannot fly (it does not
+quantize) splits nothing: no start table makes it fly.
+
 Where the on-board solve fails, or its root does not certify, the full
 ground solver (solve.solve, multi-start plus the LP bound's structure
 search) says what the optimum there is, for the message. A failing point
@@ -37,6 +44,7 @@ import ctypes
 import dataclasses
 import itertools
 import os
+from collections import defaultdict
 import shutil
 import subprocess
 import tempfile
@@ -50,7 +58,6 @@ from .errors import EnvelopeError, NoSolution
 
 TIME_TOL = {"double": 1e-9, "float": 1e-4}  # s: an on-board edge time this close to the ground's agrees
 FAILURES_LISTED = 8  # failing points an error message names one by one
-CELL_CHOICES = (1, 2, 4, 8, 16)  # start-table cells per axis that onboard.cells = 0 tries, fewest first
 SHRINK_ROUNDS = 3  # --shrink-envelope: boxes tried, each checked again with its own start table
 
 
@@ -102,6 +109,8 @@ class Outcome:
     structure: int  # the answer's switch structure (its index in the start table)
     error: float  # s, largest transition-time difference from the certified root (inf: none to compare)
     why: str  # empty when the two agree
+    leaf: int = 0  # the start table's leaf the on-board code solved in
+    flyable: bool = True  # False: the certified optimum itself does not quantize (no start table helps)
 
     @property
     def agrees(self) -> bool:
@@ -114,13 +123,16 @@ class Verification:
     verified: Box  # the declared box, or with --shrink-envelope the largest verified one
     precision: str
     grid: int
-    cells: int  # start-table cells per axis
+    cells: int  # start-table cells per axis, each the root of a k-d tree
     structures: int  # switch structures of the start table
     outcomes: tuple[Outcome, ...]  # the check of the verified envelope
     declared_failures: int  # points of the declared envelope's check that failed
     iterations_allowed: int  # onboard.verify_iterations
     footprint: flash.Footprint  # the shipped re-solver's data, measured
     max_table_bytes: int  # onboard.max_table_bytes; 0: no budget
+    leaves: int = 0  # of the start table's k-d trees (cells^dims without a split)
+    depth: int = 0  # splits from a cell to the deepest leaf
+    max_depth: int = 0  # onboard.max_depth
 
     @property
     def shrunk(self) -> bool:
@@ -140,6 +152,9 @@ class Verification:
             "points_checked": len(self.outcomes),
             "declared_points_failed": self.declared_failures,
             "start_cells_per_axis": self.cells,
+            "start_leaves": self.leaves,
+            "tree_depth": self.depth,
+            "max_depth": self.max_depth,
             "max_time_error_s": float(max(errors)),
             "max_iterations": int(max(iterations)),
             "iterations_allowed": self.iterations_allowed,
@@ -223,17 +238,18 @@ class OnboardBuild:
 
     def solve(self, point: Point) -> tuple[str, np.ndarray, tuple[int, int, int]]:
         """(status name, z, (structure, iterations, solves)) of the on-board re-solve at the point."""
-        status, z, counts, _ = self.solve_and_quantize(point)
-        return status, z, counts
+        return self.solve_and_quantize(point)[:3]
 
-    def solve_and_quantize(self, point: Point) -> tuple[str, np.ndarray, tuple[int, int, int], str]:
-        """solve()'s answer, and the status of quantizing it into edges as the image builder does."""
+    def solve_and_quantize(self, point: Point) -> tuple[str, np.ndarray, tuple[int, int, int], str, int]:
+        """solve()'s answer, the status of quantizing it into edges as the image builder does, and the
+        start table's leaf it was solved in."""
         freq = (ctypes.c_double * len(point.freq))(*point.freq)
         z = (ctypes.c_double * self.n_z)()
-        counts = (ctypes.c_uint32 * 4)()
+        counts = (ctypes.c_uint32 * 5)()
         st = self._lib.jetshape_envelope_solve(freq, point.disp, z, counts)
         name = self._lib.jetshape_envelope_status
-        return name(st).decode(), np.array(z[:]), tuple(int(c) for c in counts[:3]), name(counts[3]).decode()
+        return (name(st).decode(), np.array(z[:]), tuple(int(c) for c in counts[:3]), name(counts[3]).decode(),
+                int(counts[4]))
 
     def close(self) -> None:
         self._dir.cleanup()
@@ -265,7 +281,7 @@ def ground_text(spec, point: Point, bound) -> str:
 
 
 def judge(spec, solution, table, point: Point, status: str, z, counts, bound, explain=True,
-          quantized="OK") -> Outcome:
+          quantized="OK", leaf=0) -> Outcome:
     """One point's outcome: is the on-board answer (status, z, counts) the certified optimum there,
     and does it quantize (`quantized`: the on-board quantizer's status for it)?
 
@@ -278,8 +294,8 @@ def judge(spec, solution, table, point: Point, status: str, z, counts, bound, ex
     structure, iterations, solves = counts
     tol = TIME_TOL[spec.onboard.precision]
 
-    def outcome(error, why):
-        return Outcome(point, status, iterations, solves, structure, error, why)
+    def outcome(error, why, flyable=True):
+        return Outcome(point, status, iterations, solves, structure, error, why, leaf, flyable)
 
     def ground():
         return ground_text(spec, point, bound) if explain else "not explained"
@@ -303,40 +319,88 @@ def judge(spec, solution, table, point: Point, status: str, z, counts, bound, ex
     if quantized != "OK":
         # the optimum itself cannot fly at this tick rate here (two switches in one tick, a valve rule)
         return outcome(error, f"the certified optimum ({ref.tf:.9f} s, structure {structure}) does not quantize "
-                              f"on board: {quantized} (two switches within one tick or a valve rule broken)")
+                              f"on board: {quantized} (two switches within one tick or a valve rule broken)", False)
     cap = spec.onboard.verify_iterations
     if iterations > cap:
         return outcome(error, f"on board the certified optimum, but after {iterations} Newton iterations "
                               f"(at most {cap} verify, onboard.verify_iterations; a finer start table, "
-                              f"onboard.cells, needs fewer)")
+                              f"onboard.cells or onboard.max_depth, needs fewer)")
     return outcome(error, "")
 
 
-def check(spec, solution, built, bound=None, max_iterations=None) -> list[Outcome]:
-    """Every point's outcome; `built` = (files, start table), the rendered re-solver for (spec, solution).
+def check(spec, solution, built, bound=None, previous=None) -> tuple[list[Outcome], dict]:
+    """(every point's outcome, each point's answer: point -> (its key, Outcome, the raw answer));
+    `built` = (files, start table), the rendered re-solver for (spec, solution).
 
-    With `max_iterations` (a finer start table is to follow), stops at the
-    first point that takes more or fails, unexplained, and returns the
-    outcomes so far; without, the first FAILURES_LISTED failures are explained.
+    A point whose on-board answer (status, root, structure, iterations, starts
+    solved, quantizing) is that of `previous` (an earlier table's answers) keeps
+    its outcome: the judgment is a function of the answer. Failures are not
+    explained (explained() does that for the ones a message lists).
     """
     files, table = built
     build = OnboardBuild(files, spec.prefix, max(s.n_z for s in table.systems))
+    previous = previous or {}
     try:
-        out = []
+        out, answers = [], {}
         checking = points(spec.onboard, int(spec.sha256[:16], 16))
         for point in checking:
-            status, z, counts, quantized = build.solve_and_quantize(point)
-            if max_iterations is not None and counts[1] > max_iterations:
-                return out
-            # a ground solve explains a failure the message lists, not the ones past FAILURES_LISTED
-            explain = max_iterations is None and len(failures(out)) < FAILURES_LISTED
-            out.append(judge(spec, solution, table, point, status, z, counts, bound, explain, quantized))
+            raw = build.solve_and_quantize(point)
+            status, z, counts, quantized, leaf = raw
+            key = (status, table.systems[counts[0]].key if status == "OK" else None, z.tobytes(), counts[1:],
+                   quantized)
+            old = previous.get(point)
+            if old is not None and old[0] == key:
+                o = dataclasses.replace(old[1], structure=counts[0], leaf=leaf)
+            else:
+                o = judge(spec, solution, table, point, status, z, counts, bound, False, quantized, leaf)
+            answers[point] = (key, o, raw)
+            out.append(o)
             progress.verified(len(out), len(checking))
-            if max_iterations is not None and not out[-1].agrees:
-                return out
-        return out
+        return out, answers
     finally:
         build.close()
+
+
+def explained(spec, solution, table, outcomes: list[Outcome], answers: dict, bound) -> list[Outcome]:
+    """The outcomes with the first FAILURES_LISTED failures judged again, saying what the ground finds there."""
+    listed = {id(o) for o in failures(outcomes)[:FAILURES_LISTED]}
+    out = []
+    for o in outcomes:
+        if id(o) in listed:
+            status, z, counts, quantized, leaf = answers[o.point][2]
+            o = judge(spec, solution, table, o.point, status, z, counts, bound, True, quantized, leaf)
+        out.append(o)
+    return out
+
+
+def split_axis(partition, node: int, coords: list) -> int:
+    """The axis to halve a leaf along: its longest side (in units of the envelope's), and among equal
+    sides the one along which its failing points (`coords`) lie furthest from its centre on average,
+    so that the half holding them is the smaller region; the first on a tie."""
+    n = partition.nodes[node]
+    widths = [hi - lo for lo, hi in zip(n.lo, n.hi)]
+    box = partition.box(node)
+    offsets = [abs(float(np.mean([(c[a] - 0.5 * (lo + hi)) / (hi - lo) for c in coords])))
+               for a, (lo, hi) in enumerate(box)]
+    return max(range(len(widths)), key=lambda a: (widths[a], offsets[a], -a))
+
+
+def refined(partition, outcomes: list[Outcome], max_depth: int):
+    """(the partition with each leaf halved that holds a failing point a finer table may help, below
+    max_depth splits; None if none is; the nodes of the failing leaves already max_depth deep)."""
+    bad = defaultdict(list)
+    for o in failures(outcomes):
+        if o.flyable:
+            bad[o.leaf].append(o.point.coords)
+    leaves = partition.leaves
+    splits, deepest = {}, []
+    for leaf, coords in sorted(bad.items()):
+        node = leaves[leaf]
+        if partition.nodes[node].depth < max_depth:
+            splits[node] = split_axis(partition, node, coords)
+        else:
+            deepest.append(node)
+    return (partition.split(splits) if splits else None), deepest
 
 
 def largest_box(box: Box, grid: int, outcomes: list[Outcome]) -> Box | None:
@@ -384,49 +448,63 @@ def with_cells(spec, cells: int):
     return dataclasses.replace(spec, onboard=dataclasses.replace(spec.onboard, cells=cells))
 
 
-def cells_text(cells: int) -> str:
-    return f"{cells} cell{'s' if cells != 1 else ''} per axis"
+def table_text(partition) -> str:
+    cells = partition.cells
+    leaves = len(partition.leaves)
+    return (f"{cells} cell{'s' if cells != 1 else ''} per axis" +
+            (f", {leaves} leaves at most {partition.depth} splits deep" if partition.depth else ""))
 
 
-def over_budget_text(spec, size, region: str) -> str:
+def over_budget_text(spec, size, partition, region: str) -> str:
     o = spec.onboard
     return (f"onboard.max_table_bytes = {o.max_table_bytes}: the re-solver would need {size.total} bytes "
-            f"(start table {size.start_table} bytes for {cells_text(o.cells)}, "
+            f"(start table {size.start_table} bytes for {table_text(partition)}, "
             f"{size.starts} starts; {len(size.structures)} switch structures {sum(size.structures)} bytes; "
             f"shared {size.shared + size.descriptors} bytes; {size.measured_by}) {region}")
 
 
-def checked(spec, solution, render, bound):
-    """(spec with its start-table cells chosen, the check's outcomes, its start table, its Footprint,
-    why no finer table was tried: "" or the flash budget).
+def depth_text(spec, partition, deepest: list[int]) -> str:
+    boxes = "; ".join(Box(b[:-1], b[-1]).text() for b in (partition.box(n) for n in deepest[:FAILURES_LISTED]))
+    more = f"; ... and {len(deepest) - FAILURES_LISTED} more" if len(deepest) > FAILURES_LISTED else ""
+    return (f"onboard.max_depth = {spec.onboard.max_depth}: {len(deepest)} leaves of the start table that deep "
+            f"still fail: {boxes}{more}")
 
-    The spec's onboard.cells, or for 0 the fewest of CELL_CHOICES with which
-    every point agrees within onboard.verify_iterations Newton iterations (else
-    the most, whose slow points are failures). With onboard.max_table_bytes
-    only tables that fit count: where the next finer one would not, the finest
-    that fits is checked at every point, and its failures are the region
-    that drives the size. `render(spec)` gives the re-solver's (files, start
-    table) for a spec.
+
+def checked(spec, solution, render, bound):
+    """(spec with its start-table cells chosen, the check's outcomes, its (files, start table), its
+    Footprint, why the table was not refined further where it fails: "" or the flash budget or
+    onboard.max_depth).
+
+    The spec's onboard.cells (0: 1) per axis, each cell refined (refined())
+    until every point agrees or no failing leaf may be split. With
+    onboard.max_table_bytes only tables that fit count: where the next
+    refinement would not, the last that fits is the one checked, and its
+    failures are the region that drives the size. `render(spec, partition)`
+    gives the re-solver's (files, start table) for a spec and partition.
     """
-    budget = spec.onboard.max_table_bytes
-    choices = (spec.onboard.cells,) if spec.onboard.cells else CELL_CHOICES
-    fitted = None  # (spec, built, footprint) of the finest table within the budget so far
-    for cells in choices:
-        chosen = with_cells(spec, cells)
-        built = render(chosen)
+    o = spec.onboard
+    budget = o.max_table_bytes
+    chosen = with_cells(spec, o.cells or 1)
+    partition = resolve_cells.Partition.grid(o, chosen.onboard.cells)
+    fitted, answers, note = None, None, ""
+    while True:
+        built = render(chosen, partition)
         size = _footprint(built, spec.prefix) if budget else None  # without a budget only the last is measured
         if budget and size.total > budget:
             if fitted is None:
-                raise EnvelopeError(over_budget_text(chosen, size, f"for the envelope {declared(spec.onboard).text()}"))
-            note = over_budget_text(chosen, size, "to try a finer start table")
-            chosen, built, size = fitted
-            return chosen, check(chosen, solution, built, bound), built[1], size, note
-        fitted = chosen, built, size
-        more = spec.onboard.verify_iterations if cells != choices[-1] else None  # a finer table follows: stop at the first slow point
-        outcomes = check(chosen, solution, built, bound, more)
-        if len(outcomes) == len(points(spec.onboard, 0)) and not failures(outcomes):
+                raise EnvelopeError(over_budget_text(chosen, size, partition,
+                                                     f"for the envelope {declared(o).text()}"))
+            note = over_budget_text(chosen, size, partition, "to refine the start table where it fails")
+            built, size, outcomes, answers = fitted
             break
-    return chosen, outcomes, built[1], size or _footprint(built, spec.prefix), ""
+        outcomes, answers = check(chosen, solution, built, bound, answers)
+        fitted = built, size, outcomes, answers
+        partition, deepest = refined(partition, outcomes, o.max_depth)
+        if partition is None:
+            note = depth_text(spec, built[1].partition, deepest) if deepest else ""
+            break
+    outcomes = explained(chosen, solution, built[1], outcomes, answers, bound)
+    return chosen, outcomes, built, size or _footprint(built, spec.prefix), note
 
 
 def _footprint(built, prefix: str) -> flash.Footprint:
@@ -435,7 +513,8 @@ def _footprint(built, prefix: str) -> flash.Footprint:
 
 
 def verify(spec, solution, render, shrink: bool, bound=None):
-    """(Verification, the spec to generate for: cells chosen, with `shrink` perhaps a smaller envelope).
+    """(Verification, the spec to generate for: cells chosen, with `shrink` perhaps a smaller envelope,
+    the verified re-solver's files).
 
     EnvelopeError unless the declared envelope verifies or, with `shrink`, a
     verified box holding the nominal design is found (each box tried is
@@ -443,25 +522,26 @@ def verify(spec, solution, render, shrink: bool, bound=None):
     """
     o = spec.onboard
     box = declared(o)
-    chosen, outcomes, table, size, note = checked(spec, solution, render, bound)
+    chosen, outcomes, built, size, note = checked(spec, solution, render, bound)
     first = len(failures(outcomes))
     for _ in range(SHRINK_ROUNDS if shrink else 0):
         best = largest_box(declared(chosen.onboard), o.verify_grid, outcomes) if failures(outcomes) else None
         if best is None:
             break
-        chosen, outcomes, table, size, note = checked(with_envelope(spec, best), solution, render, bound)
+        chosen, outcomes, built, size, note = checked(with_envelope(spec, best), solution, render, bound)
     bad = failures(outcomes)
     if bad:
         best = largest_box(declared(chosen.onboard), o.verify_grid, outcomes)
         hint = ("\nno verified box holds the nominal design" if best is None else
                 f"\nthe largest verified box holding the nominal design is {best.text()}"
                 + (" (--shrink-envelope writes it)" if not shrink else ""))
-        budget = (f"\nthe start table of {cells_text(chosen.onboard.cells)} is the finest within the budget: {note}"
-                  if note else "")
-        raise EnvelopeError(region_text(declared(chosen.onboard), bad, len(outcomes)) + budget + hint)
+        raise EnvelopeError(region_text(declared(chosen.onboard), bad, len(outcomes))
+                            + (f"\n{note}" if note else "") + hint)
+    files, table = built
+    partition = table.partition
     return Verification(box, declared(chosen.onboard), o.precision, o.verify_grid, chosen.onboard.cells,
                         len(table.systems), tuple(outcomes), first, o.verify_iterations, size,
-                        o.max_table_bytes), chosen
+                        o.max_table_bytes, len(partition.leaves), partition.depth, o.max_depth), chosen, files
 
 
 def with_envelope(spec, box: Box):

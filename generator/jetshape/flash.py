@@ -32,7 +32,7 @@ from . import resources
 from .errors import EnvelopeError
 
 ARM_CPU = ("-mcpu=cortex-m4", "-mthumb", "-mfloat-abi=hard", "-mfpu=fpv4-sp-d16")
-START_TABLE = ("start", "start_structure", "cell_first")  # <prefix>_resolve_<name>: resolve.c.j2's start table
+START_TABLE = ("start", "start_structure", "cell_first", "node")  # <prefix>_resolve_<name>: resolve.c.j2's start table
 # A CasADi entry point of structure k, <prefix>_rs<k>_<what>, and the body it returns (casadi_f<n>).
 _WRAPPER = re.compile(r"int (\w+?_rs(\d+)_\w+)\([^)]*\)\s*\{\s*return (\w+)\(", re.S)
 

@@ -1,7 +1,7 @@
 """The onboard stage: a spec's [onboard] re-solver data, verified over its envelope (docs/resolve.md).
 
 Between the solve and the rendering, `jetshape generate` calls build(): it
-picks the start table (resolve_cells.py), renders the re-solver's C and has
+picks the start table (resolve_cells.py, refined where the check fails), renders the re-solver's C and has
 envelope.py build it with the runtime and check it across the envelope. What
 comes back is what codegen renders, unchanged: the spec generated for (cells
 chosen, with shrinking perhaps a smaller envelope), its start table and the
@@ -39,20 +39,16 @@ def build(spec, solution, shrink: bool = False, bound=None, optima=None, cache=N
         return Resolver(chosen, files, verification)
     env = codegen.environment()
     optima = optima or resolve_cells.GroundOptima(bound)
-    rendered = []  # (spec, files) of every try: the chosen spec's files are the ones verified
 
-    def render(s):
-        cells = s.onboard.cells
-        progress.stage("start table", f"{cells} cell{'s' if cells != 1 else ''} per axis")
-        table = resolve_cells.start_table(s, solution, cells, optima)
+    def render(s, partition):
+        progress.stage("start table", envelope.table_text(partition))
+        table = resolve_cells.start_table(s, solution, s.onboard.cells, optima, partition)
         files = resolve_codegen.render(env, s, table, codegen.banner(s))
         progress.stage("verify", f"{table.n_starts} starts, {len(table.systems)} structures, "
                                  f"{sum(len(f) for f in files.values()) // 1024} kB of C")
-        rendered.append((s, files))
         return files, table
 
-    verification, chosen = envelope.verify(spec, solution, render, shrink, bound)
-    files = next(f for s, f in rendered if s is chosen)
+    verification, chosen, files = envelope.verify(spec, solution, render, shrink, bound)
     if cache is not None:
         cache.keep(verification, files)
     return Resolver(chosen, files, verification)

@@ -1,6 +1,9 @@
-"""Resolve cells: the start table of the on-board re-solver, a switch structure per cell (docs/resolve.md).
+"""Resolve cells: the start table of the on-board re-solver, a switch structure per leaf (docs/resolve.md).
 
-The envelope is cut into `cells` cells per axis. At each cell's centre the
+The envelope is cut into `cells` cells per axis, each the root of a k-d tree
+(Partition) that the envelope check refines where it fails, halving a leaf
+at the midpoint of one axis; without a split every cell is a leaf. Below,
+"cell" is a leaf of that partition. At each cell's centre the
 certified ground optimum gives the cell its own switch structure and,
 polished on that structure's square system, the root Newton starts from on
 board. The least-time structure can change inside a cell, so a cell also
@@ -21,7 +24,7 @@ from __future__ import annotations
 
 import dataclasses
 import itertools
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import casadi as ca
 import numpy as np
@@ -30,9 +33,11 @@ from . import resolve_system
 from .errors import NoSolution
 from .problem import Case2
 from .resolve_system import SquareSystem
+from .spec import MAX_DEPTH  # the deepest k-d tree the on-board descent follows
 
 CONTINUATION_STEPS = 8  # from a known root to a cell's centre, on the ground
 ROOT_TOL = 1e-10  # a start's residual must be this small at its centre
+MAX_INDEX = 0xFFFF  # starts and nodes are indexed by uint16_t on board
 
 
 @dataclass(frozen=True)
@@ -43,14 +48,105 @@ class Start:
     slope: np.ndarray  # dz/dp there, (n_z, n_p)
 
 
+@dataclass(frozen=True)
+class Node:
+    lo: tuple[int, ...]  # its box, per axis in Partition units
+    hi: tuple[int, ...]
+    depth: int  # splits above it
+    axis: int | None = None  # a split: halved at the midpoint of this axis
+    child: int | None = None  # a split: the lower half's node; the upper half is child + 1
+
+
+@dataclass(frozen=True)
+class Partition:
+    """The start table's leaves: `cells` per axis, each the root of a k-d tree of midpoint splits.
+
+    Boxes are integers in units of 1 / (2 cells 2^MAX_DEPTH) of each axis, so
+    that every corner and centre of any leaf is lo + (k (hi - lo)) / units
+    with an integer k: the same float wherever it recurs (a corner shared by
+    leaves is solved once), and for an unsplit cell the same as the tensor
+    grid's lo + ((i + 1/2) (hi - lo)) / cells (a power of two scales both
+    operands of each rounding).
+    """
+
+    axes: tuple[tuple[float, float], ...]  # (lo, hi) of each axis: the frequency scales', then the move's
+    cells: int
+    nodes: tuple[Node, ...] = field(default=())
+
+    @classmethod
+    def grid(cls, onboard, cells: int) -> Partition:
+        axes = tuple(tuple(r) for r in onboard.frequency_scale) + (tuple(onboard.displacement_scale),)
+        step = 2 * 2 ** MAX_DEPTH
+        nodes = tuple(Node(tuple(i * step for i in idx), tuple((i + 1) * step for i in idx), 0)
+                      for idx in itertools.product(range(cells), repeat=len(axes)))
+        return cls(axes, cells, nodes)
+
+    @property
+    def units(self) -> int:
+        return 2 * self.cells * 2 ** MAX_DEPTH
+
+    @property
+    def leaves(self) -> list[int]:
+        """The leaves' nodes, in leaf order (node order): without a split, the cells in row-major order."""
+        return [i for i, n in enumerate(self.nodes) if n.axis is None]
+
+    @property
+    def depth(self) -> int:
+        return max(n.depth for n in self.nodes)
+
+    def point(self, k) -> tuple[float, ...]:
+        return tuple(lo + (i * (hi - lo)) / self.units for i, (lo, hi) in zip(k, self.axes))
+
+    def centre(self, node: int) -> tuple[float, ...]:
+        n = self.nodes[node]
+        return self.point(tuple((a + b) // 2 for a, b in zip(n.lo, n.hi)))
+
+    def corners(self, node: int) -> list[tuple[int, ...]]:
+        """Its box's corners in Partition units, sorted (row-major)."""
+        n = self.nodes[node]
+        return list(itertools.product(*zip(n.lo, n.hi)))
+
+    def box(self, node: int) -> tuple[tuple[float, float], ...]:
+        n = self.nodes[node]
+        return tuple(zip(self.point(n.lo), self.point(n.hi)))
+
+    def neighbours(self, leaf: int) -> list[int]:
+        """The leaves whose boxes touch leaf `leaf`'s (a face, an edge or a corner), in leaf order."""
+        leaves = self.leaves
+        own = self.nodes[leaves[leaf]]
+        return [j for j, node in enumerate(leaves) if j != leaf and
+                all(a_lo <= b_hi and b_lo <= a_hi for a_lo, a_hi, b_lo, b_hi in
+                    zip(own.lo, own.hi, self.nodes[node].lo, self.nodes[node].hi))]
+
+    def split(self, splits: dict[int, int]) -> Partition:
+        """The partition with each node of `splits` (node -> axis) halved at that axis's midpoint."""
+        nodes = list(self.nodes)
+        for node, axis in sorted(splits.items()):
+            n = nodes[node]
+            mid = (n.lo[axis] + n.hi[axis]) // 2
+            nodes[node] = dataclasses.replace(n, axis=axis, child=len(nodes))
+            nodes.append(Node(n.lo, n.hi[:axis] + (mid,) + n.hi[axis + 1:], n.depth + 1))
+            nodes.append(Node(n.lo[:axis] + (mid,) + n.lo[axis + 1:], n.hi, n.depth + 1))
+        return dataclasses.replace(self, nodes=tuple(nodes))
+
+    def node_rows(self) -> list[tuple[int, int]]:
+        """(child, split) of every node as the C's jet_onboard_node_t: a leaf (its leaf index, 0), a split
+        (its lower child, 1 + axis); none without a split (every cell its own leaf)."""
+        if self.depth == 0:
+            return []
+        leaf_of = {node: i for i, node in enumerate(self.leaves)}
+        return [(leaf_of[i], 0) if n.axis is None else (n.child, n.axis + 1) for i, n in enumerate(self.nodes)]
+
+
 @dataclass
 class StartTable:
     systems: list  # [SquareSystem], one per switch structure; systems[0] the shipped solution's
-    cells: list  # per cell, in cell_centres' order: [Start], the cell's own structure first
+    leaves: list  # per leaf of the partition, in leaf order: [Start], the leaf's own structure first
+    partition: Partition
 
     @property
     def n_starts(self) -> int:
-        return sum(len(c) for c in self.cells)
+        return sum(len(c) for c in self.leaves)
 
 
 def scaled_spec(spec, freq_scale, disp_scale):
@@ -60,22 +156,8 @@ def scaled_spec(spec, freq_scale, disp_scale):
     return dataclasses.replace(spec, plant=plant, final_position=moved)
 
 
-def cell_centres(onboard, cells: int) -> list[tuple[float, ...]]:
-    """Scales at the centre of every start-table cell, in the C's order (row-major, the move's axis last)."""
-    axes = [tuple(r) for r in onboard.frequency_scale] + [tuple(onboard.displacement_scale)]
-    ticks = [[lo + (i + 0.5) * (hi - lo) / cells for i in range(cells)] for lo, hi in axes]
-    return [tuple(c) for c in itertools.product(*ticks)]
 
 
-def neighbours(index: int, cells: int, dims: int) -> list[int]:
-    """The cells next to cell `index` (every axis index within one), in cell order, itself excluded."""
-    own = np.unravel_index(index, (cells,) * dims)
-    out = []
-    for step in itertools.product((-1, 0, 1), repeat=dims):
-        idx = tuple(int(i + s) for i, s in zip(own, step))
-        if any(step) and all(0 <= i < cells for i in idx):
-            out.append(int(np.ravel_multi_index(idx, (cells,) * dims)))
-    return sorted(out)
 
 
 class GroundOptima:
@@ -205,35 +287,23 @@ def _find_certified_root(spec, systems: list, point, p, optima, known: dict) -> 
     return (system, z) if _reached(system, z, p) else None
 
 
-def lattice(onboard, cells: int) -> list[tuple[float, ...]]:
-    """The cells' corners: cells + 1 points per axis, row-major as the cells."""
-    axes = [tuple(r) for r in onboard.frequency_scale] + [tuple(onboard.displacement_scale)]
-    ticks = [[lo + i * (hi - lo) / cells for i in range(cells + 1)] for lo, hi in axes]
-    return [tuple(c) for c in itertools.product(*ticks)]
-
-
-def corners(index: int, cells: int, dims: int) -> list[int]:
-    """The corners of cell `index`, as indices into lattice()."""
-    own = np.unravel_index(index, (cells,) * dims)
-    return sorted(int(np.ravel_multi_index(tuple(int(i + s) for i, s in zip(own, step)), (cells + 1,) * dims))
-                  for step in itertools.product((0, 1), repeat=dims))
-
-
-def start_table(spec, solution, cells: int, optima: GroundOptima | None = None) -> StartTable:
-    """Every cell's starts: its own structure's root at its centre, then the other structures
+def start_table(spec, solution, cells: int, optima: GroundOptima | None = None,
+                partition: Partition | None = None) -> StartTable:
+    """Every leaf's starts: its own structure's root at its centre, then the other structures
     optimal at its corners (anchored there) or at its neighbours' centres (followed towards the
-    face they share). One start per structure and cell.
+    face they share). One start per structure and leaf. The leaves are `partition`'s, by default
+    the `cells` per axis unsplit.
 
     Without a certified optimum at the centre, or for a solution shipped
-    uncertified, the cell's one start is the shipped solution's root
+    uncertified, the leaf's one start is the shipped solution's root
     followed there, or the nominal root with no slope where that is lost;
-    the envelope check then finds the points of that cell.
+    the envelope check then finds the points of that leaf.
     """
     optima = optima or GroundOptima()
+    partition = partition or Partition.grid(spec.onboard, cells)
     problem = resolve_system.problem_of(spec, solution)
     systems = [resolve_system.square_system(spec, solution)]
     nominal = systems[0]
-    dims = spec.plant.n_flex + 1
 
     def p_of(point):
         return resolve_system.params(problem, spec, point[:-1], point[-1])
@@ -244,8 +314,11 @@ def start_table(spec, solution, cells: int, optima: GroundOptima | None = None) 
         return [_certified_root(spec, systems, q, p_of(q), optima, known) for q in points]
 
     known = {0: (nominal.z0, nominal.p0)}
-    centres, lattice_points = cell_centres(spec.onboard, cells), lattice(spec.onboard, cells)
-    own, at_corner = certified(centres), certified(lattice_points)
+    leaves = partition.leaves
+    centres = [partition.centre(n) for n in leaves]
+    lattice_points = sorted({c for n in leaves for c in partition.corners(n)})
+    own = certified(centres)
+    at_corner = dict(zip(lattice_points, certified([partition.point(c) for c in lattice_points])))
     slope_of = {}
 
     def start(k, z, p):
@@ -263,15 +336,15 @@ def start_table(spec, solution, cells: int, optima: GroundOptima | None = None) 
                           Start(0, p, nominal.z0, np.zeros((nominal.n_z, nominal.n_p)))])
             continue
         starts = [start(own[i][0], own[i][1], p)]
-        for c in corners(i, cells, dims):
+        for c in partition.corners(leaves[i]):
             if at_corner[c] is not None and all(s.structure != at_corner[c][0] for s in starts):
-                starts.append(start(at_corner[c][0], at_corner[c][1], p_of(lattice_points[c])))
-        for j in neighbours(i, cells, dims):
+                starts.append(start(at_corner[c][0], at_corner[c][1], p_of(partition.point(c))))
+        for j in partition.neighbours(i):
             if own[j] is None or any(s.structure == own[j][0] for s in starts):
                 continue
-            # towards the face the cells share (p is linear in the scales)
+            # towards the face the leaves share (p is linear in the scales)
             got = reach(systems[own[j][0]], own[j][1], p_of(centres[j]), 0.5 * (p_of(centres[j]) + p))
             if got is not None:
                 starts.append(start(own[j][0], got[0], got[1]))
         table.append([starts[0]] + sorted(starts[1:], key=lambda s: s.structure))
-    return StartTable(systems, table)
+    return StartTable(systems, table, partition)

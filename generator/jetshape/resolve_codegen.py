@@ -241,11 +241,11 @@ def structure_rows(systems: list, prefix: str) -> tuple[list[dict], list[dict]]:
 
 
 def start_rows(table: resolve_cells.StartTable, n_z: int, prec: str) -> tuple[list[dict], list[int]]:
-    """(every start as C literals, padded to n_z unknowns; the index of each cell's first start, then the count)."""
+    """(every start as C literals, padded to n_z unknowns; the index of each leaf's first start, then the count)."""
     rows, first = [], []
-    for cell in table.cells:
+    for leaf in table.leaves:
         first.append(len(rows))
-        for s in cell:
+        for s in leaf:
             slope = [list(row) for row in s.slope] + [[0.0] * s.slope.shape[1]] * (n_z - s.slope.shape[0])
             rows.append({"structure": s.structure, "p": [c_real(v, prec) for v in s.p], "z": _padded(s.z, n_z, prec),
                          "slope": [[c_real(v, prec) for v in row] for row in slope]})
@@ -259,6 +259,10 @@ def context(spec, table: resolve_cells.StartTable, banner: str) -> dict:
     structures, transitions = structure_rows(systems, spec.prefix)
     n_z = max(s.n_z for s in systems)
     starts, first = start_rows(table, n_z, prec)
+    nodes = table.partition.node_rows()
+    if len(starts) > resolve_cells.MAX_INDEX or len(nodes) > resolve_cells.MAX_INDEX:
+        raise ValueError(f"{len(starts)} starts and {len(nodes)} tree nodes: the on-board indices hold "
+                         f"at most {resolve_cells.MAX_INDEX}")
     modes = systems[0].modes
     t = spec.timing
     return {
@@ -277,13 +281,13 @@ def context(spec, table: resolve_cells.StartTable, banner: str) -> dict:
         "n_flex": spec.plant.n_flex,
         "case": spec.case,
         "cells": o.cells,
-        "n_cells": len(table.cells),
-        "n_leaves": len(table.cells),  # every cell a leaf: no k-d tree
-        "nodes": [],
-        "max_depth": 0,
+        "n_cells": o.cells ** (spec.plant.n_flex + 1),
+        "n_leaves": len(table.leaves),
+        "nodes": nodes,
+        "max_depth": table.partition.depth,
         "starts": starts,
         "cell_first": first,
-        "max_starts": max(len(c) for c in table.cells),
+        "max_starts": max(len(c) for c in table.leaves),
         "omega0": [c_real(spec.plant.omega[m], prec) for m in modes],
         "modes": list(modes),
         "target0": c_real(spec.plant.rigid_target, prec),

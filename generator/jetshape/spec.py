@@ -28,6 +28,7 @@ MAX_ORDER = 4  # robustness order per mode; beyond this the switch count explode
 MAX_BODIES = 64
 MAX_TICK_RATE = 1_000_000  # Hz; a faster tick leaves the scheduler ISR no time
 MAX_JET_BIT = 31  # jet masks are uint32_t
+MAX_DEPTH = 12  # onboard.max_depth: JET_ONBOARD_MAX_DEPTH (jet_onboard.h), the on-board descent's bound
 MAX_NAME = 24  # jet names become parts of C macro names
 MAX_PREFIX = 16  # the prefix starts every generated symbol; C99 guarantees 31 significant characters
 # Smallest scale of timing.band and of the [onboard] envelope: far below it the
@@ -159,7 +160,8 @@ SCHEMA: dict[str, dict[str, Field]] = {
         "max_iterations": Field("int", "Newton iteration cap per sub-step", default=20, ge=1, le=200),
         "tolerance": Field("float", "max-norm of the dimensionless residual that counts as converged; default 1e-12 (double), 2e-5 (float)", "1", gt=0, le=1e-2),
         "substeps": Field("int", "continuation sub-steps from the start cell's centre to the new parameters, each predicted by the cell's slope (1: Newton at the new parameters from the cell's root moved along its slope)", default=1, ge=1, le=64),
-        "cells": Field("int", "start-table cells per axis of the envelope; 0: the fewest of 1, 2, 4, 8, 16 with which every checked point converges in at most onboard.verify_iterations Newton iterations (and the start table fits onboard.max_table_bytes)", default=0, ge=0, le=16),
+        "cells": Field("int", "start-table cells per axis of the envelope, each the root of a k-d tree that `generate` refines where the envelope check fails (onboard.max_depth); 0: 1", default=0, ge=0, le=16),
+        "max_depth": Field("int", "the most times `generate` may halve a start-table cell (each time at the midpoint of one axis) where the envelope check fails in it; 0: never (a tensor grid of onboard.cells)", default=6, ge=0, le=MAX_DEPTH),
         "verify_iterations": Field("int", "Newton iterations (all sub-steps together) a verified point may take on board; at most onboard.max_iterations", default=4, ge=1, le=200),
         "max_table_bytes": Field("int", "flash budget of the re-solver's data: the start table and every switch structure's compiled CasADi functions, as arm-none-eabi-size measures them (0: no budget)", "bytes", default=0, ge=0, le=100_000_000),
         "verify_grid": Field("int", "points per axis of the grid on which `generate` verifies the envelope (one axis per flexible mode, one for the move); 0: 41 for one flexible mode, 13 for two, 7 for more (docs/resolve.md)", default=0, ge=0, le=65),
@@ -223,6 +225,7 @@ class Onboard:
     verify_random: int  # random off-grid points of the ground check
     verify_iterations: int  # Newton iterations a verified point may take on board (envelope.py)
     max_table_bytes: int  # flash budget of the re-solver's data; 0: none (flash.py)
+    max_depth: int = 6  # splits of a start-table cell's k-d tree (envelope.py)
 
 
 @dataclass(frozen=True)
@@ -640,7 +643,7 @@ def _onboard(o: dict, plant: Plant) -> Onboard:
     if grid == 1:
         raise SpecError("onboard.verify_grid", "must be 0 (the dense default) or 2 .. 65 (got 1)")
     return Onboard(freq, disp, precision, o["max_iterations"], tol, o["substeps"], o["cells"], grid,
-                   o["verify_random"], o["verify_iterations"], o["max_table_bytes"])
+                   o["verify_random"], o["verify_iterations"], o["max_table_bytes"], o["max_depth"])
 
 
 def _insensitivity(r: dict, plant: Plant):

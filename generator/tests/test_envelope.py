@@ -50,20 +50,20 @@ def test_declared_envelope_verified_and_recorded(tmp_path, capsys, precision, to
                                                                "displacement_scale": [0.5, 2.0]}
     assert v["time_tolerance_s"] == tol and 0 <= v["max_time_error_s"] <= tol
     # Newton from the start table's root of the point's cell: at most 4 iterations, no continuation walk
-    assert 1 <= v["max_iterations"] <= 4 and v["start_cells_per_axis"] in (1, 2, 4, 8, 16)
+    assert 1 <= v["max_iterations"] <= 4 and v["start_cells_per_axis"] == 1
     assert "envelope verified at 11 points" in capsys.readouterr().err
     c = (out / "pc1r_resolve.c").read_text()
     cells = v["start_cells_per_axis"]
     assert f"#define PC1R_RESOLVE_CELLS {cells}u" in (out / "pc1r_resolve.h").read_text()
     rows = c[c.index("_resolve_start[PC1R_RESOLVE_N_STARTS"):].split("};", 1)[0]
-    assert len(re.findall(r"^    /\* \d+ \*/", rows, re.M)) >= cells ** 2  # a start per cell at least
+    assert len(re.findall(r"^    /\* \d+ \*/", rows, re.M)) >= v["start_leaves"] >= cells ** 2  # a start per leaf at least
 
 
 def test_times_off_by_more_than_the_tolerance_fail(tmp_path, capsys, monkeypatch):
     """Float on-board times are ~1e-6 s from the certified optimum's: within 1e-4 s, not within 1e-7 s.
-    One start cell: with `cells = 0` generation would try every cell count before failing, to the same end."""
+    One start cell, never split: refining it would split to onboard.max_depth before failing, to the same end."""
     monkeypatch.setitem(envelope.TIME_TOL, "float", 1e-7)
-    extra = 'precision = "float"\ntolerance = 2e-5\ncells = 1\nverify_grid = 2\nverify_random = 0\n'
+    extra = 'precision = "float"\ntolerance = 2e-5\ncells = 1\nmax_depth = 0\nverify_grid = 2\nverify_random = 0\n'
     spec = _spec(tmp_path, EXAMPLES / "paper_case1_robust.toml", extra)
     assert cli.main(["generate", str(spec), "-o", str(tmp_path / "out"), "--no-bound"]) == 3
     assert "on-board edge times" in capsys.readouterr().err
@@ -74,7 +74,7 @@ def test_hub_plant_with_one_cell_fails_naming_the_points(tmp_path, capsys):
     """One start cell for the hub plant, checked at the envelope's corners: the cell holds every structure
     optimal at its centre and corners, but the 11-edge one is anchored at the centre, too far from the
     corner (0.8, 2) for Newton. The message names that point and the optimum the ground finds there."""
-    spec = _spec(tmp_path, HUB, "cells = 1\nverify_grid = 2\nverify_random = 0\n")
+    spec = _spec(tmp_path, HUB, "cells = 1\nmax_depth = 0\nverify_grid = 2\nverify_random = 0\n")
     out = tmp_path / "out"
     assert cli.main(["generate", str(spec), "-o", str(out)]) == 3
     err = capsys.readouterr().err
@@ -206,7 +206,7 @@ def test_hub_far_flyable_point_lies_beyond_a_band_that_cannot_fly():
 @pytest.mark.slow
 def test_shrink_envelope_writes_the_largest_verified_box(tmp_path, capsys):
     # one start cell for a wide envelope: far from its centre Newton needs 5 iterations, not 4, or more
-    extra = "cells = 1\nmax_iterations = 5\nfrequency_scale = [0.5, 2.5]\nverify_grid = 5\nverify_random = 4\n"
+    extra = "cells = 1\nmax_depth = 0\nmax_iterations = 5\nfrequency_scale = [0.5, 2.5]\nverify_grid = 5\nverify_random = 4\n"
     spec = _spec(tmp_path, EXAMPLES / "paper_case1_robust.toml", extra)
     assert cli.main(["generate", str(spec), "-o", str(tmp_path / "refused"), "--no-bound"]) == 3
     err = capsys.readouterr().err
@@ -301,7 +301,7 @@ def test_hub_dense_grid_refuses_the_optima_that_cannot_fly(tmp_path, capsys):
     tick: no start table could make it fly, so a coarse one (4 cells; 16 take twice the CPU) proves it."""
     from jetshape import resolve_cells, solve as solve_mod, spec as spec_mod
 
-    spec = _spec(tmp_path, HUB, "cells = 4\nverify_random = 0\nverify_iterations = 20\n")
+    spec = _spec(tmp_path, HUB, "cells = 4\nmax_depth = 0\nverify_random = 0\nverify_iterations = 20\n")
     out = tmp_path / "out"
     assert cli.main(["generate", str(spec), "-o", str(out)]) == 3
     err = capsys.readouterr().err
@@ -313,3 +313,53 @@ def test_hub_dense_grid_refuses_the_optima_that_cannot_fly(tmp_path, capsys):
     assert m, err
     sol = solve_mod.solve(resolve_cells.scaled_spec(spec_mod.load(spec), (float(m.group(1)),), float(m.group(2))))
     assert _breaks_a_valve_rule(sol), (sol.times, sol.levels)
+
+
+def _leaves_of(c_text: str, axes):
+    """The leaves' boxes (lo, hi) per axis, read from the generated node array and walked here: node c
+    of the cells is the cell, a split halves its box on axis split - 1 (lower child, then upper)."""
+    rows = c_text[c_text.index("_resolve_node["):].split("};", 1)[0]
+    nodes = [(int(a), int(b)) for a, b in re.findall(r"\{ (\d+)u, (\d+)u \}", rows)]
+    leaves, todo = [], [(0, [tuple(a) for a in axes])]
+    while todo:
+        node, box = todo.pop()
+        child, split = nodes[node]
+        if split == 0:
+            leaves.append(box)
+            continue
+        lo, hi = box[split - 1]
+        mid = 0.5 * (lo + hi)
+        todo += [(child, box[:split - 1] + [(lo, mid)] + box[split:]),
+                 (child + 1, box[:split - 1] + [(mid, hi)] + box[split:])]
+    return leaves
+
+
+@pytest.mark.slow
+def test_hub_start_table_refined_where_the_one_cell_fails(tmp_path, capsys):
+    """The hub plant checked on a 3 x 3 grid: one unsplit cell (max_depth = 0) fails at the largest
+    move; refined (the default max_depth), the table verifies, and its leaves, read back from the
+    generated tree, crowd into the half of the envelope holding the failing points: more there than
+    in the other half, the smallest of them there, and every leaf no larger than the cell. The C with
+    its tree compiles warning-free."""
+    grid = "cells = 1\nverify_grid = 3\nverify_random = 0\n"
+    flat = _spec(tmp_path, HUB, grid + "max_depth = 0\n")
+    assert cli.main(["generate", str(flat), "-o", str(tmp_path / "flat")]) == 3
+    failing = [(float(f), float(d)) for f, d in
+               re.findall(r"^  frequency scale ([\d.]+), displacement scale ([\d.]+):", capsys.readouterr().err, re.M)]
+    assert failing and all(d == 2.0 for _, d in failing), failing
+    out = tmp_path / "out"
+    assert cli.main(["generate", str(_spec(tmp_path, HUB, grid)), "-o", str(out)]) == 0
+    v = json.loads((out / "manifest.json").read_text())["onboard_verification"]
+    assert v["declared_points_failed"] == 0 and v["max_iterations"] <= 4 and 1 <= v["tree_depth"] <= 6
+    leaves = _leaves_of((out / "hub_resolve.c").read_text(), [(0.8, 1.25), (0.5, 2.0)])
+    assert len(leaves) == v["start_leaves"] > 1
+    # by their centres: the half of the move's axis holding the failing points, and the other
+    upper = [b for b in leaves if b[1][0] + b[1][1] > 2 * 1.25]
+    lower = [b for b in leaves if b[1][0] + b[1][1] < 2 * 1.25]
+    assert len(upper) > len(lower) >= 1
+
+    def area(b):
+        return (b[0][1] - b[0][0]) * (b[1][1] - b[1][0])
+    assert min(map(area, upper)) < min(map(area, lower))
+    files = {p.name: p.read_bytes() for p in out.iterdir() if p.name.startswith("hub_resolve")}
+    _compiles_warning_free(files, tmp_path)

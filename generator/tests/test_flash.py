@@ -26,7 +26,8 @@ def _macro(header: str, name: str) -> int:
 @needs_arm
 def test_manifest_sizes_are_what_arm_size_reports(tmp_path, capsys):
     """Two start cells per axis: the start table's bytes are the C's arrays as its header sizes them
-    (per start: anchor, root and dz/dp in double, its structure in one byte; per cell a uint16), and
+    (per start: anchor, root and dz/dp in double, its structure in one byte; per leaf a uint16; per
+    tree node, if any, a uint16 and a uint8 padded to 4 bytes), and
     the structures plus their shared constants are every byte arm-none-eabi-size counts in the CasADi object."""
     spec = _spec(tmp_path, EXAMPLES / "paper_case1_robust.toml", CELLS2)
     out = tmp_path / "out"
@@ -36,9 +37,10 @@ def test_manifest_sizes_are_what_arm_size_reports(tmp_path, capsys):
     assert f"; re-solver data {f['total_bytes']} bytes\n" in capsys.readouterr().err
     h = (out / "pc1r_resolve.h").read_text()
     n_starts, n_p, n_z = (_macro(h, f"PC1R_RESOLVE_{m}") for m in ("N_STARTS", "N_P", "N_Z"))
-    cells = _macro(h, "PC1R_RESOLVE_CELLS_TOTAL")
+    cells, leaves, nodes = (_macro(h, f"PC1R_RESOLVE_{m}") for m in ("CELLS_TOTAL", "N_LEAVES", "N_NODES"))
     assert cells == 4 and n_starts >= 4 and f["starts"] == n_starts and v["start_cells_per_axis"] == 2
-    assert f["start_table_bytes"] == n_starts * ((n_p + n_z * (1 + n_p)) * 8 + 1) + (cells + 1) * 2
+    assert leaves == v["start_leaves"] >= cells and (nodes == 0) == (leaves == cells)
+    assert f["start_table_bytes"] == n_starts * ((n_p + n_z * (1 + n_p)) * 8 + 1) + (leaves + 1) * 2 + nodes * 4
     assert len(f["structure_bytes"]) == v["switch_structures"] and min(f["structure_bytes"]) > 0
     obj = tmp_path / "casadi.o"
     subprocess.run([*ARM, "-std=c99", "-Os", "-ffunction-sections", "-fdata-sections", f"-I{ROOT / 'firmware'}",
@@ -65,8 +67,8 @@ def test_over_the_budget_exits_3_naming_budget_size_and_envelope(tmp_path, capsy
 @pytest.mark.slow
 def test_budget_stops_the_finer_table_and_shrink_fits_it(tmp_path, capsys):
     """A wide envelope that one start cell does not verify (Newton needs more than 4 iterations far from
-    its centre): with a budget that holds one cell's table but not four cells', generation names the budget
-    and the failing points; --shrink-envelope writes the largest verified box whose table fits."""
+    its centre): with a budget that holds one cell's table but no refinement of it, generation names the
+    budget and the failing points; --shrink-envelope writes the largest verified box whose table fits."""
     wide = "frequency_scale = [0.5, 2.5]\nverify_grid = 5\nverify_random = 0\n"
     tiny = _spec(tmp_path, EXAMPLES / "paper_case1_robust.toml", wide + "max_table_bytes = 1\n")
     assert cli.main(["generate", str(tiny), "-o", str(tmp_path / "tiny"), "--no-bound"]) == 3
@@ -76,8 +78,9 @@ def test_budget_stops_the_finer_table_and_shrink_fits_it(tmp_path, capsys):
     spec = _spec(tmp_path, EXAMPLES / "paper_case1_robust.toml", wide + f"max_table_bytes = {budget}\n")
     assert cli.main(["generate", str(spec), "-o", str(tmp_path / "refused"), "--no-bound"]) == 3
     err = capsys.readouterr().err
-    assert "the start table of 1 cell per axis is the finest within the budget" in err
-    assert f"onboard.max_table_bytes = {budget}: the re-solver would need" in err and "for 2 cells per axis" in err
+    assert f"onboard.max_table_bytes = {budget}: the re-solver would need" in err
+    assert re.search(r"for 1 cell per axis, \d+ leaves at most \d+ splits deep, \d+ starts; .* to refine the start "
+                     r"table where it fails", err), err
     out = tmp_path / "out"
     assert cli.main(["generate", str(spec), "-o", str(out), "--no-bound", "--shrink-envelope"]) == 0
     v = json.loads((out / "manifest.json").read_text())["onboard_verification"]

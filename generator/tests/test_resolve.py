@@ -28,7 +28,7 @@ def test_onboard_section_parsed_with_defaults():
     o = s.onboard
     assert o.frequency_scale == ((0.8, 1.25),)
     assert o.displacement_scale == (0.5, 2.0)
-    assert (o.precision, o.max_iterations, o.tolerance, o.substeps, o.cells) == ("double", 20, 1e-12, 1, 0)
+    assert (o.precision, o.max_iterations, o.tolerance, o.substeps, o.cells, o.max_depth) == ("double", 20, 1e-12, 1, 0, 6)
     # one flexible mode: the dense check's 41 x 41 grid; verified points take at most 4 iterations; no flash budget
     assert (o.verify_grid, o.verify_iterations, o.max_table_bytes) == (41, 4, 0)
     doc = {**_doc(), "onboard": {"frequency_scale": [0.9, 1.1], "displacement_scale": [1.0, 1.0], "precision": "float"}}
@@ -74,6 +74,8 @@ BAD = [
     ("frequency_scale = [0.8, 1.2]\ndisplacement_scale = [0.5, 2.0]\nmax_table_bytes = 2e4", "onboard.max_table_bytes", "integer"),
     ("frequency_scale = [0.8, 1.2]\ndisplacement_scale = [0.5, 2.0]\nmax_table_bytes = 200000000", "onboard.max_table_bytes", "<= 1e+08"),
     ("frequency_scale = [0.8, 1.2]\ndisplacement_scale = [0.5, 2.0]\nverify_grid = 1", "onboard.verify_grid", "2 .. 65"),
+    ("frequency_scale = [0.8, 1.2]\ndisplacement_scale = [0.5, 2.0]\nmax_depth = 13", "onboard.max_depth", "<= 12"),
+    ("frequency_scale = [0.8, 1.2]\ndisplacement_scale = [0.5, 2.0]\nmax_depth = -1", "onboard.max_depth", ">= 0"),
 ]
 
 
@@ -269,11 +271,13 @@ def test_start_table_slopes_are_the_roots_derivatives(paper_solutions, name):
     sol = paper_solutions[name]
     problem = resolve_system.problem_of(s, sol)
     table = resolve_cells.start_table(s, sol, 2)
-    centres = resolve_cells.cell_centres(s.onboard, 2)
+    (flo, fhi), (dlo, dhi) = s.onboard.frequency_scale[0], s.onboard.displacement_scale
+    # the cells' centres, row-major with the move's axis last, by the tensor grid's formula
+    centres = [(flo + (i + 0.5) * (fhi - flo) / 2, dlo + (j + 0.5) * (dhi - dlo) / 2) for i in range(2) for j in range(2)]
     # the paper's plants keep one structure over the envelope: one start per cell
-    assert len(table.systems) == 1 and [len(c) for c in table.cells] == [1] * len(centres)
+    assert len(table.systems) == 1 and [len(c) for c in table.leaves] == [1] * len(centres)
     system = table.systems[0]
-    for centre, (start,) in zip(centres, table.cells):
+    for centre, (start,) in zip(centres, table.leaves):
         p = resolve_system.params(problem, s, centre[:-1], centre[-1])
         assert np.array_equal(start.p, p) and start.slope.shape == (system.n_z, system.n_p)
         assert np.max(np.abs(np.array(system.residual(start.z, p)))) < 1e-10
@@ -284,13 +288,109 @@ def test_start_table_slopes_are_the_roots_derivatives(paper_solutions, name):
             assert np.allclose(start.slope[:, j], diff, rtol=1e-5, atol=1e-6 * np.max(np.abs(diff)))
 
 
+class _Envelope:
+    def __init__(self, *axes):
+        self.frequency_scale, self.displacement_scale = axes[:-1], axes[-1]
+
+
+def _grid(cells, dims):
+    return resolve_cells.Partition.grid(_Envelope(*[(0.5, 1.5)] * dims), cells)
+
+
 def test_neighbours_of_a_cell():
     """Cells within one on every axis, row-major with the move's axis last (as the C numbers them)."""
-    assert resolve_cells.neighbours(0, 3, 2) == [1, 3, 4]
-    assert resolve_cells.neighbours(4, 3, 2) == [0, 1, 2, 3, 5, 6, 7, 8]
-    assert resolve_cells.neighbours(5, 3, 2) == [1, 2, 4, 7, 8]
-    assert resolve_cells.neighbours(0, 1, 3) == []
-    assert len(resolve_cells.neighbours(13, 3, 3)) == 26
+    assert _grid(3, 2).neighbours(0) == [1, 3, 4]
+    assert _grid(3, 2).neighbours(4) == [0, 1, 2, 3, 5, 6, 7, 8]
+    assert _grid(3, 2).neighbours(5) == [1, 2, 4, 7, 8]
+    assert _grid(1, 3).neighbours(0) == []
+    assert len(_grid(3, 3).neighbours(13)) == 26
+
+
+def test_unsplit_partition_is_the_tensor_grid():
+    """Without a split: no tree nodes for the C, the cells' centres and corners the tensor grid's floats
+    bit for bit (lo + (i + 1/2) (hi - lo) / cells), on an envelope whose widths are not binary fractions."""
+    env = _Envelope((0.8, 1.25), (0.5, 2.0))
+    part = resolve_cells.Partition.grid(env, 3)
+    assert part.node_rows() == [] and part.depth == 0 and part.leaves == list(range(9))
+    for c, (i, j) in enumerate((i, j) for i in range(3) for j in range(3)):
+        assert part.centre(c) == (0.8 + (i + 0.5) * (1.25 - 0.8) / 3, 0.5 + (j + 0.5) * (2.0 - 0.5) / 3)
+        assert [part.point(k) for k in part.corners(c)] == [
+            (0.8 + a * (1.25 - 0.8) / 3, 0.5 + b * (2.0 - 0.5) / 3) for a in (i, i + 1) for b in (j, j + 1)]
+
+
+def test_split_partition_for_the_c():
+    """One cell over [0.5, 1.5]^2 split at frequency 1, its upper half at move 1: the C's nodes are the
+    cell (split on axis 0, children 1 and 2), the lower half (leaf 0), the upper (split on axis 1,
+    children 3 and 4), whose halves are leaves 1 and 2; the boxes are the halves and quarters."""
+    part = _grid(1, 2).split({0: 0})
+    part = part.split({2: 1})
+    assert part.node_rows() == [(1, 1), (0, 0), (3, 2), (1, 0), (2, 0)]
+    assert part.leaves == [1, 3, 4] and part.depth == 2
+    assert part.box(1) == ((0.5, 1.0), (0.5, 1.5))
+    assert part.box(3) == ((1.0, 1.5), (0.5, 1.0)) and part.box(4) == ((1.0, 1.5), (1.0, 1.5))
+    assert part.centre(4) == (1.25, 1.25)
+    # leaf 0 (the lower half) touches both quarters; the quarters touch each other and it
+    assert part.neighbours(0) == [1, 2] and part.neighbours(1) == [0, 2]
+
+
+def _failing(part, corner_size, points):
+    """Outcomes at `points` where every point within corner_size of the corner (1.5, 1.5) fails unless its
+    leaf is no wider than a sixteenth of the envelope on both axes: a stand-in for a plant whose
+    first-order starts are good enough everywhere but near that corner."""
+    from jetshape import envelope
+
+    out = []
+    for c in points:
+        leaf = next(i for i, n in enumerate(part.leaves)
+                    if all(lo <= x <= hi for x, (lo, hi) in zip(c, part.box(n))))
+        small = all(hi - lo <= 1 / 16 for lo, hi in part.box(part.leaves[leaf]))
+        bad = all(x >= 1.5 - corner_size for x in c) and not small
+        out.append(envelope.Outcome(envelope.Point(c, None), "OK", 5 if bad else 2, 1, 0, 0.0,
+                                    "slow" if bad else "", leaf))
+    return out
+
+
+def test_refinement_splits_only_where_points_fail():
+    """The refinement loop (envelope.refined) on a stand-in check that fails near one corner: the leaves
+    crowd into that corner (the quarter holding it has most of them), the opposite quarter stays one
+    leaf, every point passes at depth 8, and max_depth 3 leaves the corner's leaves failing."""
+    from jetshape import envelope
+
+    grid = np.linspace(0.5, 1.5, 21)
+    points = [(float(a), float(b)) for a in grid for b in grid]
+    part = _grid(1, 2)
+    for _ in range(20):
+        outcomes = _failing(part, 0.1, points)
+        nxt, deepest = envelope.refined(part, outcomes, 8)
+        if nxt is None:
+            break
+        part = nxt
+    assert not envelope.failures(outcomes) and not deepest
+
+    def leaves_meeting(lo, hi):  # the leaves that overlap the square [lo, hi]^2
+        return sum(all(a < hi and b > lo for a, b in part.box(n)) for n in part.leaves)
+    assert leaves_meeting(1.0, 1.5) > len(part.leaves) / 2 and leaves_meeting(0.5, 1.0) == 1
+    part = _grid(1, 2)
+    for _ in range(20):
+        nxt, deepest = envelope.refined(part, _failing(part, 0.1, points), 3)
+        if nxt is None:
+            break
+        part = nxt
+    assert part.depth == 3 and deepest and all(part.nodes[n].depth == 3 for n in deepest)
+    assert all(part.box(n)[0][1] == 1.5 for n in deepest)  # the failing ones hold the corner's side
+
+
+def test_unflyable_points_split_nothing():
+    """A point whose certified optimum cannot fly (it does not quantize) fails whatever the table: no split."""
+    from jetshape import envelope
+
+    o = envelope.Outcome(envelope.Point((1.4, 1.4), None), "OK", 2, 1, 0, 0.0, "does not quantize", 0, False)
+    assert envelope.refined(_grid(1, 2), [o], 6) == (None, [])
+
+
+def test_python_max_depth_is_the_runtime_bound():
+    header = (ROOT / "firmware" / "jet_onboard.h").read_text()
+    assert f"#define JET_ONBOARD_MAX_DEPTH {spec.MAX_DEPTH}u" in header
 
 
 def test_reach_stops_where_the_root_is_lost(case1):
