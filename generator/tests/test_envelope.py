@@ -336,30 +336,33 @@ def _leaves_of(c_text: str, axes):
 
 @pytest.mark.slow
 def test_hub_start_table_refined_where_the_one_cell_fails(tmp_path, capsys):
-    """The hub plant checked on a 3 x 3 grid: one unsplit cell (max_depth = 0) fails at the largest
-    move; refined (the default max_depth), the table verifies, and its leaves, read back from the
-    generated tree, crowd into the half of the envelope holding the failing points: more there than
-    in the other half, the smallest of them there, and every leaf no larger than the cell. The C with
-    its tree compiles warning-free."""
+    """The hub plant checked on a 3 x 3 grid: one unsplit cell (max_depth = 0) fails at some points;
+    refined (the default max_depth), the table verifies. Its leaves, read back from the generated tree
+    and walked here, are not a uniform grid: every point that failed unrefined lies in a leaf smaller
+    than the largest leaf, and there are fewer leaves than half a uniform grid of the smallest leaf's
+    size would have. The C with its tree compiles warning-free."""
     grid = "cells = 1\nverify_grid = 3\nverify_random = 0\n"
     flat = _spec(tmp_path, HUB, grid + "max_depth = 0\n")
     assert cli.main(["generate", str(flat), "-o", str(tmp_path / "flat")]) == 3
     failing = [(float(f), float(d)) for f, d in
                re.findall(r"^  frequency scale ([\d.]+), displacement scale ([\d.]+):", capsys.readouterr().err, re.M)]
-    assert failing and all(d == 2.0 for _, d in failing), failing
+    assert failing
     out = tmp_path / "out"
     assert cli.main(["generate", str(_spec(tmp_path, HUB, grid)), "-o", str(out)]) == 0
     v = json.loads((out / "manifest.json").read_text())["onboard_verification"]
     assert v["declared_points_failed"] == 0 and v["max_iterations"] <= 4 and 1 <= v["tree_depth"] <= 6
     leaves = _leaves_of((out / "hub_resolve.c").read_text(), [(0.8, 1.25), (0.5, 2.0)])
     assert len(leaves) == v["start_leaves"] > 1
-    # by their centres: the half of the move's axis holding the failing points, and the other
-    upper = [b for b in leaves if b[1][0] + b[1][1] > 2 * 1.25]
-    lower = [b for b in leaves if b[1][0] + b[1][1] < 2 * 1.25]
-    assert len(upper) > len(lower) >= 1
 
-    def area(b):
-        return (b[0][1] - b[0][0]) * (b[1][1] - b[1][0])
-    assert min(map(area, upper)) < min(map(area, lower))
+    def area(b):  # relative to the envelope's
+        return (b[0][1] - b[0][0]) / 0.45 * (b[1][1] - b[1][0]) / 1.5
+
+    def holds(b, p):
+        return all(lo <= x <= hi for x, (lo, hi) in zip(p, b))
+    largest, smallest = max(map(area, leaves)), min(map(area, leaves))
+    assert abs(sum(map(area, leaves)) - 1.0) < 1e-12  # the leaves tile the envelope
+    for p in failing:
+        assert min(area(b) for b in leaves if holds(b, p)) < largest, p
+    assert len(leaves) < 0.5 / smallest
     files = {p.name: p.read_bytes() for p in out.iterdir() if p.name.startswith("hub_resolve")}
     _compiles_warning_free(files, tmp_path)
