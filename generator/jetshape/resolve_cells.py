@@ -33,7 +33,7 @@ from . import resolve_system
 from .errors import NoSolution
 from .problem import Case2
 from .resolve_system import SquareSystem
-from .spec import MAX_DEPTH  # the deepest k-d tree the on-board descent follows
+from .spec import MAX_DEPTH
 
 CONTINUATION_STEPS = 8  # from a known root to a cell's centre, on the ground
 ROOT_TOL = 1e-10  # a start's residual must be this small at its centre
