@@ -28,8 +28,9 @@ from pathlib import Path
 
 import numpy as np
 
-from jetshape import response, solve
-from jetshape import spec as spec_mod
+from jetshape.model import response
+from jetshape.solver import solve
+from jetshape.model import spec as spec_mod
 
 from offline import new_problem
 

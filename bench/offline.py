@@ -35,9 +35,9 @@ import casadi as ca
 import numpy as np
 import scipy.optimize
 
-from jetshape import lpbound, solve
-from jetshape import spec as spec_mod
-from jetshape.problem import Case1
+from jetshape.solver import lpbound, solve
+from jetshape.model import spec as spec_mod
+from jetshape.model.problem import Case1
 
 from solve_time import EXAMPLES
 

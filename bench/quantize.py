@@ -14,7 +14,9 @@ import dataclasses
 import sys
 from pathlib import Path
 
-from jetshape import quantize, solve, spec
+from jetshape.schedule import quantize
+from jetshape.solver import solve
+from jetshape.model import spec
 
 SPEC = Path(__file__).resolve().parents[1] / "examples" / "paper_case1_robust.toml"
 RATES = (100, 1000)

@@ -24,9 +24,9 @@ import statistics
 import time
 from collections import Counter
 
-from jetshape import blas
+from jetshape.util import blas
 
-blas.single_threaded()  # before numpy loads BLAS (jetshape/blas.py)
+blas.single_threaded()  # before numpy loads BLAS (jetshape/util/blas.py)
 
 import numpy as np
 
@@ -35,9 +35,9 @@ SEED0 = 1_000_000  # far from the test suite's seeds
 
 def solve_one(args) -> dict:
     k, seeds = args
-    from jetshape import spec as spec_mod
-    from jetshape.errors import NoSolution
-    from jetshape.solve import solve
+    from jetshape.model import spec as spec_mod
+    from jetshape.util.errors import NoSolution
+    from jetshape.solver.solve import solve
     from jetshape_testing.plants import random_spec
 
     doc = random_spec(np.random.default_rng(SEED0 + k), seeds=seeds)

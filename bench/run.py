@@ -29,14 +29,14 @@ import tempfile
 import time
 from pathlib import Path
 
-from jetshape import blas
+from jetshape.util import blas
 
-blas.single_threaded()  # before numpy loads BLAS (jetshape/blas.py)
+blas.single_threaded()  # before numpy loads BLAS (jetshape/util/blas.py)
 
 import casadi
 import numpy
 import scipy
-from jetshape import solve
+from jetshape.solver import solve
 
 import fuzzing
 import lookup

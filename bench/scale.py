@@ -26,18 +26,19 @@ import time
 import tomllib
 from pathlib import Path
 
-from jetshape import blas
+from jetshape.util import blas
 
-blas.single_threaded()  # before numpy loads BLAS (jetshape/blas.py)
+blas.single_threaded()  # before numpy loads BLAS (jetshape/util/blas.py)
 
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from jetshape import montecarlo, response, sweep
-from jetshape.cluster import IN_PROCESS, Engine
-from jetshape.quantize import quantize
-from jetshape.solve import solve
-from jetshape.spec import load, parse
+from jetshape.campaigns import montecarlo, sweep
+from jetshape.model import response
+from jetshape.campaigns.cluster import IN_PROCESS, Engine
+from jetshape.schedule.quantize import quantize
+from jetshape.solver.solve import solve
+from jetshape.model.spec import load, parse
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 CASE1 = EXAMPLES / "paper_case1_robust.toml"

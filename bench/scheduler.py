@@ -12,7 +12,7 @@ import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
-from jetshape import spec as spec_mod
+from jetshape.model import spec as spec_mod
 
 ROOT = Path(__file__).resolve().parents[1]
 SPEC = ROOT / "examples" / "paper_case1_robust.toml"

@@ -17,8 +17,8 @@ import statistics
 import time
 from pathlib import Path
 
-from jetshape import solve as solve_mod
-from jetshape import spec as spec_mod
+from jetshape.solver import solve as solve_mod
+from jetshape.model import spec as spec_mod
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 CASES = ["paper_case1", "paper_case1_robust", "paper_case2", "paper_case2_robust", "chain4_robust", "hub_appendage_robust"]

@@ -24,7 +24,7 @@ from pathlib import Path
 from jetshape_testing import vectors
 
 REPEAT = 15
-BASELINE_IMPORTS = "import jetshape.codegen, jetshape.report, jetshape.solve, jetshape.uplink"
+BASELINE_IMPORTS = "import jetshape.emit.codegen, jetshape.report.report, jetshape.solver.solve, jetshape.image.uplink"
 METHOD = (f"median wall time of {{repeat}} fresh `{Path(sys.executable).name}` processes each; "
           "`before` imports codegen, report, solve and uplink first, as every command did")
 

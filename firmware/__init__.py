@@ -1,1 +1,1 @@
-"""The jetshape C runtime, its CMake package and board support (package data; see jetshape.resources)."""
+"""The jetshape C runtime, its CMake package and board support (package data; see jetshape.util.resources)."""

@@ -3,8 +3,8 @@
  * table image format (docs/table-format.md), the scheduler's tick bound,
  * the table statuses and the re-solver's (docs/resolve.md).
  *
- * Generated from generator/jetshape/constants.py by
- *     python -m jetshape.constants firmware/jet_constants.h
+ * Generated from generator/jetshape/model/constants.py by
+ *     python -m jetshape.model.constants firmware/jet_constants.h
  * Do not edit: generator/tests/test_constants.py fails when this file is
  * not what that module renders.
  */

@@ -8,7 +8,7 @@
  *
  * The table validator (rules 18e/18f of docs/table-format.md) and the
  * re-solver's edge builder (jet_resolve.c) both feed their edges through
- * jet_pulse_step(). Its Python twin is generator/jetshape/pulses.py; the
+ * jet_pulse_step(). Its Python twin is generator/jetshape/schedule/pulses.py; the
  * differential validator tests hold the two to each other.
  */
 #ifndef JET_PULSE_H

@@ -62,7 +62,7 @@
  *       the test defines, after each write to the store, so a test can cut
  *       the power (longjmp) at every one (host_tests/test_store_faults.c)
  *
- * The ground-side mirror of the validator is generator/jetshape/table.py
+ * The ground-side mirror of the validator is generator/jetshape/image/table.py
  * (validate()); both are held to the shared vectors of testing/jetshape_testing/vectors.py.
  *
  * All functions are reentrant for distinct stores; a store must not be used
@@ -126,7 +126,7 @@ typedef struct {
     uint8_t b;
 } jet_table_pair_t;
 
-/* What this spacecraft accepts. Mirrors jetshape.table.OnboardLimits. */
+/* What this spacecraft accepts. Mirrors jetshape.image.table.OnboardLimits. */
 typedef struct {
     uint32_t spacecraft_id;
     uint32_t table_id;           /* the table this store holds */
@@ -328,7 +328,7 @@ jet_table_status_t jet_table_read_header(const uint8_t *image, size_t len,
  *
  * Writes *out_len = JET_TABLE_IMAGE_SIZE(edges.count) bytes (52 + 8 *
  * edges.count) to `out`. Checks no rule: validate the result before
- * trusting it. Byte-identical to jetshape.table.encode().
+ * trusting it. Byte-identical to jetshape.image.table.encode().
  *
  * @param[in]  info     Header fields (ids, version, tick rate in Hz, duration in ticks); NULL gives E_NULL.
  * @param[in]  edges    The schedule; edges.edge NULL only with count 0.
@@ -351,7 +351,7 @@ jet_table_status_t jet_table_encode(const jet_table_info_t *info, jet_edges_t ed
  * @brief Authenticate a v1 image in place: format 2.0, key id at offset 44, MAC after the records, new CRC.
  *
  * The MAC comes from auth->mac with key `key_id`. *out_len = len + 32.
- * Byte-identical to jetshape.table.encode() with a key.
+ * Byte-identical to jetshape.image.table.encode() with a key.
  *
  * @param[in]     auth     The MAC hook; NULL, or a NULL auth->mac, gives JET_TABLE_E_NULL.
  * @param[in]     key_id   The key to sign with (recorded at offset 44).

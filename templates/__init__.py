@@ -1,1 +1,1 @@
-"""The Jinja2 templates of the generated C (package data; see jetshape.resources)."""
+"""The Jinja2 templates of the generated C (package data; see jetshape.util.resources)."""

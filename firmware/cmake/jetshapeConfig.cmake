@@ -103,8 +103,8 @@ execute_process(
   COMMAND "${JETSHAPE_PYTHON}" -c [[
 import sys
 try:
-    import jetshape.codegen
-    from jetshape import resources, versions
+    import jetshape.emit.codegen
+    from jetshape.util import resources, versions
 except ImportError as e:
     sys.exit(f"cannot import the jetshape generator: {e}")
 print(versions.jetshape_version())

@@ -31,10 +31,10 @@ import sys
 import warnings
 from pathlib import Path
 
-from . import blas, inputs, outputs, progress, signals, table
-from .errors import (ClusterError, EnvelopeError, NoSolution, OutputError, QualityError, SpecDeprecation, SpecError,
-                     UsageError)
-from .signals import Terminated
+from .util import blas, inputs, outputs, progress, signals
+from .image import table
+from .util.errors import ClusterError, EnvelopeError, NoSolution, OutputError, QualityError, SpecDeprecation, SpecError, UsageError
+from .util.signals import Terminated
 
 EXIT_SPEC = 2
 EXIT_CHECK = 3
@@ -93,8 +93,8 @@ def add_solve_options(s) -> None:
 
 def certified_solution(args):
     """Load and solve args.spec; NoSolution (exit 4) unless it ships or --allow-uncertified is given."""
-    from .solve import solve
-    from .spec import load
+    from .solver.solve import solve
+    from .model.spec import load
 
     solution = solve(load(args.spec), bound=False if args.no_bound else None)
     if not solution.shippable:
@@ -110,7 +110,7 @@ def solved_spec(args, generation: bool = False):
     The spec (and with `generation` its [timing], [jets], [output]) is checked
     before the slow solve, so a bad one is reported at once.
     """
-    from .spec import load
+    from .model.spec import load
 
     spec = load(args.spec)
     if generation:
@@ -179,7 +179,7 @@ def report_envelope(verification) -> None:
 
 def _verification_cache(args):
     """The vcache.Cache of --cache-dir (or its default), None with --no-cache; UsageError if it is not a folder."""
-    from . import vcache
+    from .onboard import vcache
 
     if args.no_cache:
         return None
@@ -217,7 +217,9 @@ class GenerateCommand:
     def run(args) -> int:
         from dataclasses import replace
 
-        from . import codegen, onboard, quantize
+        from .emit import codegen
+        from .onboard import onboard
+        from .schedule import quantize
 
         outputs.check_folder(args.output)
         cache = _verification_cache(args)
@@ -265,8 +267,8 @@ class UplinkCommand:
 
     @staticmethod
     def run(args) -> int:
-        from .spec import load
-        from .uplink import write_uplink
+        from .model.spec import load
+        from .image.uplink import write_uplink
 
         packaging = _packaging(args)  # bad packaging options are refused before the solve
         outputs.check_file(args.output, [args.spec])
@@ -317,7 +319,7 @@ def _checked_text(problem):
 
 def add_packaging_options(s) -> None:
     """uplink's cFE table file and CCSDS packet options (docs/uplink.md)."""
-    from . import ccsds, cfe
+    from .image import ccsds, cfe
 
     s.add_argument("--format", choices=["image", "cfe-tbl"], default="image",
                    help="image: the jetshape table image (default); cfe-tbl: that image as the data of a cFE table "
@@ -342,8 +344,8 @@ def add_packaging_options(s) -> None:
 
 def _packaging(args):
     """The uplink.Packaging the options ask for; an option that does not go with the others is exit 2."""
-    from . import ccsds
-    from .uplink import CfeFile, Packaging, Packets
+    from .image import ccsds
+    from .image.uplink import CfeFile, Packaging, Packets
 
     cfe_options = {"--cfe-table-name": args.cfe_table_name, "--cfe-processor-id": args.cfe_processor_id,
                    "--cfe-application-id": args.cfe_application_id, "--cfe-description": args.cfe_description}
@@ -442,7 +444,7 @@ class InspectCommand:
 
     @staticmethod
     def add_parser(sub):
-        from . import cfe
+        from .image import cfe
 
         s = sub.add_parser("inspect", help="decode a table image and apply the on-board rules (exit 0 valid, 3 not)",
                            description="Decode and check a jetshape table image, also inside a cFE table file "
@@ -462,7 +464,7 @@ class InspectCommand:
 
     @staticmethod
     def run(args) -> int:
-        from . import jet_names
+        from .image import jet_names
 
         key = _key(args.key_file)
         names = None
@@ -484,7 +486,7 @@ class InspectCommand:
             except (ValueError, TypeError) as e:
                 print(f"jetshape inspect: bad limits file {args.limits}: {e}", file=sys.stderr)
                 return EXIT_SPEC
-        from . import ccsds, unwrap
+        from .image import ccsds, unwrap
 
         if ccsds.is_stream(data) and not ccsds.available():
             print(f"jetshape inspect: {args.image} starts as CCSDS packets; reading them needs the spacepackets "
@@ -541,7 +543,7 @@ class ReportCommand:
             print("jetshape report: needs matplotlib, which is not installed: pip install 'jetshape[report]'",
                   file=sys.stderr)
             return EXIT_SPEC
-        from .report import MARKER, write_report
+        from .report.report import MARKER, write_report
 
         outputs.check_folder(args.output, [args.spec], marker=MARKER)
         spec, solution = solved_spec(args)  # nothing written yet
@@ -621,10 +623,10 @@ class MontecarloCommand:
 
     @staticmethod
     def run(args) -> int:
-        from . import montecarlo
-        from .cluster import Engine
-        from .quantize import quantize
-        from .spec import load
+        from .campaigns import montecarlo
+        from .campaigns.cluster import Engine
+        from .schedule.quantize import quantize
+        from .model.spec import load
 
         if args.plot is not None and importlib.util.find_spec("matplotlib") is None:
             print("jetshape montecarlo: --plot needs matplotlib, which is not installed: pip install 'jetshape[report]'",
@@ -663,9 +665,9 @@ class SweepCommand:
 
     @staticmethod
     def run(args) -> int:
-        from . import sweep
-        from .cluster import Engine
-        from .spec import parse, read
+        from .campaigns import sweep
+        from .campaigns.cluster import Engine
+        from .model.spec import parse, read
 
         axes = [sweep.parse_vary(text) for text in args.vary]
         keys = [a.key for a in axes]
@@ -734,8 +736,8 @@ class FlyCommand:
                 print(f"jetshape fly: needs {module}, which is not installed: pip install 'jetshape[{extra}]'",
                       file=sys.stderr)
                 return EXIT_SPEC
-        from . import fly
-        from .quantize import quantize
+        from .campaigns import fly
+        from .schedule.quantize import quantize
 
         check_output_and_plot(args)
         spec, solution = solved_spec(args, generation=True)
@@ -765,19 +767,19 @@ class _PrintAndExit(argparse.Action):
 
 
 def _version() -> str:
-    from .versions import jetshape_version
+    from .util.versions import jetshape_version
 
     return f"jetshape {jetshape_version()}"
 
 
 def _cmake_dir() -> str:
-    from .resources import cmake_dir
+    from .util.resources import cmake_dir
 
     return str(cmake_dir())
 
 
 def _constraints() -> str:
-    from .resources import constraints_file
+    from .util.resources import constraints_file
 
     return str(constraints_file())
 

@@ -5,7 +5,7 @@ from pathlib import Path
 
 import pytest
 
-from jetshape import blas
+from jetshape.util import blas
 
 blas.single_threaded()  # before any test module loads numpy
 
@@ -29,7 +29,8 @@ def _own_verification_cache(tmp_path_factory, monkeypatch):
 @pytest.fixture(scope="session")
 def paper_solutions():
     """The four paper examples, solved once per test session."""
-    from jetshape import spec, solve
+    from jetshape.model import spec
+    from jetshape.solver import solve
 
     names = ["paper_case1", "paper_case1_robust", "paper_case2", "paper_case2_robust"]
     return {n: solve.solve(spec.load(EXAMPLES / f"{n}.toml")) for n in names}

@@ -10,7 +10,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from jetshape import ccsds, cli, table
+from jetshape.image import ccsds, table
+from jetshape import cli
 from conftest import EXAMPLES, assert_uplink_refused
 
 IDS = ["--spacecraft-id", "7", "--table-id", "1", "--version", "3", "--thruster-config", "0x22"]

@@ -18,10 +18,11 @@ from pathlib import Path
 
 import pytest
 
-from jetshape import cfe, cli, table
-from jetshape import spec as spec_mod
-from jetshape.quantize import quantize
-from jetshape.solve import solve
+from jetshape.image import cfe, table
+from jetshape import cli
+from jetshape.model import spec as spec_mod
+from jetshape.schedule.quantize import quantize
+from jetshape.solver.solve import solve
 from jetshape_testing import vectors as V
 from conftest import EXAMPLES, assert_uplink_refused
 

@@ -8,7 +8,8 @@ from pathlib import Path
 
 import pytest
 
-from jetshape import cli, resources
+from jetshape import cli
+from jetshape.util import resources
 from jetshape_testing import vectors
 from conftest import EXAMPLES
 

@@ -4,8 +4,9 @@ import json
 import pytest
 
 from conftest import EXAMPLES
-from jetshape import cli, table
-from jetshape.cluster import IN_PROCESS
+from jetshape import cli
+from jetshape.image import table
+from jetshape.campaigns.cluster import IN_PROCESS
 
 
 @pytest.mark.parametrize("argv", [["--help"], ["solve", "--help"], ["inspect", "--help"]])

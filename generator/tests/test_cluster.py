@@ -7,9 +7,10 @@ import signal
 import pytest
 
 from conftest import EXAMPLES
-from jetshape import cli, montecarlo
-from jetshape.cluster import IN_PROCESS, Engine
-from jetshape.dispersion import BLOCK
+from jetshape import cli
+from jetshape.campaigns import montecarlo
+from jetshape.campaigns.cluster import IN_PROCESS, Engine
+from jetshape.model.dispersion import BLOCK
 from test_montecarlo import WIDE, _campaign, _doc, assert_same_result
 
 
@@ -110,7 +111,7 @@ def test_a_sweep_on_the_cluster_writes_the_same_family_as_in_process(tmp_path, l
 
 
 def test_a_scheduler_that_cannot_be_used_exits_2_before_the_solve(tmp_path, capsys, monkeypatch):
-    from jetshape import solve
+    from jetshape.solver import solve
 
     monkeypatch.setattr(solve, "solve", lambda *a, **k: pytest.fail("solved before the scheduler was checked"))
     out = tmp_path / "mc.json"
@@ -157,7 +158,7 @@ def no_workers():
 
 @pytest.mark.parametrize("command", ["montecarlo", "sweep"])
 def test_a_scheduler_without_workers_times_out_with_a_clear_error(tmp_path, capsys, monkeypatch, no_workers, command):
-    from jetshape import cluster
+    from jetshape.campaigns import cluster
 
     monkeypatch.setattr(cluster, "WORKER_TIMEOUT_S", 3)
     spec = str(EXAMPLES / "paper_case1_robust.toml")

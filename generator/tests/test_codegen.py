@@ -9,8 +9,11 @@ import subprocess
 
 import pytest
 
-from jetshape import cli, codegen, outputs, spec
-from jetshape.errors import OutputError
+from jetshape import cli
+from jetshape.emit import codegen
+from jetshape.util import outputs
+from jetshape.model import spec
+from jetshape.util.errors import OutputError
 
 from conftest import EXAMPLES
 

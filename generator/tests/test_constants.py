@@ -1,9 +1,11 @@
-"""One source for the format's numbers: jetshape.constants, and the C header rendered from it."""
+"""One source for the format's numbers: jetshape.model.constants, and the C header rendered from it."""
 import re
 from pathlib import Path
 
-from jetshape import constants as C
-from jetshape import codegen, quantize, table
+from jetshape.model import constants as C
+from jetshape.emit import codegen
+from jetshape.schedule import quantize
+from jetshape.image import table
 
 ROOT = Path(__file__).resolve().parents[2]
 HEADER = ROOT / "firmware" / "jet_constants.h"
@@ -12,7 +14,7 @@ HEADER = ROOT / "firmware" / "jet_constants.h"
 def test_committed_c_header_is_what_the_module_renders():
     assert HEADER.read_text() == codegen.render_constants_h(), (
         "firmware/jet_constants.h is stale: run "
-        "`.venv/bin/python -m jetshape.constants firmware/jet_constants.h`")
+        "`.venv/bin/python -m jetshape.model.constants firmware/jet_constants.h`")
 
 
 def test_c_header_defines_every_number():
@@ -71,5 +73,5 @@ def test_no_other_source_writes_the_tick_bound():
     sources = [*ROOT.glob("firmware/**/*.[ch]"), *ROOT.glob("templates/*.j2"),
                *ROOT.glob("generator/jetshape/*.py"), *ROOT.glob("examples/**/*.c")]
     offenders = [str(p.relative_to(ROOT)) for p in sources
-                 if p not in (HEADER, ROOT / "generator/jetshape/constants.py") and literal.search(p.read_text())]
+                 if p not in (HEADER, ROOT / "generator/jetshape/model/constants.py") and literal.search(p.read_text())]
     assert not offenders

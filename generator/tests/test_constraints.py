@@ -5,7 +5,7 @@ import sys
 import tomllib
 from pathlib import Path
 
-from jetshape import resources
+from jetshape.util import resources
 
 ROOT = Path(__file__).resolve().parents[2]
 # bsk 2.12.1's own requirements (its wheel's METADATA): the pins must satisfy them to co-install.

@@ -14,9 +14,11 @@ import pytest
 import scipy.integrate
 import scipy.linalg
 
-from jetshape import cli, resolve_system, solve
-from jetshape import spec as spec_mod
-from jetshape.problem import Structure
+from jetshape import cli
+from jetshape.onboard import resolve_system
+from jetshape.solver import solve
+from jetshape.model import spec as spec_mod
+from jetshape.model.problem import Structure
 
 from conftest import EXAMPLES
 
@@ -182,7 +184,7 @@ def _zv_family_shaped_bang_bang(omega, zeta, n, target, gain):
 @pytest.mark.parametrize("n, order", [(1, 0), (2, 1)])
 def test_damped_moment_equations_vanish_on_closed_form_zv_shaped_moves(n, order):
     """The ZV (ZVD) shaped bang-bang leaves no vibration (and no first-order sensitivity) in a damped mode."""
-    from jetshape.plant import from_modal
+    from jetshape.model.plant import from_modal
 
     omega, zeta, gain, target = 1.3, 0.08, 0.5, 2.0
     times, levels = _zv_family_shaped_bang_bang(omega, zeta, n, target, gain)

@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 import scipy.integrate
 
-from jetshape import cli, envelope
+from jetshape import cli
+from jetshape.onboard import envelope
 
 from conftest import EXAMPLES, ROOT
 
@@ -135,7 +136,10 @@ def test_hub_verified_box_gives_the_certified_optimum_on_the_dense_grid(tmp_path
 
     The flyable point frequency x 0.82025, move x 1.775 is not in the box: see
     test_hub_far_flyable_point_lies_beyond_a_band_that_cannot_fly."""
-    from jetshape import codegen, lpbound, onboard, resolve_cells, resolve_system, solve as solve_mod, spec as spec_mod
+    from jetshape.emit import codegen
+    from jetshape.solver import lpbound, solve as solve_mod
+    from jetshape.onboard import onboard, resolve_cells, resolve_system
+    from jetshape.model import spec as spec_mod
 
     s = spec_mod.load(HUB_VERIFIED)
     sol = solve_mod.solve(s)
@@ -192,7 +196,9 @@ def test_hub_far_flyable_point_lies_beyond_a_band_that_cannot_fly():
     but no verified box holding the nominal design (1, 1) can hold it: such a box holds frequency x
     0.8225, move x 1.7375, a point of the dense grid of the declared envelope where the certified
     optimum (9 edges) has a pulse below the 20 ms minimum on-time, which no start table can fly."""
-    from jetshape import resolve_cells, solve as solve_mod, spec as spec_mod
+    from jetshape.onboard import resolve_cells
+    from jetshape.solver import solve as solve_mod
+    from jetshape.model import spec as spec_mod
 
     s = spec_mod.load(HUB)
     far = solve_mod.solve(resolve_cells.scaled_spec(s, (0.82025,), 1.775))
@@ -268,7 +274,9 @@ def test_optimum_switching_twice_in_a_tick_is_refused_naming_the_point(tmp_path,
     but small moves shrink a pulse below one tick, where the on-board quantizer refuses (E_QUANTIZE).
     That is a generation failure naming the point; the ground optimum there, rounded here by the
     nearest rule, indeed opens and closes one jet in the same tick."""
-    from jetshape import resolve_cells, solve as solve_mod, spec as spec_mod
+    from jetshape.onboard import resolve_cells
+    from jetshape.solver import solve as solve_mod
+    from jetshape.model import spec as spec_mod
 
     text = (EXAMPLES / "paper_case1_robust.toml").read_text()
     head, rest = text.split("[timing]")
@@ -299,7 +307,9 @@ def test_hub_dense_grid_refuses_the_optima_that_cannot_fly(tmp_path, capsys):
     largest verified box. At the first such point the ground optimum, rounded here to 1 ms ticks by the
     nearest rule, has a pulse shorter than the 20 ms minimum on-time, or a jet switching twice in a
     tick: no start table could make it fly, so a coarse one (4 cells; 16 take twice the CPU) proves it."""
-    from jetshape import resolve_cells, solve as solve_mod, spec as spec_mod
+    from jetshape.onboard import resolve_cells
+    from jetshape.solver import solve as solve_mod
+    from jetshape.model import spec as spec_mod
 
     spec = _spec(tmp_path, HUB, "cells = 4\nmax_depth = 0\nverify_random = 0\nverify_iterations = 20\n")
     out = tmp_path / "out"

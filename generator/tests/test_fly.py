@@ -5,7 +5,11 @@ import json
 import numpy as np
 import pytest
 
-from jetshape import cli, fly, quantize, solve, spec
+from jetshape import cli
+from jetshape.campaigns import fly
+from jetshape.schedule import quantize
+from jetshape.solver import solve
+from jetshape.model import spec
 
 from conftest import EXAMPLES
 

@@ -117,7 +117,7 @@ def test_a_limits_json_nested_too_deeply_or_with_a_key_twice_is_refused(tmp_path
 
 def test_a_regular_limits_file_still_reads(tmp_path):
     """The refusals above are not a refusal of everything: a good limits file reads back as written."""
-    from jetshape import table
+    from jetshape.image import table
 
     limits = tmp_path / "limits.json"
     limits.write_text(json.dumps(vectors.LIMITS.to_dict()))

@@ -7,9 +7,10 @@ import pytest
 import scipy.integrate
 import scipy.linalg
 
-from jetshape import cli, insensitive, shapers, solve
-from jetshape import spec as spec_mod
-from jetshape.problem import Structure
+from jetshape import cli
+from jetshape.solver import insensitive, shapers, solve
+from jetshape.model import spec as spec_mod
+from jetshape.model.problem import Structure
 
 from conftest import EXAMPLES
 

@@ -14,7 +14,9 @@ import time
 import pytest
 
 from conftest import EXAMPLES
-from jetshape import cli, codegen, outputs
+from jetshape import cli
+from jetshape.emit import codegen
+from jetshape.util import outputs
 
 SPEC = EXAMPLES / "paper_case1.toml"
 EXITS = {signal.SIGINT: 130, signal.SIGTERM: 143}
@@ -106,7 +108,7 @@ def test_a_signal_while_generate_publishes_lets_the_publication_complete(tmp_pat
 def test_a_signal_whose_exception_a_finalizer_swallowed_still_stops_the_run(tmp_path, capsys, monkeypatch):
     """Python runs handlers between any two bytecodes, also in a __del__, where the exception is printed and
     dropped (as in a dask future's finalizer): the campaign must stop all the same, at its next task."""
-    from jetshape import montecarlo
+    from jetshape.campaigns import montecarlo
 
     real, calls = montecarlo.evaluate_blocks, []
 

@@ -7,13 +7,15 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from conftest import EXAMPLES
-from jetshape import cli, montecarlo, response
-from jetshape.cluster import IN_PROCESS, Engine
-from jetshape.dispersion import BLOCK, QUANTITIES
-from jetshape.plant import Plant
-from jetshape.quantize import quantize
-from jetshape.solve import solve
-from jetshape.spec import parse
+from jetshape import cli
+from jetshape.campaigns import montecarlo
+from jetshape.model import response
+from jetshape.campaigns.cluster import IN_PROCESS, Engine
+from jetshape.model.dispersion import BLOCK, QUANTITIES
+from jetshape.model.plant import Plant
+from jetshape.schedule.quantize import quantize
+from jetshape.solver.solve import solve
+from jetshape.model.spec import parse
 
 pytestmark = pytest.mark.numerical
 

@@ -1,7 +1,10 @@
 """The onboard stage (onboard.py): the re-solver verified between the solve and the rendering."""
 import pytest
 
-from jetshape import codegen, envelope, onboard, resolve_cells, solve as solve_mod, spec as spec_mod
+from jetshape.emit import codegen
+from jetshape.onboard import envelope, onboard, resolve_cells
+from jetshape.solver import solve as solve_mod
+from jetshape.model import spec as spec_mod
 
 from conftest import EXAMPLES
 

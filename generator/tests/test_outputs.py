@@ -9,7 +9,8 @@ from pathlib import Path
 
 import pytest
 
-from jetshape import cli, outputs
+from jetshape import cli
+from jetshape.util import outputs
 from conftest import EXAMPLES
 
 SPEC = EXAMPLES / "paper_case1.toml"  # the fastest example with [timing], [jets], [output]
@@ -145,7 +146,7 @@ def test_uplink_refuses_one_file_for_both_outputs(tmp_path, capsys):
 
 def test_a_late_write_failure_leaves_the_old_files(tmp_path, capsys, monkeypatch):
     """The second of uplink's two files fails after the first is staged: both old files stay."""
-    from jetshape import atomic
+    from jetshape.util import atomic
 
     image, limits = tmp_path / "t.bin", tmp_path / "l.json"
     image.write_bytes(b"old image")
@@ -344,7 +345,7 @@ def test_a_full_standard_output_leaves_no_plot(tmp_path):
 @pytest.mark.parametrize("failing", ["mc.json", "mc.png"])
 def test_a_full_disk_during_montecarlo_leaves_neither_the_plot_nor_the_result(tmp_path, capsys, monkeypatch, failing):
     """ENOSPC on either file: nothing of the run is left, as if it never ran."""
-    from jetshape import atomic
+    from jetshape.util import atomic
 
     real = atomic.tempfile.mkstemp
 
@@ -373,7 +374,7 @@ def test_two_concurrent_generates_into_one_folder_leave_one_runs_files(tmp_path,
     import threading
     import time
 
-    from jetshape import codegen
+    from jetshape.emit import codegen
 
     real = os.replace
 
@@ -408,7 +409,7 @@ def test_two_concurrent_generates_into_one_folder_leave_one_runs_files(tmp_path,
 def test_concurrent_keygens_into_one_file_exactly_one_succeeds(tmp_path):
     import threading
 
-    from jetshape import table
+    from jetshape.image import table
 
     path = tmp_path / "k.key"
     keys = [table.generate_key(i) for i in range(8)]

@@ -7,9 +7,9 @@ those roundings.
 import numpy as np
 import pytest
 
-from jetshape import plant as plant_mod
-from jetshape import spec as spec_mod
-from jetshape.solve import make_problem, find_roots, solve, time_bracket
+from jetshape.model import plant as plant_mod
+from jetshape.model import spec as spec_mod
+from jetshape.solver.solve import make_problem, find_roots, solve, time_bracket
 
 pytestmark = pytest.mark.numerical
 

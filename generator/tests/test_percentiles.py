@@ -3,7 +3,7 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from jetshape import percentiles as P
+from jetshape.campaigns import percentiles as P
 
 PERCENTS = [0.0, 1.0, 50.0, 99.0, 99.73, 100.0]
 

@@ -9,9 +9,12 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from jetshape import cli, envelope, quantize, response
-from jetshape.errors import QualityError
-from jetshape.spec import SpecError, load
+from jetshape import cli
+from jetshape.onboard import envelope
+from jetshape.schedule import quantize
+from jetshape.model import response
+from jetshape.util.errors import QualityError
+from jetshape.model.spec import SpecError, load
 
 from conftest import EXAMPLES
 

@@ -15,9 +15,9 @@ import pytest
 from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 
-from jetshape import quantize
-from jetshape import spec as spec_mod
-from jetshape.errors import QualityError, SpecError
+from jetshape.schedule import quantize
+from jetshape.model import spec as spec_mod
+from jetshape.util.errors import QualityError, SpecError
 from conftest import EXAMPLES
 
 PROPERTY = settings(max_examples=120, deadline=None, derandomize=True, database=None,

@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from jetshape import plant as plant_mod
-from jetshape import spec as spec_mod
-from jetshape.solve import solve
+from jetshape.model import plant as plant_mod
+from jetshape.model import spec as spec_mod
+from jetshape.solver.solve import solve
 from jetshape_testing.plants import random_spec
 
 pytestmark = [pytest.mark.numerical, pytest.mark.slow]

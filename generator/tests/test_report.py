@@ -6,7 +6,11 @@ import struct
 import numpy as np
 import pytest
 
-from jetshape import certify, cli, quantize, report, response, spec
+from jetshape.solver import certify
+from jetshape import cli
+from jetshape.schedule import quantize
+from jetshape.report import report
+from jetshape.model import response, spec
 
 from conftest import EXAMPLES
 
@@ -251,7 +255,7 @@ def test_damped_report_has_a_damped_ei_baseline(tmp_path):
 
 
 def test_the_page_escapes_text_as_html_escape_does_and_the_c_templates_do_not():
-    from jetshape import codegen
+    from jetshape.emit import codegen
 
     env = codegen.environment()
     reason = "no <timing> & \"jets\" in 'x'"

@@ -7,7 +7,12 @@ import subprocess
 import numpy as np
 import pytest
 
-from jetshape import cli, codegen, quantize, resolve_cells, resolve_codegen, resolve_system, spec, versions
+from jetshape import cli
+from jetshape.emit import codegen
+from jetshape.schedule import quantize
+from jetshape.onboard import resolve_cells, resolve_codegen, resolve_system
+from jetshape.model import spec
+from jetshape.util import versions
 
 from conftest import EXAMPLES, ROOT
 
@@ -244,8 +249,8 @@ def test_structure_kkt_system_follows_the_ground_solution(tmp_path, name, scale)
     solution of the changed plant."""
     import dataclasses
 
-    from jetshape.problem import Structure
-    from jetshape.solve import solve
+    from jetshape.model.problem import Structure
+    from jetshape.solver.solve import solve
 
     s = spec.load(EXAMPLES / f"{name}.toml")
     sol = solve(s)
@@ -337,7 +342,7 @@ def _failing(part, corner_size, points):
     """Outcomes at `points` where every point within corner_size of the corner (1.5, 1.5) fails unless its
     leaf is no wider than a sixteenth of the envelope on both axes: a stand-in for a plant whose
     first-order starts are good enough everywhere but near that corner."""
-    from jetshape import envelope
+    from jetshape.onboard import envelope
 
     out = []
     for c in points:
@@ -354,7 +359,7 @@ def test_refinement_splits_only_where_points_fail():
     """The refinement loop (envelope.refined) on a stand-in check that fails near one corner: the leaves
     crowd into that corner (the quarter holding it has most of them), the opposite quarter stays one
     leaf, every point passes at depth 8, and max_depth 3 leaves the corner's leaves failing."""
-    from jetshape import envelope
+    from jetshape.onboard import envelope
 
     grid = np.linspace(0.5, 1.5, 21)
     points = [(float(a), float(b)) for a in grid for b in grid]
@@ -382,7 +387,7 @@ def test_refinement_splits_only_where_points_fail():
 
 def test_unflyable_points_split_nothing():
     """A point whose certified optimum cannot fly (it does not quantize) fails whatever the table: no split."""
-    from jetshape import envelope
+    from jetshape.onboard import envelope
 
     o = envelope.Outcome(envelope.Point((1.4, 1.4), None), "OK", 2, 1, 0, 0.0, "does not quantize", 0, False)
     assert envelope.refined(_grid(1, 2), [o], 6) == (None, [])

@@ -7,8 +7,8 @@ import pytest
 from scipy.integrate import solve_ivp
 from scipy.optimize import fsolve
 
-from jetshape import plant as pl
-from jetshape.response import (
+from jetshape.model import plant as pl
+from jetshape.model.response import (
     ModalState,
     final_state,
     physical_state,

@@ -9,8 +9,9 @@ import numpy as np
 import pytest
 import scipy.optimize
 
-from jetshape import response, shapers, solve, spec
-from jetshape.plant import from_modal
+from jetshape.model import response, spec
+from jetshape.solver import shapers, solve
+from jetshape.model.plant import from_modal
 
 from conftest import EXAMPLES
 

@@ -6,10 +6,12 @@ import numpy as np
 import pytest
 import scipy.linalg
 
-from jetshape import certify, cli, response
-from jetshape import plant as plant_mod
-from jetshape import spec as spec_mod
-from jetshape.solve import bounds_of, find_roots, make_problem, solve
+from jetshape.solver import certify
+from jetshape import cli
+from jetshape.model import response
+from jetshape.model import plant as plant_mod
+from jetshape.model import spec as spec_mod
+from jetshape.solver.solve import bounds_of, find_roots, make_problem, solve
 from conftest import EXAMPLES
 
 pytestmark = pytest.mark.numerical
@@ -216,7 +218,7 @@ def test_paper_pulse_count_without_root_is_left_for_the_lp_structure(tmp_path):
 
 
 def test_no_root_anywhere_exits_4(tmp_path, monkeypatch, capsys):
-    from jetshape import structure
+    from jetshape.solver import structure
 
     monkeypatch.setattr(structure, "search", lambda *a: structure.Candidate(None, None, "forced for the test"))
     doc = _doc([1.0, 2.0, 1.0], [1.0, 3.0], "one-sided-pair", [1, 2], solver={"pulses_per_jet": 1, "seeds": 8})
@@ -274,7 +276,7 @@ def test_sampled_switching_function_is_within_its_rounding_bound():
     search's count) every sample must be that close to an 80-bit evaluation.
     A recurrence exp(-A h) R(t) was 4 times past the bound here.
     """
-    from jetshape.problem import constrained_modes
+    from jetshape.model.problem import constrained_modes
     from jetshape_testing.plants import random_spec
 
     spec = spec_mod.parse(random_spec(np.random.default_rng(1136), seeds=8))

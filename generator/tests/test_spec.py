@@ -8,7 +8,7 @@ import tomllib
 import pytest
 
 from jetshape import cli
-from jetshape import spec as spec_mod
+from jetshape.model import spec as spec_mod
 from conftest import EXAMPLES, ROOT
 
 BASE = tomllib.loads((EXAMPLES / "paper_case1.toml").read_text())
@@ -293,7 +293,7 @@ def test_a_key_under_both_names_exits_2_naming_both(tmp_path, capsys, old, new):
 
 def test_solver_bound_false_is_read_and_skips_the_lp_bound():
     """[solver].bound (Spec.check_bound) switches the LP bound (Solution.bound) off; paper_case1's root certifies."""
-    from jetshape.solve import solve
+    from jetshape.solver.solve import solve
 
     off = spec_mod.parse(edit(BASE, ["solver", "bound"], False))
     assert off.check_bound is False and spec_mod.parse(BASE).check_bound is True

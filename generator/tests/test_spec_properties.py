@@ -16,8 +16,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from jetshape import cli
-from jetshape import spec as spec_mod
-from jetshape.errors import SpecError
+from jetshape.model import spec as spec_mod
+from jetshape.util.errors import SpecError
 from conftest import EXAMPLES
 
 EXAMPLE_FILES = sorted(EXAMPLES.glob("*.toml"))
@@ -191,7 +191,7 @@ def check(data: bytes) -> None:
 def _rigid_bang_bang_is_finite(plant) -> None:
     """A spec that parses gives the solver finite numbers: the rigid bang-bang of its move
     (2 sqrt(|D / phi|), switching halfway), simulated exactly, ends finite and on target."""
-    from jetshape import response
+    from jetshape.model import response
 
     gain = plant.rigid_gain[0]
     t = 2 * math.sqrt(abs(plant.rigid_target / gain))

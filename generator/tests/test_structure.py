@@ -7,10 +7,11 @@ a fine-grid LP bisection made apart from this code (HiGHS, 3200+ pieces).
 import numpy as np
 import pytest
 
-from jetshape import cli, lpbound, structure
-from jetshape import spec as spec_mod
-from jetshape.problem import constrained_modes
-from jetshape.solve import bounds_of, solve, time_bracket
+from jetshape import cli
+from jetshape.solver import lpbound, structure
+from jetshape.model import spec as spec_mod
+from jetshape.model.problem import constrained_modes
+from jetshape.solver.solve import bounds_of, solve, time_bracket
 from conftest import EXAMPLES
 
 pytestmark = pytest.mark.numerical
@@ -115,7 +116,7 @@ def test_a_grazed_pulse_is_dropped():
 
 
 def test_uncertified_is_refused_by_generate_and_uplink_unless_allowed(tmp_path, monkeypatch, capsys):
-    from jetshape import certify
+    from jetshape.solver import certify
 
     monkeypatch.setattr(certify, "certify", lambda *a, **k: certify.Certificate(False, -1.0, 0.0, 1.0, 0.0, 1, 4, "forced"))
     spec = str(EXAMPLES / "paper_case1.toml")

@@ -5,7 +5,7 @@ import pytest
 
 from conftest import EXAMPLES
 from jetshape import cli
-from jetshape.cluster import IN_PROCESS
+from jetshape.campaigns.cluster import IN_PROCESS
 
 pytestmark = pytest.mark.numerical
 

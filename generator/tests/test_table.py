@@ -19,7 +19,7 @@ from pathlib import Path
 import pytest
 
 from jetshape import cli
-from jetshape import table as T
+from jetshape.image import table as T
 from jetshape_testing import vectors as V
 from jetshape_testing.faults import encode_faulty
 

@@ -13,7 +13,7 @@ from dataclasses import replace
 
 import pytest
 
-from jetshape import table as T
+from jetshape.image import table as T
 from jetshape_testing import vectors as V
 
 VALID = {v.name: v for v in V.build_vectors()}

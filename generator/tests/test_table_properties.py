@@ -19,8 +19,8 @@ from __future__ import annotations
 from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 
-from jetshape import pulses
-from jetshape import table as T
+from jetshape.schedule import pulses
+from jetshape.image import table as T
 from jetshape_testing import vectors as V
 
 PROPERTY = settings(max_examples=150, deadline=None, derandomize=True, database=None,

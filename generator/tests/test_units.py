@@ -7,7 +7,7 @@ import tomllib
 import numpy as np
 import pytest
 
-from jetshape import spec as spec_mod
+from jetshape.model import spec as spec_mod
 from conftest import EXAMPLES
 
 HUB = tomllib.loads((EXAMPLES / "hub_appendage_robust.toml").read_text())
@@ -132,7 +132,8 @@ def test_a_slew_typed_in_degrees_solves_as_degrees(tmp_path, capsys):
 
 
 def test_report_axes_use_the_specs_unit_and_names():
-    from jetshape import report, shapers
+    from jetshape.report import report
+    from jetshape.solver import shapers
 
     doc = {**HUB, "plant": {**HUB["plant"], "names": ["hub", "panel"]},
            "maneuver": {"final_position": [30.0, 0.0], "unit": "deg"}}
@@ -153,9 +154,10 @@ def test_report_axes_use_the_specs_unit_and_names():
 def test_solve_report_and_montecarlo_normalise_vibration_alike():
     """Residual vibration of the quantized paper case-1 schedule, as quantize, the report and a Monte Carlo
     sample without dispersion give it, against the closed form A / |D| (docs/design.md "Residual vibration")."""
-    from jetshape import montecarlo, report
-    from jetshape.quantize import quantize
-    from jetshape.solve import solve
+    from jetshape.campaigns import montecarlo
+    from jetshape.report import report
+    from jetshape.schedule.quantize import quantize
+    from jetshape.solver.solve import solve
 
     nothing = {"thrust_scale": [1, 1], "open_delay_error": [0, 0], "close_delay_error": [0, 0], "jitter": [0, 0],
                "clock_error": [0, 0], "frequency_scale": [1, 1], "damping": [0, 0]}
@@ -180,8 +182,8 @@ def test_the_hub_example_is_a_rotation_in_radians():
 
 
 def test_the_report_lists_the_plant():
-    from jetshape import report
-    from jetshape.solution import PlantInfo
+    from jetshape.report import report
+    from jetshape.solver.solution import PlantInfo
 
     doc = {**PAPER_CASE1, "plant": {**PAPER_CASE1["plant"], "names": ["hub", "tip"]}}
     page = report.plant_html(PlantInfo.of(spec_mod.parse(doc)))

@@ -3,10 +3,11 @@ import json
 
 import pytest
 
-from jetshape import cli, table
-from jetshape import spec as spec_mod
-from jetshape.quantize import quantize
-from jetshape.solve import solve
+from jetshape import cli
+from jetshape.image import table
+from jetshape.model import spec as spec_mod
+from jetshape.schedule.quantize import quantize
+from jetshape.solver.solve import solve
 from conftest import EXAMPLES
 
 IDS = ["--spacecraft-id", "7", "--table-id", "1", "--version", "3", "--thruster-config", "0x22"]
@@ -75,7 +76,7 @@ def test_uplink_needs_the_generation_sections(tmp_path, capsys):
 
 def test_many_opposing_jets_fit_the_on_board_limits(tmp_path):
     """5 positive x 4 negative jets make 20 opposing pairs; the store holds up to 16 x 16."""
-    from jetshape.uplink import limits_for
+    from jetshape.image.uplink import limits_for
 
     text = (EXAMPLES / "paper_case1_robust.toml").read_text()
     jets = text[text.index("[jets]"):text.index("[output]")]
@@ -144,7 +145,7 @@ def test_uplink_with_a_key_writes_limits_that_refuse_v1(tmp_path):
 
 def test_spec_requiring_authentication(tmp_path, capsys):
     """[output] require_authentication: uplink needs a key, and the generated limits require it."""
-    from jetshape.uplink import limits_for
+    from jetshape.image.uplink import limits_for
 
     spec_file = _spec_requiring_authentication(tmp_path)
     image = tmp_path / "t.bin"

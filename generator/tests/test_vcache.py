@@ -5,7 +5,10 @@ import shutil
 
 import pytest
 
-from jetshape import cli, envelope, flash, resources, spec as spec_mod, vcache
+from jetshape import cli
+from jetshape.onboard import envelope, flash, vcache
+from jetshape.util import resources
+from jetshape.model import spec as spec_mod
 
 from conftest import EXAMPLES
 

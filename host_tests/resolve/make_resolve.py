@@ -23,8 +23,11 @@ from pathlib import Path
 
 import numpy as np
 
-from jetshape import codegen, envelope, onboard, resolve_codegen, resolve_system, solve as solve_mod, spec as spec_mod, vcache
-from jetshape.problem import Structure
+from jetshape.emit import codegen
+from jetshape.onboard import envelope, onboard, resolve_codegen, resolve_system, vcache
+from jetshape.solver import solve as solve_mod
+from jetshape.model import spec as spec_mod
+from jetshape.model.problem import Structure
 
 GRID = {1: (41, 11), 2: (21, 7)}  # (frequency scales, displacements) per case
 SUBSTEPS = 4

@@ -156,8 +156,8 @@ if(_jet_vec_python)
     OUTPUT "${_jet_vec_dir}/jet_table_vectors.h"
     COMMAND "${CMAKE_COMMAND}" -E env "PYTHONPATH=${_jet_generator}:${_jet_testing}"
             "${_jet_vec_python}" -m jetshape_testing.vectors "${_jet_vec_dir}"
-    DEPENDS "${_jet_generator}/jetshape/table.py" "${_jet_testing}/jetshape_testing/vectors.py"
-            "${_jet_generator}/jetshape/constants.py" "${_jet_generator}/jetshape/pulses.py"
+    DEPENDS "${_jet_generator}/jetshape/image/table.py" "${_jet_testing}/jetshape_testing/vectors.py"
+            "${_jet_generator}/jetshape/model/constants.py" "${_jet_generator}/jetshape/schedule/pulses.py"
     COMMENT "jetshape: writing table-image test vectors"
     VERBATIM)
   jet_add_target_test(NAME target_test_table

@@ -1,6 +1,6 @@
 """Deliberately faulty table images: header fields the encoder derives, written over afterwards.
 
-The production encoder (jetshape.table.encode) writes only images its own
+The production encoder (jetshape.image.table.encode) writes only images its own
 fields can describe; the test vectors and the rule-order tests also need a
 wrong magic, lengths, edge count, flags, reserved word or CRC. They are
 written over the encoded bytes here, then the MAC (v2) and the CRC are
@@ -8,8 +8,8 @@ recomputed over the result, as an encoder that wrote those values would.
 """
 from __future__ import annotations
 
-from jetshape import constants as C
-from jetshape import table as T
+from jetshape.model import constants as C
+from jetshape.image import table as T
 
 _SIZE = {name: size for name, _, size in C.HEADER_FIELDS}
 # the fields of a TableImage are encoded as given; these only as a fault

@@ -11,7 +11,7 @@ Sandybridge already.
 import os
 import sys
 
-from jetshape import blas
+from jetshape.util import blas
 
 PREFERRED = ("Sandybridge", "Haswell")
 

@@ -3,7 +3,7 @@
 Writes into OUTDIR:
 
 * ``<name>.bin``       -- one image per vector: the valid ones and one per
-                          kind of fault, each built by :mod:`jetshape.table`;
+                          kind of fault, each built by :mod:`jetshape.image.table`;
 * ``index.txt``        -- one line per vector: name, expected status,
                           version floor, limits file, file, description
                           (``#`` comments);
@@ -19,7 +19,7 @@ Writes into OUTDIR:
                           content), included by the C table tests and
                           ``fuzz/fuzz_table.c``.
 
-Every vector's expected status is what :func:`jetshape.table.validate`
+Every vector's expected status is what :func:`jetshape.image.table.validate`
 returns for it with :data:`KEY` as the on-board key; :func:`build_vectors`
 asserts that, so Python and C are held to one list. The output is
 deterministic (no timestamps).
@@ -33,7 +33,7 @@ import sys
 from dataclasses import dataclass, replace
 from pathlib import Path
 
-from jetshape import table as T
+from jetshape.image import table as T
 
 from .faults import encode_faulty
 
@@ -383,7 +383,7 @@ def render_c_header(vectors: list[Vector], stricter: list[Stricter]) -> str:
         "    const char *description;",
         "} jet_vector_t;",
         "",
-        "/* jetshape.table's status names, in enum order: the C enum must match. */",
+        "/* jetshape.image.table's status names, in enum order: the C enum must match. */",
         f"#define JET_VECTOR_STATUS_NAME_COUNT {len(T.VALIDATION_STATUSES) + len(T.STORE_STATUSES)}u",
         "static const char *const jet_vector_status_names[JET_VECTOR_STATUS_NAME_COUNT] = {",
         *[f'    "{n}",' for n in (*T.VALIDATION_STATUSES, *T.STORE_STATUSES)],
