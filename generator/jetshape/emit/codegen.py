@@ -21,7 +21,6 @@ import jinja2
 
 from ..model import constants
 from ..schedule import quantize as quantize_mod
-from ..onboard import resolve_codegen
 from ..util import inputs, outputs, resources, versions
 from ..image import uplink
 

@@ -43,18 +43,16 @@ from __future__ import annotations
 import ctypes
 import dataclasses
 import itertools
-import os
-from collections import defaultdict
-import shutil
 import subprocess
 import tempfile
+from collections import defaultdict
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from ..emit import codegen
-from . import flash, resolve_cells, resolve_codegen
+from . import cc, flash, resolve_cells, resolve_codegen
 from ..util import progress, resources
 from ..util.errors import EnvelopeError, NoSolution
 
@@ -198,13 +196,6 @@ def scaled_spec(spec, point: Point):
 # ------------------------------------------------------- the on-board code
 
 
-def compiler() -> str:
-    cc = os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc") or shutil.which("clang")
-    if not cc:
-        raise EnvelopeError("onboard: no C compiler to build the re-solver for the envelope check (set CC)")
-    return cc
-
-
 class OnboardBuild:
     """The generated re-solver and the runtime built as a shared library of this host, called by ctypes.
 
@@ -226,7 +217,7 @@ class OnboardBuild:
         sources = [d / f"{prefix}_resolve.c", d / f"{prefix}_resolve_casadi.c", shim,
                    *sorted(runtime.glob("jet_*.c"))]
         lib = d / "resolve.so"
-        cmd = [compiler(), "-std=c99", "-O2", "-fPIC", "-shared", f"-I{runtime}", f"-I{d}",
+        cmd = [cc.compiler(), "-std=c99", "-O2", "-fPIC", "-shared", f"-I{runtime}", f"-I{d}",
                *map(str, sources), "-o", str(lib), "-lm"]
         run = subprocess.run(cmd, capture_output=True, text=True)
         if run.returncode != 0:

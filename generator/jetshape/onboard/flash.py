@@ -28,6 +28,7 @@ import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
+from . import cc
 from ..util import resources
 from ..util.errors import EnvelopeError
 
@@ -61,12 +62,10 @@ def tools() -> tuple[list[str], str]:
     """(compiler command with the target flags, size tool): the Cortex-M4F's when installed."""
     if shutil.which("arm-none-eabi-gcc") and shutil.which("arm-none-eabi-size"):
         return ["arm-none-eabi-gcc", *ARM_CPU], "arm-none-eabi-size"
-    from .envelope import compiler
-
     size = shutil.which("size")
     if not size:
         raise EnvelopeError("onboard.max_table_bytes: no size tool (arm-none-eabi-size or size) to measure the re-solver")
-    return [compiler()], size
+    return [cc.compiler()], size
 
 
 def section_sizes(size_tool: str, obj: Path) -> dict[str, int]:

@@ -34,6 +34,7 @@ from pathlib import Path
 
 from ..util import atomic, inputs, resources, versions
 from . import envelope, flash
+from .cc import compiler
 
 SCHEMA = "jetshape.vcache/2"
 MAX_ENTRY_BYTES = 256 << 20  # far more than an entry of the largest re-solver
@@ -68,7 +69,7 @@ def code_digest() -> str:
 
 def compiler_identity() -> dict:
     """The compiler the envelope check builds with, and what it says it is."""
-    cc = envelope.compiler()
+    cc = compiler()
     try:
         run = subprocess.run([cc, "--version"], capture_output=True, text=True, timeout=60)
         said = run.stdout.strip()
