@@ -109,7 +109,7 @@ class Vector:
     @property
     def needs_key(self) -> bool:
         """The validator reaches the MAC: without the key the status is E_KEY_UNKNOWN."""
-        status, _, header = T._check_format(self.data)
+        status, _, header = T.check_format(self.data)
         return status == "OK" and header.major == T.FORMAT_V2
 
 

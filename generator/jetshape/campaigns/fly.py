@@ -358,7 +358,7 @@ def end_figures(flight: Flight, modal: np.ndarray, rate: np.ndarray, tf: float) 
     plant, d = flight.plant, abs(flight.plant.rigid_target)
     modes = flight.realization.modes
     vibration = np.zeros(plant.n_flex)
-    vibration[modes] = response._amplitude(plant.omega[modes], plant.zeta[modes], modal[-1, 1:], rate[-1, 1:]) / d
+    vibration[modes] = response.modal_amplitude(plant.omega[modes], plant.zeta[modes], modal[-1, 1:], rate[-1, 1:]) / d
     out = {"position_error": float((modal[-1, 0] - plant.rigid_target) / d),
            "velocity_error": float(rate[-1, 0] * tf / d),
            "vibration": vibration.tolist()}
@@ -418,9 +418,9 @@ def summary(result: dict) -> str:
 
 def plot(flight: Flight, path) -> None:
     """Rigid coordinate error and each flown mode, Basilisk against the exact response, one PNG."""
-    from ..report.report import DPI, PNG_METADATA, _pyplot
+    from ..report.report import DPI, PNG_METADATA, pyplot
 
-    plt = _pyplot()
+    plt = pyplot()
     n = flight.modal.shape[1]
     fig, axes = plt.subplots(n, 1, figsize=(9, 2.4 * n), sharex=True, squeeze=False)
     d = abs(flight.plant.rigid_target)

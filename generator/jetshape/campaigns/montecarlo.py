@@ -387,9 +387,9 @@ def summary(result: dict) -> str:
 
 def figure_png(result: dict) -> bytes:
     """Histogram of the worst residual vibration and the sensitivity bars: the bytes of one PNG."""
-    from ..report.report import DPI, PNG_METADATA, _pyplot
+    from ..report.report import DPI, PNG_METADATA, pyplot
 
-    plt = _pyplot()
+    plt = pyplot()
     fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(11, 4.2))
     h = result["histogram"]
     edges = np.asarray(h["edges"])

@@ -171,9 +171,9 @@ def files(spec_path: str, doc: dict, sha256: str, axes: list[Axis], points: list
 
 def tf_figure(names: list[str], axes: list[Axis], points: list[tuple], results: list[dict], path) -> None:
     """t_f over the grid: a curve for one axis, a colour map for two, t_f per point for more. Failures in red."""
-    from ..report.report import DPI, PNG_METADATA, _pyplot
+    from ..report.report import DPI, PNG_METADATA, pyplot
 
-    plt = _pyplot()
+    plt = pyplot()
     tf = np.array([r["tf"] if r.get("solution") else np.nan for r in results], dtype=float)
     fig, ax = plt.subplots(figsize=(7, 4.2))
     bad = np.isnan(tf)

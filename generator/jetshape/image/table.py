@@ -353,7 +353,7 @@ class _Header:
     key_id: int | None  # v2
 
 
-def _check_format(data) -> tuple[str, str, _Header | None]:
+def check_format(data) -> tuple[str, str, _Header | None]:
     """Rules 1-8 (the format rules, which need no on-board limits).
 
     Returns (status, message, header); status "OK" (and a header) when all
@@ -400,7 +400,7 @@ def _check_format(data) -> tuple[str, str, _Header | None]:
 
 def _format_status(data: bytes) -> tuple[str, str]:
     """Rules 1-8: (status, message); status "OK" when all hold."""
-    status, message, _ = _check_format(data)
+    status, message, _ = check_format(data)
     return status, message
 
 
@@ -419,7 +419,7 @@ def decode(data: bytes) -> TableImage:
     that need limits (9 on) are :func:`validate`'s.
     """
     data = bytes(data)
-    status, message, h = _check_format(data)
+    status, message, h = check_format(data)
     if status != "OK":
         raise TableImageError(status, message)
     return TableImage(
@@ -569,7 +569,7 @@ def validation_result(data: bytes, limits: OnboardLimits, active_version: int,
     problems = limits.problems()
     if problems:  # rule 0
         return "E_LIMITS", "; ".join(problems)
-    status, message, h = _check_format(data)  # rules 1-8
+    status, message, h = check_format(data)  # rules 1-8
     if status != "OK":
         return status, message
     status, message = _mac_status(data, h, limits.require_authentication, key)  # rules 9a-9c
@@ -737,7 +737,7 @@ def inspect(data: bytes, limits: OnboardLimits | None = None, active_version: in
         status, reason = validation_result(data, limits, active_version, key=key)
     else:
         status, reason = _format_status(data)
-    fmt, _, header = _check_format(data)
+    fmt, _, header = check_format(data)
     if limits is None and key is not None and fmt == "OK":
         status, reason = _mac_status(data, header, True, key)  # rules 9a-9c
         reason = reason or "format valid, authenticated with the key given"

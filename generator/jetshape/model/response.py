@@ -170,7 +170,7 @@ def final_state(plant: Plant, times, levels) -> ModalState:
     return state_at(plant, times, levels, float(times[-1]))
 
 
-def _amplitude(omega, zeta, y, v):
+def modal_amplitude(omega, zeta, y, v):
     """Envelope amplitude of the free response starting from (y, v).
 
     Free response: y(tau) = A e^{-sigma tau} cos(wd tau - phase), with
@@ -192,7 +192,7 @@ def residual_amplitude(plant: Plant, times, levels) -> np.ndarray:
     """
     times, levels = _check_edges(plant, times, levels)
     y, v = _flex_at_edges(plant.omega, plant.zeta, plant.flex_gain, times, levels)
-    return _amplitude(plant.omega, plant.zeta, y[-1], v[-1])
+    return modal_amplitude(plant.omega, plant.zeta, y[-1], v[-1])
 
 
 def relative_to_move(plant: Plant, amplitude):
@@ -238,7 +238,7 @@ def sensitivity_curve(plant: Plant, times, levels, scales) -> np.ndarray:
     zeta = np.tile(plant.zeta, n_s)
     gain = np.tile(plant.flex_gain, (n_s, 1))
     y, v = _flex_at_edges(omega, zeta, gain, times, levels)
-    return _amplitude(omega, zeta, y[-1], v[-1]).reshape(n_s, n_f)
+    return modal_amplitude(omega, zeta, y[-1], v[-1]).reshape(n_s, n_f)
 
 
 def stiffness_sensitivity_curve(plant: Plant, times, levels, stiffness_scales) -> np.ndarray:

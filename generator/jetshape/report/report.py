@@ -128,7 +128,7 @@ def candidates(spec, solution, time_optimal, robust=()) -> list[Candidate]:
 # ----------------------------------------------------------------- figures
 
 
-def _pyplot():
+def pyplot():
     import matplotlib
 
     matplotlib.use("Agg")
@@ -165,7 +165,7 @@ def _coordinates(spec, scale: float, c: Candidate, t: np.ndarray):
 
 
 def response_figure(spec, c: Candidate, t_end: float, path: Path) -> None:
-    plt = _pyplot()
+    plt = pyplot()
     plant = spec.plant
     t = np.linspace(0.0, t_end, 1200)
     physical = plant.shapes is not None
@@ -193,7 +193,7 @@ def response_figure(spec, c: Candidate, t_end: float, path: Path) -> None:
 
 
 def sensitivity_figure(spec, cands: list[Candidate], path: Path, stiffness: bool) -> None:
-    plt = _pyplot()
+    plt = pyplot()
     plant, act = spec.plant, spec.actuator
     x = np.linspace(*SENSITIVITY_RANGE, SENSITIVITY_POINTS)
     freq = np.sqrt(x) if stiffness else x  # K times s scales every frequency by sqrt(s)
@@ -225,7 +225,7 @@ def _band_marks(ax, spec, stiffness: bool) -> None:
 
 
 def maneuver_time_figure(cands: list[Candidate], path: Path) -> None:
-    plt = _pyplot()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(8, 0.5 * len(cands) + 1.5))
     y = np.arange(len(cands))[::-1]
     tf = [c.tf for c in cands]
@@ -298,7 +298,7 @@ def _differences(cont_t, cont_u, q_t, q_u, j):
 
 
 def quantized_figure(spec, solution, sched: Schedule, path: Path) -> None:
-    plt = _pyplot()
+    plt = pyplot()
     plant, timing = spec.plant, sched.timing
     names = _input_names(spec)
     n_in = len(names)
