@@ -29,7 +29,7 @@ from pathlib import Path
 import numpy as np
 
 from jetshape.model import response
-from jetshape.solver import solve
+from jetshape.solver import roots
 from jetshape.model import spec as spec_mod
 
 from offline import new_problem
@@ -41,14 +41,14 @@ TEST_POINTS = 100
 SUBSTEPS = 4
 NEWTON_ITERATIONS = 8  # per sub-step
 LOOKUPS = 2000
-ROOT_TOL = 1e-11  # Newton's rounding floor on these sums is above solve.ROOT_TOL for some points
+ROOT_TOL = 1e-11  # Newton's rounding floor on these sums is above roots.ROOT_TOL for some points
 
 
 def exact_tau(problem, tau0, points) -> np.ndarray:
     """(len(points), n) exact roots at (frequency scale, displacement scale) points, all at once.
 
     Plain Newton (steps are small along the continuation) with one parameter
-    column per point, as solve.newton_batch's maps but with p varying.
+    column per point, as roots.newton_batch's maps but with p varying.
     """
     residual, jacobian = problem.functions
     count, n = len(points), problem.n_unknowns
@@ -63,7 +63,7 @@ def exact_tau(problem, tau0, points) -> np.ndarray:
             jac = np.array(jmap(x, p)).reshape(n, count, n).transpose(1, 0, 2)
             x = x - np.linalg.solve(jac, f.T[:, :, None])[:, :, 0].T
     norm = np.max(np.abs(np.array(fmap(x, p))), axis=0)
-    bad = [k for k in range(count) if not (norm[k] <= ROOT_TOL and solve._case1_valid(x[:, k]))]
+    bad = [k for k in range(count) if not (norm[k] <= ROOT_TOL and roots.case1_valid(x[:, k]))]
     if bad:
         raise RuntimeError(f"no root by continuation at {[points[k] for k in bad[:3]]} ...")
     return x.T
@@ -115,7 +115,7 @@ def measure(spec_path: Path = SPEC) -> dict:
     if spec.onboard is None or spec.actuator != "two-sided" or spec.plant.n_flex != 1:
         raise ValueError(f"{spec_path.name}: the lookup baseline needs case 1, one flexible mode and [onboard]")
     problem = new_problem(spec)
-    tau0 = solve.find_roots(problem, spec.seeds, spec.seed).x[0]
+    tau0 = roots.find_roots(problem, spec.seeds, spec.seed).x[0]
     (f_lo, f_hi), = spec.onboard.frequency_scale
     d_lo, d_hi = spec.onboard.displacement_scale
     rng = np.random.default_rng(0)

@@ -7,18 +7,18 @@ all of them alike) to its best valid root:
             certificate are left out; bench/solve_time.py times solve() whole)
   SLSQP     scipy.optimize.minimize(method="SLSQP"): minimise t_f subject to
             the same constraints and ordering, from the very starting points
-            jetshape's multi-start uses (drawn with solve._case1_seeds /
+            jetshape's multi-start uses (drawn with roots.case1_seeds /
             _case2_seeds from the spec's seed); exact Jacobians from CasADi,
             scipy's default iteration limit (100), ftol 1e-12
   IPOPT     one CasADi nlpsol solve from a naive start: switch times evenly
             spaced over the rigid bang-bang time
   LP bound  lpbound.least_time: the least time of inputs piecewise constant on
-            the solver's default grid (solve._pieces), HiGHS LPs in a
+            the solver's default grid (solve.lp_pieces), HiGHS LPs in a
             bracketing search: no root, an upper bound on the least time (its
             value is shown, and its gap to the least t_f)
 
 A point counts only if it is a valid root: constraint residual <= ROOT_TOL
-and strictly ordered positive switch times (solve.GAP_RTOL). "least" means
+and strictly ordered positive switch times (roots.GAP_RTOL). "least" means
 within LEAST_RTOL of the least t_f any method found for that case.
 
     .venv/bin/python bench/offline.py [--repeat N] [--only NAME]
@@ -35,7 +35,7 @@ import casadi as ca
 import numpy as np
 import scipy.optimize
 
-from jetshape.solver import lpbound, solve
+from jetshape.solver import lpbound, roots, solve
 from jetshape.model import spec as spec_mod
 from jetshape.model.problem import Case1
 
@@ -45,7 +45,7 @@ PAPER = ["paper_case1", "paper_case1_robust", "paper_case2", "paper_case2_robust
 CHAIN_MODES = range(1, 6)
 CHAIN_ORDERS = range(0, 3)
 # Residual (dimensionless, see problem.py) below which a baseline's point is a
-# root. Looser than solve.ROOT_TOL: SLSQP and IPOPT stop near 1e-10, and a
+# root. Looser than roots.ROOT_TOL: SLSQP and IPOPT stop near 1e-10, and a
 # 1e-8 residual moves t_f far less than LEAST_RTOL.
 ROOT_TOL = 1e-8
 LEAST_RTOL = 1e-6
@@ -71,7 +71,7 @@ def cases():
 
 
 def new_problem(spec):
-    return solve.make_problem(spec.plant, spec.actuator, spec.orders, spec.pulses_per_jet)
+    return roots.make_problem(spec.plant, spec.actuator, spec.orders, spec.pulses_per_jet)
 
 
 # ------------------------------------------------------------- validity, shared by all methods
@@ -86,13 +86,13 @@ def valid_tf(problem, x) -> float | None:
     if isinstance(problem, Case1):
         if np.max(np.abs(np.array(problem.functions[0](x, p)))) > ROOT_TOL:
             return None
-        return 2.0 * float(x[-1]) if solve._case1_valid(x) else None
+        return 2.0 * float(x[-1]) if roots.case1_valid(x) else None
     constraints, ordering = problem.functions[:2]
     if np.max(np.abs(np.array(constraints(x, p)))) > ROOT_TOL:
         return None
     h = np.array(ordering(x, p)).ravel()
     tf = float(x[-1])
-    if np.min(h) < -ROOT_TOL * tf or np.min(h[problem.inner_slice()]) <= solve.GAP_RTOL * tf:
+    if np.min(h) < -ROOT_TOL * tf or np.min(h[problem.inner_slice()]) <= roots.GAP_RTOL * tf:
         return None
     return tf
 
@@ -107,17 +107,17 @@ def switches(problem, x) -> int:
 
 def run_jetshape(spec):
     problem = new_problem(spec)
-    roots = solve.find_roots(problem, spec.seeds, spec.seed)
-    return problem, [x for x in roots.x if valid_tf(problem, x) is not None]
+    found = roots.find_roots(problem, spec.seeds, spec.seed)
+    return problem, [x for x in found.x if valid_tf(problem, x) is not None]
 
 
 def multistart_seeds(problem, spec) -> np.ndarray:
     """jetshape's own starting points: same generator functions, same seed."""
     rng = np.random.default_rng(spec.seed)
-    bracket = solve.time_bracket(problem.plant, problem.orders, problem.modes)
+    bracket = roots.time_bracket(problem.plant, problem.orders, problem.modes)
     if isinstance(problem, Case1):
-        return solve._case1_seeds(problem.n_unknowns, spec.seeds, bracket, rng)
-    return solve._case2_seeds(problem, spec.seeds, bracket, rng)
+        return roots.case1_seeds(problem.n_unknowns, spec.seeds, bracket, rng)
+    return roots.case2_seeds(problem, spec.seeds, bracket, rng)
 
 
 def _slsqp_setup(problem):
@@ -161,7 +161,7 @@ def run_slsqp(spec):
 def _ipopt(problem):
     """nlpsol for min t_f; case 2 is exactly jetshape's own NLP."""
     if not isinstance(problem, Case1):
-        return solve._case2_nlp(problem)
+        return roots.case2_nlp(problem)
     n = problem.n_unknowns
     tau = ca.SX.sym("tau", n)
     p = ca.SX.sym("p", problem.n_params)
@@ -177,7 +177,7 @@ def _ipopt(problem):
 
 def naive_start(problem) -> np.ndarray:
     """Switch times evenly spaced over the rigid bang-bang time t_r."""
-    t_r = solve.time_bracket(problem.plant, problem.orders, problem.modes)[0]
+    t_r = roots.time_bracket(problem.plant, problem.orders, problem.modes)[0]
     if isinstance(problem, Case1):
         n = problem.n_unknowns
         return np.arange(1, n + 1) * t_r / (2 * n)  # tau_k = k t_r / 2N, so t_f = t_r
@@ -203,9 +203,9 @@ def run_ipopt(spec):
 def run_lp(spec):
     """(problem, bound): the LP bound with the solver's own grid and bracket."""
     problem = new_problem(spec)
-    bracket = solve.time_bracket(problem.plant, problem.orders, problem.modes)
-    return problem, lpbound.least_time(problem.plant, problem.modes, problem.orders, solve.bounds_of(spec.actuator),
-                                       bracket, solve._pieces(spec, problem.modes, bracket))
+    bracket = roots.time_bracket(problem.plant, problem.orders, problem.modes)
+    return problem, lpbound.least_time(problem.plant, problem.modes, problem.orders, roots.bounds_of(spec.actuator),
+                                       bracket, solve.lp_pieces(spec, problem.modes, bracket))
 
 
 def measure_lp(spec, repeat: int) -> tuple[float, object]:

@@ -36,7 +36,7 @@ blas.single_threaded()  # before numpy loads BLAS (jetshape/util/blas.py)
 import casadi
 import numpy
 import scipy
-from jetshape.solver import solve
+from jetshape.solver import attempts
 
 import fuzzing
 import lookup
@@ -82,11 +82,11 @@ def machine() -> list[str]:
 
 
 def _missed_checks(row) -> str:
-    """jetshape's own shipping checks (solve.check_root) on the root another method found."""
+    """jetshape's own shipping checks (attempts.check_root) on the root another method found."""
     best = row["best"]
-    checks = solve.check_root(best.problem, best.x)
+    checks = attempts.check_root(best.problem, best.x)
     rest = max([abs(checks.position_error), abs(checks.final_velocity), checks.sensitivity_rest, *checks.vibration])
-    verdict = solve._shippable(checks) or "passes"
+    verdict = attempts.ship_failure(checks) or "passes"
     return (f"{row['name']}: t_f {best.tf:.6f} s, constraint residual {checks.constraint_residual:.1e}, "
             f"exact-simulation worst rest/target error {rest:.1e} ({verdict})")
 

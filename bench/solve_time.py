@@ -2,7 +2,7 @@
 
 The baseline is what solve() did before it knew other structures: the
 multi-start of the paper's structure, the independent checks and the
-certificate of its best root (solve.find_roots + solve._attempt). With the
+certificate of its best root (roots.find_roots + attempts.attempt). With the
 bound off and a certified paper root, solve() does exactly that and no more,
 so its ratio to the baseline should stay at 1; the bound-on column adds the LP
 bound (lpbound.py); the hub spec adds the structure search as well.
@@ -17,6 +17,7 @@ import statistics
 import time
 from pathlib import Path
 
+from jetshape.solver import attempts, roots
 from jetshape.solver import solve as solve_mod
 from jetshape.model import spec as spec_mod
 
@@ -26,9 +27,9 @@ CASES = ["paper_case1", "paper_case1_robust", "paper_case2", "paper_case2_robust
 
 def paper_only(spec):
     """The baseline: the paper's structure, checked and certified (solve() before the structure search)."""
-    problem = solve_mod.make_problem(spec.plant, spec.actuator, spec.orders, spec.pulses_per_jet)
-    roots = solve_mod.find_roots(problem, spec.seeds, spec.seed)
-    return solve_mod.attempt("paper", problem, roots.x[0], solve_mod.bounds_of(spec.actuator))
+    problem = roots.make_problem(spec.plant, spec.actuator, spec.orders, spec.pulses_per_jet)
+    found = roots.find_roots(problem, spec.seeds, spec.seed)
+    return attempts.attempt("paper", problem, found.x[0], roots.bounds_of(spec.actuator))
 
 
 def median_seconds(run, repeat: int):

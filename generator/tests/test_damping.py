@@ -135,7 +135,7 @@ def test_damped_robustness_order_by_ode(damped, name, order):
 # elsewhere on their rounding floor: over OpenBLAS's SkylakeX, Haswell, Sandybridge, Nehalem and
 # Katmai kernels hub_appendage_robust's times moved by up to 2.1e-16 t_f (4 units in the last
 # place), the paper cases' not at all. The tolerance is that floor with room for other machines,
-# and still 1e5 times finer than what tells two roots apart (solve.DISTINCT_RTOL = 1e-7).
+# and still 1e5 times finer than what tells two roots apart (roots.DISTINCT_RTOL = 1e-7).
 SAME_ROOT_RTOL = 1e-12
 BEFORE = {
     "paper_case1": ["0x0.0p+0", "0x1.00af889ae0f0ap+0", "0x1.0df1866051f3ep+1", "0x1.9b8b4873336f7p+1", "0x1.0df1866051f3ep+2"],

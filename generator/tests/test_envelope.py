@@ -137,7 +137,7 @@ def test_hub_verified_box_gives_the_certified_optimum_on_the_dense_grid(tmp_path
     The flyable point frequency x 0.82025, move x 1.775 is not in the box: see
     test_hub_far_flyable_point_lies_beyond_a_band_that_cannot_fly."""
     from jetshape.emit import codegen
-    from jetshape.solver import lpbound, solve as solve_mod
+    from jetshape.solver import lpbound, roots, solve as solve_mod
     from jetshape.onboard import onboard, resolve_cells, resolve_system
     from jetshape.model import spec as spec_mod
 
@@ -171,9 +171,9 @@ def test_hub_verified_box_gives_the_certified_optimum_on_the_dense_grid(tmp_path
         assert len(times) == 9, (f, d, times)  # the nominal design's structure, as the ground solves it there
         err, vel = _ode_final_state(np.asarray(times), np.asarray(levels)[:, 0], t_f, f, d)
         assert np.max(np.abs(err)) < 1e-7 and np.max(np.abs(vel)) < 1e-7, (f, d, err, vel)
-        bracket = solve_mod.time_bracket(scaled.plant, scaled.orders, problem.modes)
-        bound = lpbound.least_time(scaled.plant, problem.modes, scaled.orders, solve_mod.bounds_of(s.actuator),
-                                   bracket, solve_mod._pieces(scaled, problem.modes, bracket))
+        bracket = roots.time_bracket(scaled.plant, scaled.orders, problem.modes)
+        bound = lpbound.least_time(scaled.plant, problem.modes, scaled.orders, roots.bounds_of(s.actuator),
+                                   bracket, solve_mod.lp_pieces(scaled, problem.modes, bracket))
         assert solve_mod.within(t_f, bound) and t_f >= 0.99 * bound.tf, (f, d, t_f, bound.tf)
 
 

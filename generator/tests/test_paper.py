@@ -9,7 +9,8 @@ import pytest
 
 from jetshape.model import plant as plant_mod
 from jetshape.model import spec as spec_mod
-from jetshape.solver.solve import make_problem, find_roots, solve, time_bracket
+from jetshape.solver.roots import make_problem, find_roots, time_bracket
+from jetshape.solver.solve import solve
 
 pytestmark = pytest.mark.numerical
 

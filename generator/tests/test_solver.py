@@ -11,7 +11,8 @@ from jetshape import cli
 from jetshape.model import response
 from jetshape.model import plant as plant_mod
 from jetshape.model import spec as spec_mod
-from jetshape.solver.solve import bounds_of, find_roots, make_problem, solve
+from jetshape.solver.roots import bounds_of, find_roots, make_problem
+from jetshape.solver.solve import solve
 from conftest import EXAMPLES
 
 pytestmark = pytest.mark.numerical

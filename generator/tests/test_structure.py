@@ -11,7 +11,8 @@ from jetshape import cli
 from jetshape.solver import lpbound, structure
 from jetshape.model import spec as spec_mod
 from jetshape.model.problem import constrained_modes
-from jetshape.solver.solve import bounds_of, solve, time_bracket
+from jetshape.solver.roots import bounds_of, time_bracket
+from jetshape.solver.solve import solve
 from conftest import EXAMPLES
 
 pytestmark = pytest.mark.numerical

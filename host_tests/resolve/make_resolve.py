@@ -6,11 +6,11 @@ writes OUT_DIR/double/ and OUT_DIR/float/ (what `jetshape generate` writes
 for the spec with [onboard].precision set to each), and in each an
 expected.h: a grid across the spec's envelope with the switch times from the
 Python solver, reached by continuation from the nominal root along an
-independent path (case 1: solve.newton_batch on the problem's square
+independent path (case 1: roots.newton_batch on the problem's square
 equations, Eq. 35 or, for a damped plant, the paper's switch count with
 every switch free; case 2: IPOPT from the previous
-sub-step, then solve.polish_case2, each point checked as a KKT point with
-solve.is_local_minimum), the on-board ticks and edges the nearest rule gives
+sub-step, then roots.polish_case2, each point checked as a KKT point with
+roots.is_local_minimum), the on-board ticks and edges the nearest rule gives
 for those times (resolve_codegen.onboard_edges, in the build's real type),
 and points outside the envelope with the status they must get.
 """
@@ -25,6 +25,7 @@ import numpy as np
 
 from jetshape.emit import codegen
 from jetshape.onboard import envelope, onboard, resolve_codegen, resolve_system, vcache
+from jetshape.solver import roots
 from jetshape.solver import solve as solve_mod
 from jetshape.model import spec as spec_mod
 from jetshape.model.problem import Structure
@@ -36,15 +37,15 @@ SUBSTEPS = 4
 def case1_expected(problem, spec, points):
     # Case1.functions is (residual, jacobian); a damped case 1's Structure starts with its (square) equations.
     residual, jacobian = problem.functions[:2]
-    valid = solve_mod._structure_valid if isinstance(problem, Structure) else solve_mod._case1_valid
+    valid = roots.structure_valid if isinstance(problem, Structure) else roots.case1_valid
     x = np.repeat(np.asarray(problem_root(spec))[:, None], len(points), axis=1)
     p0 = problem.params()
     for j in range(1, SUBSTEPS + 1):
         # newton_batch takes one p for all columns; step each point by itself.
         for k, pt in enumerate(points):
             p = p0 + (resolve_system.params(problem, spec, *pt) - p0) * j / SUBSTEPS
-            xk, norm = solve_mod.newton_batch(residual, jacobian, x[:, k : k + 1], p, iterations=8)
-            if not norm[0] <= solve_mod.ROOT_TOL:
+            xk, norm = roots.newton_batch(residual, jacobian, x[:, k : k + 1], p, iterations=8)
+            if not norm[0] <= roots.ROOT_TOL:
                 raise SystemExit(f"python continuation failed at {pt}: residual {norm[0]:.2e}")
             x[:, k] = xk[:, 0]
     for k, pt in enumerate(points):
@@ -54,7 +55,7 @@ def case1_expected(problem, spec, points):
 
 
 def case2_expected(problem, spec, points):
-    solver, bounds = solve_mod._case2_nlp(problem)
+    solver, bounds = roots.case2_nlp(problem)
     p0 = problem.params()
     x0 = np.asarray(problem_root(spec))
     out = []
@@ -68,9 +69,9 @@ def case2_expected(problem, spec, points):
             for j in range(1, substeps + 1):
                 p = p0 + (target - p0) * j / substeps
                 sol = solver(x0=x, p=p, **bounds)
-                x = solve_mod.polish_case2(problem, np.array(sol["x"]).ravel(), p)
+                x = roots.polish_case2(problem, np.array(sol["x"]).ravel(), p)
             g = np.max(np.abs(np.array(problem.functions[0](x, target))))
-            if g <= 1e-12 and solve_mod.is_local_minimum(problem, x, target):
+            if g <= 1e-12 and roots.is_local_minimum(problem, x, target):
                 if best is None or x[-1] < best[-1]:
                     best = x
                 if substeps >= 16:
@@ -172,7 +173,7 @@ def main(spec_path: str, out_dir: str) -> int:
     base = spec_mod.parse(doc, spec_path)
     solution = solve_mod.solve(base)
     _ROOT["x"] = solution.x
-    problem = solve_mod.make_problem(base.plant, base.actuator, base.orders, base.pulses_per_jet)
+    problem = roots.make_problem(base.plant, base.actuator, base.orders, base.pulses_per_jet)
     points = grid_points(base, *GRID[base.case])
     xs = case1_expected(problem, base, points) if base.case == 1 else case2_expected(problem, base, points)
     for real in ("double", "float"):

@@ -22,7 +22,7 @@ Case 1 (one two-sided input) on an undamped plant is symmetric about t_f/2,
 so the velocity, the imaginary part of even orders and the real part of odd
 orders vanish identically and the remaining system is square (Eq. 35).
 Damping breaks that symmetry: a damped case 1 is the paper's switch count as
-a general Structure (solve.make_problem), whose full system is square too.
+a general Structure (roots.make_problem), whose full system is square too.
 Case 2 (two one-sided inputs) keeps every real and imaginary part and
 minimises t_f.
 """

@@ -9,7 +9,7 @@ answer must be the certified optimum at that point:
 
   1. its root, polished in double by Newton on the same square system, must
      pass the independent checks and carry the optimality certificate
-     (solve.attempt: exact simulation, then Pontryagin's conditions on the
+     (attempts.attempt: exact simulation, then Pontryagin's conditions on the
      plant with its sensitivity states, which for this linear plant prove
      the schedule time-optimal over every switch structure);
   2. the time of every on-board transition (each jet opening or closing)

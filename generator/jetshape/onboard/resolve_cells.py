@@ -235,9 +235,10 @@ def pinned(problem, x) -> np.ndarray:
 
 
 def ground_attempt(spec, system: SquareSystem, freq_scale, disp_scale, z):
-    """solve.attempt on the root of `system` nearest z at these scales (its independent checks and
+    """attempts.attempt on the root of `system` nearest z at these scales (its independent checks and
     certificate); None when that root does not keep the structure (a check entry <= 0)."""
-    from ..solver.solve import attempt, bounds_of
+    from ..solver.attempts import attempt
+    from ..solver.roots import bounds_of
 
     problem = resolve_system.problem_of(scaled_spec(spec, freq_scale, disp_scale), system.solution)
     root = resolve_system.newton_root(system, z, problem.params())

@@ -29,7 +29,7 @@ import scipy.linalg
 
 from ..schedule import quantize as quantize_mod
 from ..model.problem import Case1, Case2, Structure
-from ..solver.solve import make_problem
+from ..solver.roots import make_problem
 
 ACTIVE_RTOL = 1e-9  # an ordering entry <= this * t_f at the nominal solution is active
 RANK_RTOL = 1e-9  # a pivot of the equations' QR below this fraction of the first drops the equation

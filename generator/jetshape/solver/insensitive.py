@@ -49,6 +49,8 @@ import numpy as np
 import scipy.optimize
 
 from . import lpbound, shapers, structure
+from .attempts import paper_roots
+from .roots import bounds_of, make_problem
 from ..model import response
 from ..util.errors import NoSolution, SpecError
 from ..model.plant import Plant, from_modal
@@ -207,8 +209,6 @@ def _seeds(spec) -> list[tuple[np.ndarray, tuple]]:
     Two-sided, a bang-bang with the root's switch count; one-sided pair, the
     root's pulse train (both jets' pulses, overlaps included).
     """
-    from .solve import bounds_of, make_problem, paper_roots
-
     seeds = []
     for r in ORDERS:
         problem = make_problem(spec.plant, spec.actuator, (r,) * spec.plant.n_flex, None)
@@ -277,8 +277,6 @@ def solve(spec, modes) -> Result:
 
 def lp_seed(plant: Plant, actuator: str, lp: LPBound) -> tuple[np.ndarray, tuple]:
     """(edge times, levels) of the structure the LP bound's switching function shows (structure.from_bound)."""
-    from .solve import bounds_of
-
     sp = _sample_plant(plant, lp.samples)
     k = sp.n_flex
     problem, x = structure.from_bound(sp, tuple(range(k)), (0,) * k, bounds_of(actuator), lp.grid)
@@ -408,8 +406,6 @@ def least_time_bound(plant: Plant, actuator: str, samples, limit: float, guess: 
     to 10 guess: no bound). It closes on alpha(t_f) = 1 by ITP steps (_itp_time): regula falsi where
     alpha is smooth, never more LP solves than bisection plus one.
     """
-    from .solve import bounds_of
-
     sp = _sample_plant(plant, samples)
     bounds = bounds_of(actuator)
     bb = shapers.rigid_bang_bang(sp, actuator)
