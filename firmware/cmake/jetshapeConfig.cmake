@@ -196,7 +196,8 @@ function(jetshape_add_table target)
     set(dir "${CMAKE_CURRENT_BINARY_DIR}/jetshape/${prefix}")
   endif()
 
-  file(GLOB generator_sources CONFIGURE_DEPENDS "${JETSHAPE_PACKAGE_DIR}/*.py")
+  # Every module of every stage package (jetshape/<stage>/*.py), not only the top level.
+  file(GLOB_RECURSE generator_sources CONFIGURE_DEPENDS "${JETSHAPE_PACKAGE_DIR}/*.py")
   file(GLOB templates CONFIGURE_DEPENDS "${JETSHAPE_TEMPLATES_DIR}/*.j2")
   set(outputs
     "${dir}/${prefix}_table.c" "${dir}/${prefix}_table.h"

@@ -117,6 +117,14 @@ def test_the_key_is_the_content_and_everything_the_check_depends_on(tmp_path, mo
     assert len(set(keys)) == len(keys), others
 
 
+def test_the_key_reads_every_module_of_every_stage_package():
+    """A change to any module, in whichever stage package, changes what the envelope check would find."""
+    package = resources.package_dir()
+    modules = {p for p in package.rglob("*.py") if "__pycache__" not in p.parts}
+    assert package / "solver" / "solve.py" in modules
+    assert modules <= set(resources.generator_inputs())
+
+
 def test_the_default_folder_follows_the_environment(monkeypatch, tmp_path):
     monkeypatch.delenv("JETSHAPE_CACHE_DIR")
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))

@@ -56,5 +56,6 @@ def runtime_version() -> int:
 
 
 def generator_inputs() -> list[Path]:
-    """Every file whose change can change generated output: the package's Python and the templates."""
-    return sorted(package_dir().glob("*.py")) + sorted(templates_dir().glob("*.j2"))
+    """Every file whose change can change generated output: the Python of every stage package and the templates."""
+    python = (p for p in package_dir().rglob("*.py") if "__pycache__" not in p.parts)
+    return sorted(python) + sorted(templates_dir().glob("*.j2"))
