@@ -21,12 +21,32 @@ def _options(parser: argparse.ArgumentParser) -> set[str]:
     return {o for a in parser._actions for o in a.option_strings if o.startswith("--")} - {"--help"}
 
 
-def test_every_module_is_listed_once_and_nothing_else():
-    """The pipeline table and the helpers after it name each module of the package."""
-    listed = re.findall(r"`([a-z_]+)\.py`", _section("## The pipeline"))
-    modules = {p.stem for p in PACKAGE.glob("*.py")} - {"__init__", "__main__"}
-    assert sorted(set(listed)) == sorted(modules)
-    assert len(listed) == len(set(listed)), "a module listed twice"
+def _package_rows() -> dict[str, list[str]]:
+    """Package folder -> the modules its row of the pipeline's package table names."""
+    rows = re.findall(r"^\| `([a-z_]+)/` \| ([^|]*) \|", _section("## The pipeline"), re.M)
+    return {name: re.findall(r"`([a-z_]+)\.py`", modules) for name, modules in rows}
+
+
+def _source_packages() -> dict[str, list[str]]:
+    """Package folder -> its modules in the source tree (cli.py and __main__.py under `jetshape`)."""
+    found = {"jetshape": [p.stem for p in PACKAGE.glob("*.py") if p.stem != "__init__"]}
+    for init in PACKAGE.glob("*/__init__.py"):
+        found[init.parent.name] = [p.stem for p in init.parent.glob("*.py") if p.stem != "__init__"]
+    return found
+
+
+def test_every_package_is_listed_once_with_its_modules_and_nothing_else():
+    rows = re.findall(r"^\| `([a-z_]+)/` \|", _section("## The pipeline"), re.M)
+    assert len(rows) == len(set(rows)), "a package listed twice"
+    listed = {name: sorted(modules) for name, modules in _package_rows().items()}
+    assert listed == {name: sorted(modules) for name, modules in _source_packages().items()}
+
+
+def test_every_module_is_described_and_nothing_else():
+    """The list after the package table names each module of the package, and no other."""
+    described = _section("## The pipeline").split("What each module does:")[1]
+    modules = {m for ms in _source_packages().values() for m in ms} - {"__main__"}
+    assert set(re.findall(r"`([a-z_]+)\.py`", described)) == modules
 
 
 def test_every_runtime_file_is_listed_and_nothing_else():
