@@ -4,7 +4,7 @@
  * the table statuses and the re-solver's (docs/resolve.md).
  *
  * Generated from generator/jetshape/model/constants.py by
- *     python -m jetshape.model.constants firmware/jet_constants.h
+ *     python -m jetshape.emit.jet_constants firmware/jet_constants.h
  * Do not edit: generator/tests/test_constants.py fails when this file is
  * not what that module renders.
  */

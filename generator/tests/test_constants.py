@@ -14,7 +14,7 @@ HEADER = ROOT / "firmware" / "jet_constants.h"
 def test_committed_c_header_is_what_the_module_renders():
     assert HEADER.read_text() == codegen.render_constants_h(), (
         "firmware/jet_constants.h is stale: run "
-        "`.venv/bin/python -m jetshape.model.constants firmware/jet_constants.h`")
+        "`.venv/bin/python -m jetshape.emit.jet_constants firmware/jet_constants.h`")
 
 
 def test_c_header_defines_every_number():

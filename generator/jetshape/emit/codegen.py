@@ -153,7 +153,7 @@ def render_template(env, template: str, ctx: dict) -> bytes:
 
 
 def render_constants_h() -> str:
-    """firmware/jet_constants.h, as committed: jetshape.model.constants in C (python -m jetshape.model.constants)."""
+    """firmware/jet_constants.h, as committed: jetshape.model.constants in C (python -m jetshape.emit.jet_constants)."""
     return environment().get_template("jet_constants.h.j2").render(C=constants)
 
 

@@ -5,16 +5,12 @@ header offsets, the on-board store's default capacities; the scheduler's
 tick bound; the table statuses, their order and their meaning.
 
 ``firmware/jet_constants.h`` is rendered from this module by
-templates/jet_constants.h.j2 (``python -m jetshape.model.constants
+templates/jet_constants.h.j2 (``python -m jetshape.emit.jet_constants
 firmware/jet_constants.h``, codegen.render_constants_h) and committed, so
 a firmware build needs no Python; ``generator/tests/test_constants.py`` fails
 when the committed header is not what this module renders.
 """
 from __future__ import annotations
-
-import sys
-
-from ..util import atomic
 
 # Longest schedule (its last edge's tick) the scheduler accepts: 2^30 - 1.
 # The scheduler reads an elapsed time below 2^31 as "now or later" and one of
@@ -136,19 +132,3 @@ RESOLVE_STATUSES: tuple[tuple[str, str], ...] = (
 )
 RESOLVE_STATUS_NAMES = tuple(name for name, _ in RESOLVE_STATUSES)
 
-
-def main(argv: list[str] | None = None) -> int:
-    argv = sys.argv[1:] if argv is None else argv
-    if len(argv) != 1 or argv[0].startswith("-"):
-        print("usage: python -m jetshape.model.constants OUT.h", file=sys.stderr)
-        return 2
-    # codegen sits above every stage and this module below them all: imported here, where the
-    # header is rendered, not by the stages that only need the numbers (and not Jinja2).
-    from ..emit import codegen
-
-    atomic.write_atomic(argv[0], codegen.render_constants_h())
-    return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())
