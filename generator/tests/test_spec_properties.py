@@ -180,6 +180,9 @@ def check(data: bytes) -> None:
             for argv in (["solve", str(file), "--json", "-o", str(tmp / "s.json")],
                          ["generate", str(file), "-o", str(tmp / "gen")]):
                 rc, err = _command(argv)
+                # A renamed key (an added `band` in [timing]) warns once before the error.
+                err = "".join(line for line in err.splitlines(keepends=True)
+                              if not re.fullmatch(r"jetshape: warning: \S+ is deprecated: .*\n", line))
                 assert rc == 2 and err == f"jetshape: spec error: {message}\n", (argv, err)
             assert sorted(p.name for p in tmp.iterdir()) == ["spec.toml"]
         else:
